@@ -191,11 +191,12 @@ static int run_case_file(const char *path, const char *out, int threads, long ma
   sphsoil_sim_set_threads(s, threads);
   set_omp(s);
   const double create_s = timers_now() - t_create;
+  /* the run includes opening the file (it writes the first frame) */
+  const double t0 = timers_now(), c0 = cpu_now();
   if (out && sphsoil_sim_open_output(s, out) != SPHSOIL_OK) {
     fprintf(stderr, "bench: %s\n", sphsoil_sim_errmsg(s));
     return 1;
   }
-  const double t0 = timers_now(), c0 = cpu_now();
   sphsoil_status st = sphsoil_sim_advance(s, HUGE_VAL, max_steps);
   if (st == SPHSOIL_OK && out)
     st = sphsoil_sim_close_output(s);
