@@ -7,8 +7,8 @@
 # The runs go to $(BUILD)/gallery/<case>.h5 and are kept, so a second
 # `make gallery` only redraws (delete them, or `make gallery-clean`, to rerun
 # after a solver change: they depend on the case files, not on the binary).
-# compression_case1 takes about 10 s, compression_case2 about 40 s; the
-# embankment (12250 particles, about 92000 steps) takes a long while.  When
+# compression_case1 takes about 3 s, compression_case2 about 20 s; the
+# embankment (12250 particles, 95563 steps) about 7 minutes on 2 threads.  When
 # cases/embankment.json does not run to the end, its pictures are skipped
 # with a message and the gallery still succeeds.
 #
@@ -20,6 +20,9 @@ GALLERY_RUNS ?= $(BUILD)/gallery
 GALLERY_THREADS ?= 2
 GALLERY_PLOT = $(PROGRAM) plot
 GALLERY_EMB_SIZE ?= 1400x480
+# t = 1 s (frames every 0.05 s): the slip surfaces while the embankment is
+# still on its foundation, before it slides off the foundation's end.
+GALLERY_EMB_MID_FRAME ?= 20
 
 # Fig. 4 of the paper shows the end of loading with displacements x30; that
 # fits its misprinted 10 m specimen (0.5 % strain).  Our specimen is 1.0 m
@@ -75,6 +78,8 @@ gallery-embankment: $(GALLERY_RUNS)/embankment.run | $(PROGRAM)
 	    $(GALLERY_PLOT) $$h5 --field $$f --size $(GALLERY_EMB_SIZE) \
 	      -o $(GALLERY_DIR)/embankment_$${f}_end.png || exit 1; \
 	  done; \
+	  $(GALLERY_PLOT) $$h5 --field plastic_strain --frame $(GALLERY_EMB_MID_FRAME) \
+	    --size $(GALLERY_EMB_SIZE) -o $(GALLERY_DIR)/embankment_plastic_strain_mid.png || exit 1; \
 	  $(GALLERY_PLOT) $$h5 --series time:crest_settlement,toe_displacement \
 	    -o $(GALLERY_DIR)/embankment_displacements.png || exit 1; \
 	else \

@@ -175,9 +175,10 @@ static const schema_key keys[] = {
      .when = "model=mohr_coulomb|drucker_prager",
      .help = "Tension cut-off sigma_t (Rankine); absent: none."},
     {"materials[].integration", T(ENUM), DEF("\"return_mapping\""),
-     .values = "return_mapping|tangent", .when = "model=mohr_coulomb|drucker_prager",
+     .values = "return_mapping|tangent", .when = "model=mohr_coulomb",
      .help = "return_mapping: exact return in principal stress space; tangent: the paper's "
-             "elasto-plastic matrix with drift correction."},
+             "elasto-plastic matrix with drift correction.  (Drucker-Prager always uses "
+             "the return mapping.)"},
 
     /* ---- bodies ---- */
     {"bodies", T(ARRAY), REQ, .len = 1,

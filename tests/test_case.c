@@ -421,6 +421,24 @@ START_TEST(plastic_key_on_elastic)
 }
 END_TEST
 
+/* Drucker-Prager has one integration: asking it for the tangent one is an
+ * error, not silently ignored. */
+START_TEST(integration_only_for_mohr_coulomb)
+{
+  sphsoil_case *c = base();
+  ck_assert_int_eq(sphsoil_case_set_string(c, "materials[0].model", "drucker_prager"),
+                   SPHSOIL_OK);
+  ck_assert_msg(sphsoil_case_validate(c) == SPHSOIL_OK, "%s", sphsoil_case_errmsg(c));
+  ck_assert_int_eq(sphsoil_case_set_string(c, "materials[0].integration", "tangent"), SPHSOIL_OK);
+  EXPECT_INVALID(c);
+  EXPECT_ERROR(c, "materials[0].integration", "not used by model 'drucker_prager'");
+  ck_assert_uint_eq(sphsoil_case_error_count(c), 1);
+  ck_assert_int_eq(sphsoil_case_set_string(c, "materials[0].model", "mohr_coulomb"), SPHSOIL_OK);
+  ck_assert_msg(sphsoil_case_validate(c) == SPHSOIL_OK, "%s", sphsoil_case_errmsg(c));
+  sphsoil_case_destroy(c);
+}
+END_TEST
+
 START_TEST(plastic_required)
 {
   sphsoil_case *c = base();
@@ -1300,6 +1318,7 @@ int main(void)
   tcase_add_test(rules, residual_not_above_cohesion);
   tcase_add_test(rules, no_strength);
   tcase_add_test(rules, plastic_key_on_elastic);
+  tcase_add_test(rules, integration_only_for_mohr_coulomb);
   tcase_add_test(rules, plastic_required);
   tcase_add_test(rules, material_reference);
   tcase_add_test(rules, monitor_reference);

@@ -137,32 +137,48 @@ START_TEST(sph_case1)
     }
   }
   const double t = sxy / sxx, theta = atan(t) * 180 / M_PI;
-  double near = 0, far = 0;
-  size_t nn = 0, nf = 0;
+  /* Each of the four arms of the X (upper right and lower left lie on
+   * y - 0.5 = t x, upper left and lower right on y - 0.5 = -t x) must carry
+   * the plastic strain on its own: a single diagonal band fails this. */
+  double near[4] = {0, 0, 0, 0}, far = 0;
+  size_t nn[4] = {0, 0, 0, 0}, nf = 0;
   for (size_t a = 0; a < np; a++) {
     const double x0 = x[2 * a] - u[2 * a], y0 = x[2 * a + 1] - u[2 * a + 1];
     if (kind[a] != 0 || y0 < 0.05 || y0 > 0.95)
       continue;
     const double d1 = fabs(t * x0 - (y0 - 0.5)) / sqrt(1 + t * t);
     const double d2 = fabs(-t * x0 - (y0 - 0.5)) / sqrt(1 + t * t);
-    const double d = fmin(d1, d2);
-    if (d < 0.06) {
-      near += kap[a];
-      nn++;
-    } else if (d > 0.15) {
+    if (fmin(d1, d2) > 0.15) {
       far += kap[a];
       nf++;
+      continue;
+    }
+    if (fabs(y0 - 0.5) < 0.1 || fabs(x0) < 1e-9) /* the crossing and the axis */
+      continue;
+    const int arm = (x0 > 0) + 2 * (y0 > 0.5);
+    const double d = (x0 > 0) == (y0 > 0.5) ? d1 : d2; /* the line of this arm */
+    if (d < 0.06) {
+      near[arm] += kap[a];
+      nn[arm]++;
     }
   }
-  near /= (double)nn;
+  ck_assert_uint_gt(nf, 10);
   far /= (double)nf;
-  printf("compression case 1: peak %.0f Pa at %.4f m, compaction %.3e m^2 at %.4f m, volume "
-         "change %.4e m^2 at %.3f m, band angle %.1f deg, kappa near bands %.4f vs away %.4f\n",
-         st[ipk], ad[ipk], vc[imax], ad[imax], vc[n - 1], ad[n - 1], theta, near, far);
+  double weakest = HUGE_VAL;
+  for (int arm = 0; arm < 4; arm++) {
+    ck_assert_uint_gt(nn[arm], 3);
+    near[arm] /= (double)nn[arm];
+    weakest = fmin(weakest, near[arm]);
+  }
+  printf("compression case 1: peak %.0f Pa at %.4f m, compaction %.3e m^3/m at %.4f m, volume "
+         "change %.4e m^3/m at %.3f m, band angle %.1f deg, kappa near the arms %.4f %.4f %.4f "
+         "%.4f vs away %.4f\n",
+         st[ipk], ad[ipk], vc[imax], ad[imax], vc[n - 1], ad[n - 1], theta, near[0], near[1],
+         near[2], near[3], far);
   /* two crossing bands, between Roscoe's 45 + psi/2 = 52.5 and Coulomb's
-   * 45 + phi/2 = 60 degrees, carrying the plastic strain */
-  ck_assert_msg(theta > 50.0 && theta < 62.0, "band angle %.1f", theta);
-  ck_assert_msg(near > 5.0 * far, "kappa near bands %.4f, away %.4f", near, far);
+   * 45 + phi/2 = 60 degrees, each arm carrying the plastic strain */
+  ck_assert_msg(theta > 52.5 && theta < 60.0, "band angle %.1f", theta);
+  ck_assert_msg(weakest > 5.0 * far, "kappa near the weakest arm %.4f, away %.4f", weakest, far);
   free(ad);
   free(vc);
   free(st);
