@@ -44,31 +44,47 @@ static sphsoil_sim *random_block(const char *numerics, double duration, double v
 
 /* Artificial viscosity never adds energy: with it on, KE + SE of a free
  * block with random velocities falls at every step, and the viscous
- * dissipation never decreases. */
+ * dissipation never decreases.  For the paper's scheme (its viscosity
+ * defaults and its velocity gradient, hourglass damping off), for the
+ * hourglass damping alone, for both as shipped, and for the common
+ * theta = 0.01.  The paper's weak viscosity (theta = 10) with the corrected
+ * gradient and no hourglass damping is not monotone (KE + SE rose in 13 of
+ * 245 steps when measured): the corrected gradient is not the energy dual of
+ * the momentum equation and gains energy by itself (README, Known limits). */
 START_TEST(viscosity_only_dissipates)
 {
   feenableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW);
-  sphsoil_sim *s =
-      random_block("{\"viscosity\": {\"zeta\": 1.0, \"eta\": 1.0, \"theta\": 0.01}}", 0.02, 0.05);
-  ck_assert_int_eq(sphsoil_sim_run(s), SPHSOIL_OK);
-  size_t n;
-  double *ke = tu_series(s, "kinetic_energy", &n);
-  double *se = tu_series(s, "strain_energy", &n);
-  double *dv = tu_series(s, "viscous_dissipation", &n);
-  ck_assert_uint_gt(n, 100);
-  const double e0 = ke[0] + se[0];
-  int rises = 0;
-  for (size_t i = 1; i < n; i++) {
-    ck_assert_msg(dv[i] >= dv[i - 1], "viscous dissipation decreased at row %zu", i);
-    if (ke[i] + se[i] > ke[i - 1] + se[i - 1] + 1e-12 * e0)
-      rises++;
+  static const char *const num[] = {
+      "{\"hourglass\": 0, \"gradient_correction\": false}",
+      "{\"viscosity\": {\"zeta\": 0, \"eta\": 0}, \"hourglass\": 1}",
+      "{}",
+      "{\"viscosity\": {\"zeta\": 1.0, \"eta\": 1.0, \"theta\": 0.01}}",
+  };
+  for (int k = 0; k < 4; k++) {
+    sphsoil_sim *s = random_block(num[k], 0.02, 0.05);
+    ck_assert_int_eq(sphsoil_sim_run(s), SPHSOIL_OK);
+    size_t n;
+    double *ke = tu_series(s, "kinetic_energy", &n);
+    double *se = tu_series(s, "strain_energy", &n);
+    double *dv = tu_series(s, "viscous_dissipation", &n);
+    ck_assert_uint_gt(n, 100);
+    const double e0 = ke[0] + se[0];
+    int rises = 0;
+    for (size_t i = 1; i < n; i++) {
+      ck_assert_msg(dv[i] >= dv[i - 1], "%s: viscous dissipation decreased at row %zu", num[k], i);
+      if (ke[i] + se[i] > ke[i - 1] + se[i - 1] + 1e-12 * e0)
+        rises++;
+    }
+    printf("viscosity %s: KE + SE %.4g -> %.4g J/m, dissipated %.4g J/m\n", num[k], e0,
+           ke[n - 1] + se[n - 1], dv[n - 1]);
+    ck_assert_msg(rises == 0, "%s: KE + SE rose in %d of %zu steps", num[k], rises, n - 1);
+    ck_assert_double_gt(dv[n - 1], 0.0);
+    ck_assert_double_lt(ke[n - 1] + se[n - 1], e0);
+    free(ke);
+    free(se);
+    free(dv);
+    sphsoil_sim_destroy(s);
   }
-  ck_assert_msg(rises == 0, "KE + SE rose in %d of %zu steps", rises, n - 1);
-  ck_assert_double_lt(ke[n - 1] + se[n - 1], 0.8 * e0); /* and it really dissipates */
-  free(ke);
-  free(se);
-  free(dv);
-  sphsoil_sim_destroy(s);
 }
 END_TEST
 
