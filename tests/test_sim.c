@@ -385,6 +385,46 @@ START_TEST(program_exit_codes)
   ck_assert_int_eq(access(h5, R_OK), 0);
   snprintf(args, sizeof args, "run cases/gravity_column.json -o /nonexistent-dir/x.h5");
   ck_assert_int_eq(run_cli(args, out, sizeof out), 4);
+  /* 3: a particle faster than the P-wave speed (c = 86.5 m/s); the file says why */
+  f = fopen(bad, "w");
+  fputs("{\"schema_version\": 1, \"lattice\": {\"dx\": 0.05},"
+        " \"materials\": [{\"name\": \"m\", \"model\": \"elastic\", \"density\": 1800,"
+        "   \"young\": 1e7, \"poisson\": 0.3}],"
+        " \"bodies\": [{\"name\": \"b\", \"material\": \"m\", \"initial_velocity\": [300, 0],"
+        "   \"shape\": {\"type\": \"rectangle\", \"min\": [0, 0], \"max\": [0.5, 0.5]}}],"
+        " \"stages\": [{\"duration\": 0.1}]}",
+        f);
+  fclose(f);
+  snprintf(args, sizeof args, "run %s -o %s --quiet", bad, h5);
+  ck_assert_int_eq(run_cli(args, out, sizeof out), 3);
+  ck_assert_msg(strstr(out, "unstable") != NULL, "%s", out);
+  {
+    sphsoil_result *r = NULL;
+    char err[512];
+    ck_assert_msg(sphsoil_result_open(h5, &r, err, sizeof err) == SPHSOIL_OK, "%s", err);
+    ck_assert_ptr_nonnull(strstr(sphsoil_result_stop_reason(r), "unstable"));
+    sphsoil_result_close(r);
+  }
+  /* 5: stopped by SIGINT, the file closed with stop_reason "stopped" */
+  {
+    const char *bin = getenv("SPHSOIL_BIN");
+    char cmd[8192];
+    snprintf(cmd, sizeof cmd,
+             "%s run cases/compression_case2.json -o %s --quiet --threads 1 >/dev/null 2>&1 & "
+             "pid=$!; sleep 1; kill -INT $pid; wait $pid; echo $?",
+             bin ? bin : "build/sphsoil", h5);
+    FILE *sh = popen(cmd, "r");
+    ck_assert_ptr_nonnull(sh);
+    int rc = -1;
+    ck_assert_int_eq(fscanf(sh, "%d", &rc), 1);
+    pclose(sh);
+    ck_assert_int_eq(rc, 5);
+    sphsoil_result *r = NULL;
+    char err[512];
+    ck_assert_msg(sphsoil_result_open(h5, &r, err, sizeof err) == SPHSOIL_OK, "%s", err);
+    ck_assert_str_eq(sphsoil_result_stop_reason(r), "stopped");
+    sphsoil_result_close(r);
+  }
   unlink(bad);
   unlink(h5);
   strcpy(h5 + strlen(h5) - 3, ".xmf");
