@@ -483,6 +483,30 @@ static void compare_results(const char *pa, const char *pb)
   }
   free(va);
   free(vb);
+  /* and every field of every frame */
+  static const char *const fields[] = {"position",       "velocity",     "displacement",
+                                       "stress",         "density",      "plastic_strain",
+                                       "shear_strain",   "material",     "kind"};
+  static const size_t comps[] = {2, 2, 2, 4, 1, 1, 1, 1, 1};
+  const size_t nf = sphsoil_result_frame_count(a), np = sphsoil_result_particle_count(a);
+  CHECK(nf == sphsoil_result_frame_count(b), "frame count %zu vs %zu", nf,
+        sphsoil_result_frame_count(b));
+  CHECK(np == sphsoil_result_particle_count(b), "particles %zu vs %zu", np,
+        sphsoil_result_particle_count(b));
+  CHECK(nf >= 2 && np > 0, "too little to compare (%zu frames of %zu particles)", nf, np);
+  va = malloc(4 * np * sizeof *va);
+  vb = malloc(4 * np * sizeof *vb);
+  for (size_t fr = 0; fr < nf; fr++)
+    for (size_t q = 0; q < sizeof fields / sizeof fields[0]; q++) {
+      const size_t m = comps[q] * np;
+      ck_assert_int_eq(sphsoil_result_read_field(a, fr, fields[q], va, m), SPHSOIL_OK);
+      ck_assert_int_eq(sphsoil_result_read_field(b, fr, fields[q], vb, m), SPHSOIL_OK);
+      for (size_t k = 0; k < m; k++)
+        CHECK(same_double(va[k], vb[k]), "frame %zu %s[%zu]: %.17g vs %.17g", fr, fields[q], k,
+              va[k], vb[k]);
+    }
+  free(va);
+  free(vb);
   sphsoil_result_close(a);
   sphsoil_result_close(b);
 }
