@@ -38,7 +38,7 @@
 
 /* DELETE of a running job waits this long for it to stop (it stops after
  * the current time step, far sooner for the cases the service takes). */
-#define CANCEL_WAIT_S 2.0
+#define CANCEL_WAIT_S 1.0
 /* Case validations at the same time: each may generate every particle. */
 #define MAX_VALIDATIONS 2
 /* Pictures drawn at the same time: each holds a surface of up to 64 MiB

@@ -71,7 +71,7 @@ static const char help_endpoints[] =
     "                            progress 0..1, simulated time, step, particles,\n"
     "                            submitted/started/finished (RFC 3339 UTC), error\n"
     "  DELETE /jobs/ID           cancel a queued or running job (200; 202 if it has not\n"
-    "                            stopped within 2 s); delete a finished one (204)\n"
+    "                            stopped within 1 s); delete a finished one (204)\n"
     "  GET    /jobs/ID/result    the HDF5 result (application/x-hdf5); 409 while the\n"
     "                            job is queued or running\n"
     "  GET    /jobs/ID/series    the series as JSON columns {\"time\": [...], ...}; while\n"
