@@ -48,7 +48,7 @@ STATIC := $(BUILD)/libsphsoil.a
 SHARED := $(BUILD)/libsphsoil.so
 PROGRAM := $(BUILD)/sphsoil
 
-.PHONY: readme-reference all check asan bench validate install clean format format-check tests \
+.PHONY: readme-reference all check asan bench validate install clean format format-check tests test-paraview \
 	test-web
 
 all: $(STATIC) $(SHARED) $(PROGRAM) $(BUILD)/sphsoil.pc
@@ -122,6 +122,11 @@ bench: $(BENCH_BIN)
 
 validate: all
 	./scripts/validate.sh
+
+# The XDMF sidecars in ParaView, headless (scripts/test_paraview.sh); exit 0
+# with "SKIP" when pvpython is not installed.
+test-paraview: $(PROGRAM)
+	SPHSOIL_BIN=$(abspath $(PROGRAM)) ./scripts/test_paraview.sh
 
 # The page in a real browser (scripts/test_web_e2e.sh); exit 0 with "SKIP"
 # when chromium is not installed.

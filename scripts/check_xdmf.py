@@ -17,7 +17,8 @@ coloured by stress_yy and needs an X display (Debian's ParaView cannot
 render offscreen):
 `xvfb-run -a -s "-screen 0 1024x768x24" pvpython scripts/check_xdmf.py ...`
 (a 24-bit screen: GLX fails on xvfb-run's default 8-bit one).
-Not part of CI: `make check` does not depend on ParaView.
+`make test-paraview` runs it on two short runs (CI does); `make check` does not
+depend on ParaView.
 """
 import re
 import sys

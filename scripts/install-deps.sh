@@ -5,8 +5,15 @@ SUDO=""
 if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
 export DEBIAN_FRONTEND=noninteractive
 EXTRA=""
-# --with-browser: also Debian's chromium, for `make test-web` (CI uses it)
-if [ "${1:-}" = "--with-browser" ]; then EXTRA="chromium"; fi
+# --with-browser: also Debian's chromium, for `make test-web`;
+# --with-paraview: also ParaView's pvpython, for `make test-paraview` (CI uses both)
+for opt in "$@"; do
+  case "$opt" in
+    --with-browser) EXTRA="$EXTRA chromium" ;;
+    --with-paraview) EXTRA="$EXTRA python3-paraview" ;;
+    *) echo "install-deps.sh: unknown option $opt (--with-browser, --with-paraview)" >&2; exit 1 ;;
+  esac
+done
 $SUDO apt-get update -qq
 $SUDO apt-get install -y -qq --no-install-recommends \
   build-essential pkg-config \
