@@ -345,17 +345,33 @@ START_TEST(roller_constraint)
 END_TEST
 
 /* The program: exit codes and what run and check print. */
-static int run_cli(const char *args, char *out, size_t outlen)
+static const char *cli_bin(void)
 {
   const char *bin = getenv("SPHSOIL_BIN");
+  return bin ? bin : "build/sphsoil";
+}
+
+static int run_cli(const char *args, char *out, size_t outlen)
+{
   char cmd[4096];
-  snprintf(cmd, sizeof cmd, "%s %s 2>&1", bin ? bin : "build/sphsoil", args);
+  snprintf(cmd, sizeof cmd, "%s %s 2>&1", cli_bin(), args);
   FILE *f = popen(cmd, "r");
   ck_assert_ptr_nonnull(f);
   size_t len = fread(out, 1, outlen - 1, f);
   out[len] = '\0';
   const int st = pclose(f);
   return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+/* The result file at path opens and its stop reason starts with want. */
+static void expect_stop_reason(const char *path, const char *want)
+{
+  sphsoil_result *r = NULL;
+  char err[512];
+  ck_assert_msg(sphsoil_result_open(path, &r, err, sizeof err) == SPHSOIL_OK, "%s", err);
+  const char *why = sphsoil_result_stop_reason(r);
+  ck_assert_msg(!strncmp(why, want, strlen(want)), "stop reason '%s', not '%s'", why, want);
+  sphsoil_result_close(r);
 }
 
 START_TEST(program_exit_codes)
@@ -398,32 +414,21 @@ START_TEST(program_exit_codes)
   snprintf(args, sizeof args, "run %s -o %s --quiet", bad, h5);
   ck_assert_int_eq(run_cli(args, out, sizeof out), 3);
   ck_assert_msg(strstr(out, "unstable") != NULL, "%s", out);
-  {
-    sphsoil_result *r = NULL;
-    char err[512];
-    ck_assert_msg(sphsoil_result_open(h5, &r, err, sizeof err) == SPHSOIL_OK, "%s", err);
-    ck_assert_ptr_nonnull(strstr(sphsoil_result_stop_reason(r), "unstable"));
-    sphsoil_result_close(r);
-  }
+  expect_stop_reason(h5, "unstable");
   /* 5: stopped by SIGINT, the file closed with stop_reason "stopped" */
   {
-    const char *bin = getenv("SPHSOIL_BIN");
     char cmd[8192];
     snprintf(cmd, sizeof cmd,
              "%s run cases/compression_case2.json -o %s --quiet --threads 1 >/dev/null 2>&1 & "
              "pid=$!; sleep 1; kill -INT $pid; wait $pid; echo $?",
-             bin ? bin : "build/sphsoil", h5);
+             cli_bin(), h5);
     FILE *sh = popen(cmd, "r");
     ck_assert_ptr_nonnull(sh);
     int rc = -1;
     ck_assert_int_eq(fscanf(sh, "%d", &rc), 1);
     pclose(sh);
     ck_assert_int_eq(rc, 5);
-    sphsoil_result *r = NULL;
-    char err[512];
-    ck_assert_msg(sphsoil_result_open(h5, &r, err, sizeof err) == SPHSOIL_OK, "%s", err);
-    ck_assert_str_eq(sphsoil_result_stop_reason(r), "stopped");
-    sphsoil_result_close(r);
+    expect_stop_reason(h5, "stopped");
   }
   unlink(bad);
   unlink(h5);
