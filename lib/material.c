@@ -175,7 +175,9 @@ double mat_equivalent_strain(const double de[4])
 void mat_principal_decompose(const double sig[4], mat_principal *pr)
 {
   double m = 0.5 * (sig[0] + sig[1]), hd = 0.5 * (sig[0] - sig[1]);
-  double r = hypot(hd, sig[3]);
+  /* sqrt of the sum, not hypot: stresses are far from overflow, and hypot
+   * cost 3 % of an elasto-plastic step */
+  double r = sqrt(hd * hd + sig[3] * sig[3]);
   double la = m + r, lb = m - r, zz = sig[2];
 
   if (r > 0.0) {

@@ -157,29 +157,37 @@ static void FN(forces)(sphsoil_sim *restrict s, size_t a0, double *restrict visc
     const vd gx = mf * rx, gy = mf * ry;
     ax += txx * gx + txy * gy;
     ay += txy * gx + tyy * gy;
-    if (visc) {
-      const vd vdotr = (vxa - GATHER(vel, b2)) * rx + (vya - GATHER(vel + 1, b2)) * ry;
-      const vl appr = vdotr < zero;
-      const vd den = SEL(appr, rx * rx + ry * ry + th2, one);
-      const vd mu = hv * vdotr / den;
-      const vd pi = AND((mz * (csa + GATHER(cs, b)) * mu + etav * mu * mu) /
-                            (half * (rhoa + GATHER(rho, b))),
-                        appr);
-      vx -= pi * gx;
-      vy -= pi * gy;
-    }
-    if (hg > 0.0) { /* hourglass damping, as force_row in mechanics.c */
-      const vl b4 = b2 + b2;
-      const vd ex = (vxa - GATHER(vel, b2)) -
-                    half * ((la0 + GATHER(Lg, b4)) * rx + (la1 + GATHER(Lg + 1, b4)) * ry);
-      const vd ey = (vya - GATHER(vel + 1, b2)) -
-                    half * ((la2 + GATHER(Lg + 2, b4)) * rx + (la3 + GATHER(Lg + 3, b4)) * ry);
-      const vd edotr = ex * rx + ey * ry;
-      const vl appr = edotr < zero;
-      const vd den = SEL(appr, rx * rx + ry * ry + hth2, one);
-      const vd mu = hv * edotr / den;
-      const vd pi =
-          AND((mhg * (csa + GATHER(cs, b)) * mu) / (half * (rhoa + GATHER(rho, b))), appr);
+    if (visc || hg > 0.0) { /* as force_row in mechanics.c */
+      const vd vxab = vxa - GATHER(vel, b2), vyab = vya - GATHER(vel + 1, b2);
+      const vd r2 = rx * rx + ry * ry;
+      const vd rab = half * (rhoa + GATHER(rho, b)), cab = csa + GATHER(cs, b);
+      vd vdotr = zero, edotr = zero, dv = one, dh = one;
+      vl apv = (vl){0}, aph = (vl){0};
+      if (visc) {
+        vdotr = vxab * rx + vyab * ry;
+        apv = vdotr < zero;
+        dv = SEL(apv, r2 + th2, one);
+      }
+      if (hg > 0.0) {
+        const vl b4 = b2 + b2;
+        const vd ex = vxab - half * ((la0 + GATHER(Lg, b4)) * rx + (la1 + GATHER(Lg + 1, b4)) * ry);
+        const vd ey =
+            vyab - half * ((la2 + GATHER(Lg + 2, b4)) * rx + (la3 + GATHER(Lg + 3, b4)) * ry);
+        edotr = ex * rx + ey * ry;
+        aph = edotr < zero;
+        dh = SEL(aph, r2 + hth2, one);
+      }
+      const vd qd = one / (rab * dv * dh);
+      const vd irab = qd * dv * dh;
+      vd pi = zero;
+      if (visc) {
+        const vd mu = hv * vdotr * (qd * rab * dh);
+        pi = AND((mz * cab * mu + etav * mu * mu) * irab, apv);
+      }
+      if (hg > 0.0) {
+        const vd mu = hv * edotr * (qd * rab * dv);
+        pi += AND((mhg * cab * mu) * irab, aph);
+      }
       vx -= pi * gx;
       vy -= pi * gy;
     }

@@ -450,6 +450,7 @@ static inline void force_row(sphsoil_sim *restrict s, size_t a, double *restrict
   const double th2 = s->cfg->visc_theta * h * h;
   const int visc = zeta > 0.0 || eta > 0.0;
   const double hg = s->cfg->hourglass, mhg = -hg * 0.5, hth2 = 0.01 * h * h;
+  const double mz = -zeta * 0.5;
   const double art = s->cfg->art_stress;
   const double art_n = s->cfg->art_stress_n;
   const double inv_wdx = art > 0.0 ? 1.0 / kernel_w(&s->k, s->cfg->dx) : 0.0;
@@ -480,32 +481,44 @@ static inline void force_row(sphsoil_sim *restrict s, size_t a, double *restrict
     const double gx = mf * rx, gy = mf * ry;
     ax += txx * gx + txy * gy;
     ay += txy * gx + tyy * gy;
-    if (visc) {
-      /* as a select, not a branch (approaching or not is a coin toss
-       * for the predictor); a receding pair subtracts an exact zero */
-      const double vdotr = (vxa - vel[2 * b]) * rx + (vya - vel[2 * b + 1]) * ry;
-      const int appr = vdotr < 0.0;
-      const double den = appr ? rx * rx + ry * ry + th2 : 1.0;
-      const double mu = h * vdotr / den;
-      double pi =
-          (-zeta * 0.5 * (cs[a] + cs[b]) * mu + eta * mu * mu) / (0.5 * (rho[a] + rho[b]));
-      pi = appr ? pi : 0.0;
-      vx -= pi * gx;
-      vy -= pi * gy;
-    }
-    if (hg > 0.0) {
-      /* hourglass damping: the pair's relative velocity minus what the
-       * mean velocity gradient predicts (zero for linear fields) */
-      const double *La = p->L + 4 * a, *Lb = p->L + 4 * b;
-      const double ex = (vxa - vel[2 * b]) - 0.5 * ((La[0] + Lb[0]) * rx + (La[1] + Lb[1]) * ry);
-      const double ey =
-          (vya - vel[2 * b + 1]) - 0.5 * ((La[2] + Lb[2]) * rx + (La[3] + Lb[3]) * ry);
-      const double edotr = ex * rx + ey * ry;
-      const int appr = edotr < 0.0;
-      const double den = appr ? rx * rx + ry * ry + hth2 : 1.0;
-      const double mu = h * edotr / den;
-      double pi = (mhg * (cs[a] + cs[b]) * mu) / (0.5 * (rho[a] + rho[b]));
-      pi = appr ? pi : 0.0;
+    if (visc || hg > 0.0) {
+      /* Monaghan's viscosity on the pair's relative velocity and the
+       * hourglass damping on the part of it that the mean velocity gradient
+       * does not predict (zero for linear fields).  Approaching or not is a
+       * select, not a branch (a coin toss for the predictor); a receding
+       * pair adds an exact zero.  The three quotients (by the two
+       * denominators and by the mean density) come from one division. */
+      const double vxab = vxa - vel[2 * b], vyab = vya - vel[2 * b + 1];
+      const double r2 = rx * rx + ry * ry;
+      const double rab = 0.5 * (rho[a] + rho[b]), cab = cs[a] + cs[b];
+      double vdotr = 0.0, edotr = 0.0, dv = 1.0, dh = 1.0;
+      int apv = 0, aph = 0;
+      if (visc) {
+        vdotr = vxab * rx + vyab * ry;
+        apv = vdotr < 0.0;
+        dv = apv ? r2 + th2 : 1.0;
+      }
+      if (hg > 0.0) {
+        const double *La = p->L + 4 * a, *Lb = p->L + 4 * b;
+        const double ex = vxab - 0.5 * ((La[0] + Lb[0]) * rx + (La[1] + Lb[1]) * ry);
+        const double ey = vyab - 0.5 * ((La[2] + Lb[2]) * rx + (La[3] + Lb[3]) * ry);
+        edotr = ex * rx + ey * ry;
+        aph = edotr < 0.0;
+        dh = aph ? r2 + hth2 : 1.0;
+      }
+      const double qd = 1.0 / (rab * dv * dh);
+      const double irab = qd * dv * dh;
+      double pi = 0.0;
+      if (visc) {
+        const double mu = h * vdotr * (qd * rab * dh);
+        const double pv = (mz * cab * mu + eta * mu * mu) * irab;
+        pi = apv ? pv : 0.0;
+      }
+      if (hg > 0.0) {
+        const double mu = h * edotr * (qd * rab * dv);
+        const double ph = (mhg * cab * mu) * irab;
+        pi += aph ? ph : 0.0;
+      }
       vx -= pi * gx;
       vy -= pi * gy;
     }
