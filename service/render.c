@@ -443,11 +443,14 @@ static cairo_status_t png_write(void *closure, const unsigned char *data, unsign
   return CAIRO_STATUS_SUCCESS;
 }
 
-sphsoil_status rd_png_out(cairo_surface_t *s, const char *path, unsigned char **png,
-                          size_t *png_size, char *err, size_t n)
+sphsoil_status rd_png_out(cairo_t *cr, const char *path, unsigned char **png, size_t *png_size,
+                          char *err, size_t n)
 {
   png_sink k;
-  cairo_status_t cs;
+  cairo_status_t cs = cairo_status(cr);
+  if (cs != CAIRO_STATUS_SUCCESS)
+    return rd_err(SPHSOIL_ERR_NOMEM, err, n, "drawing failed: %s", cairo_status_to_string(cs));
+  cairo_surface_t *s = cairo_get_target(cr);
   memset(&k, 0, sizeof k);
   cairo_surface_flush(s);
   if (path) {

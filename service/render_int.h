@@ -61,9 +61,10 @@ void rd_fit_text(cairo_t *cr, const char *s, double width, char *buf, size_t n);
 /* A white ARGB surface of w x h with its context. */
 sphsoil_status rd_surface_new(int w, int h, cairo_surface_t **s, cairo_t **cr, char *err,
                               size_t n);
-/* Encode s as PNG into the file path (when path) or a malloc'd buffer. */
-sphsoil_status rd_png_out(cairo_surface_t *s, const char *path, unsigned char **png,
-                          size_t *png_size, char *err, size_t n);
+/* Encode the picture drawn on cr as PNG into the file path (when path) or
+ * a malloc'd buffer; a drawing error of cr is reported instead. */
+sphsoil_status rd_png_out(cairo_t *cr, const char *path, unsigned char **png, size_t *png_size,
+                          char *err, size_t n);
 /* Check a requested picture size. */
 sphsoil_status rd_check_size(int w, int h, char *err, size_t n);
 /* Base font size for a picture of w x h pixels. */

@@ -580,12 +580,7 @@ static sphsoil_status map_render(const sphsoil_result *r, const render_map_opts 
     rd_text(cr, fitted, 0.5 * W, 2.6 * f, 0.5, 0.0, 0.0);
   }
 
-  if (cairo_status(cr) != CAIRO_STATUS_SUCCESS) {
-    st = rd_err(SPHSOIL_ERR_NOMEM, err, n, "drawing failed: %s",
-                cairo_status_to_string(cairo_status(cr)));
-    goto done;
-  }
-  st = rd_png_out(surf, path, png, png_size, err, n);
+  st = rd_png_out(cr, path, png, png_size, err, n);
   if (st == SPHSOIL_OK && info_out)
     *info_out = info;
 

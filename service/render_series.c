@@ -484,12 +484,7 @@ static sphsoil_status series_render(const sphsoil_result *const *r, size_t nr,
 #undef PX
 #undef PY
 
-  if (cairo_status(cr) != CAIRO_STATUS_SUCCESS) {
-    st = rd_err(SPHSOIL_ERR_NOMEM, err, n, "drawing failed: %s",
-                cairo_status_to_string(cairo_status(cr)));
-    goto done;
-  }
-  st = rd_png_out(surf, path, png, png_size, err, n);
+  st = rd_png_out(cr, path, png, png_size, err, n);
   if (st == SPHSOIL_OK && info_out)
     *info_out = info;
 
