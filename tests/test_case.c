@@ -17,6 +17,7 @@
 #include "config.h"
 #include "geometry.h"
 #include "sphsoil.h"
+#include "testutil.h"
 
 #define PI 3.14159265358979323846
 
@@ -1290,8 +1291,6 @@ int main(void)
   Suite *s = suite_create("case");
   TCase *basics = tcase_create("basics"), *rules = tcase_create("rules");
   TCase *defaults = tcase_create("defaults"), *cases = tcase_create("shipped");
-  SRunner *sr;
-  int nf;
 
   tcase_add_test(basics, base_is_valid);
   tcase_add_test(basics, null_arguments);
@@ -1357,9 +1356,5 @@ int main(void)
   suite_add_tcase(s, rules);
   suite_add_tcase(s, defaults);
   suite_add_tcase(s, cases);
-  sr = srunner_create(s);
-  srunner_run_all(sr, CK_NORMAL);
-  nf = srunner_ntests_failed(sr);
-  srunner_free(sr);
-  return nf ? EXIT_FAILURE : EXIT_SUCCESS;
+  return tu_run_suite(s) ? EXIT_FAILURE : EXIT_SUCCESS;
 }

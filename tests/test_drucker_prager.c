@@ -16,6 +16,7 @@
 #include "drucker_prager.h"
 #include "mat_testutil.h"
 #include "mohr_coulomb.h"
+#include "testutil.h"
 
 #define PI 3.14159265358979323846
 
@@ -367,10 +368,5 @@ static Suite *dp_suite(void)
 
 int main(void)
 {
-  SRunner *sr = srunner_create(dp_suite());
-  int nf;
-  srunner_run_all(sr, CK_NORMAL);
-  nf = srunner_ntests_failed(sr);
-  srunner_free(sr);
-  return nf == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+  return tu_run_suite(dp_suite()) ? EXIT_FAILURE : EXIT_SUCCESS;
 }

@@ -11,6 +11,7 @@
 
 #include "config.h"
 #include "geometry.h"
+#include "testutil.h"
 
 /* A case with nb rectangle bodies (all fields zero otherwise). */
 static cfg_case *make_case(double dx, double ox, double oy, size_t nb)
@@ -317,8 +318,6 @@ int main(void)
 {
   Suite *s = suite_create("geometry");
   TCase *tc = tcase_create("geometry");
-  SRunner *sr;
-  int nf;
   tcase_set_timeout(tc, 60);
   tcase_add_test(tc, half_open_shared_edges);
   tcase_add_test(tc, half_open_inexact);
@@ -333,9 +332,5 @@ int main(void)
   tcase_add_test(tc, overlap_large);
   tcase_add_test(tc, limits);
   suite_add_tcase(s, tc);
-  sr = srunner_create(s);
-  srunner_run_all(sr, CK_NORMAL);
-  nf = srunner_ntests_failed(sr);
-  srunner_free(sr);
-  return nf ? EXIT_FAILURE : EXIT_SUCCESS;
+  return tu_run_suite(s) ? EXIT_FAILURE : EXIT_SUCCESS;
 }

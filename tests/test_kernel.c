@@ -10,6 +10,7 @@
 #include <stdlib.h>
 
 #include "kernel.h"
+#include "testutil.h"
 
 static const cfg_kernel kinds[2] = {KERNEL_CUBIC_SPLINE, KERNEL_WENDLAND_C2};
 
@@ -120,9 +121,5 @@ int main(void)
   tcase_add_test(tc, derivative_matches_finite_difference);
   tcase_add_test(tc, joints_and_support);
   suite_add_tcase(s, tc);
-  SRunner *sr = srunner_create(s);
-  srunner_run_all(sr, CK_NORMAL);
-  const int nf = srunner_ntests_failed(sr);
-  srunner_free(sr);
-  return nf ? EXIT_FAILURE : EXIT_SUCCESS;
+  return tu_run_suite(s) ? EXIT_FAILURE : EXIT_SUCCESS;
 }

@@ -9,6 +9,7 @@
 
 #include "elastic.h"
 #include "mat_testutil.h"
+#include "testutil.h"
 
 START_TEST(test_params)
 {
@@ -172,10 +173,5 @@ static Suite *mat_suite(void)
 
 int main(void)
 {
-  SRunner *sr = srunner_create(mat_suite());
-  int nf;
-  srunner_run_all(sr, CK_NORMAL);
-  nf = srunner_ntests_failed(sr);
-  srunner_free(sr);
-  return nf == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+  return tu_run_suite(mat_suite()) ? EXIT_FAILURE : EXIT_SUCCESS;
 }

@@ -21,6 +21,7 @@
 
 #include "mat_testutil.h"
 #include "mohr_coulomb.h"
+#include "testutil.h"
 
 #define PI 3.14159265358979323846
 
@@ -795,10 +796,5 @@ static Suite *mc_suite(void)
 
 int main(void)
 {
-  SRunner *sr = srunner_create(mc_suite());
-  int nf;
-  srunner_run_all(sr, CK_NORMAL);
-  nf = srunner_ntests_failed(sr);
-  srunner_free(sr);
-  return nf == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+  return tu_run_suite(mc_suite()) ? EXIT_FAILURE : EXIT_SUCCESS;
 }

@@ -13,6 +13,7 @@
 
 #include "kernel.h"
 #include "neighbours.h"
+#include "testutil.h"
 
 static double urand(unsigned *state)
 {
@@ -399,9 +400,5 @@ int main(void)
   tcase_add_test(tc, stale_after_half_skin);
   tcase_add_test(tc, cell_order_is_permutation);
   suite_add_tcase(s, tc);
-  SRunner *sr = srunner_create(s);
-  srunner_run_all(sr, CK_NORMAL);
-  const int nf = srunner_ntests_failed(sr);
-  srunner_free(sr);
-  return nf ? EXIT_FAILURE : EXIT_SUCCESS;
+  return tu_run_suite(s) ? EXIT_FAILURE : EXIT_SUCCESS;
 }

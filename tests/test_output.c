@@ -33,6 +33,7 @@
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
+#include "testutil.h"
 
 /* Directory for this run's files (set in main, before the forks). */
 static char g_dir[512];
@@ -1261,7 +1262,6 @@ static void remove_dir(const char *dir)
 
 int main(int argc, char **argv)
 {
-  SRunner *sr;
   int failed;
   const char *keep = getenv("SPHSOIL_TEST_KEEP");
   if (argc == 4 && strcmp(argv[1], "--read-running") == 0) {
@@ -1285,10 +1285,7 @@ int main(int argc, char **argv)
       return 1;
     }
   }
-  sr = srunner_create(output_suite());
-  srunner_run_all(sr, CK_NORMAL);
-  failed = srunner_ntests_failed(sr);
-  srunner_free(sr);
+  failed = tu_run_suite(output_suite());
   if (!(keep && keep[0]))
     remove_dir(g_dir);
   return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;

@@ -37,6 +37,7 @@
 
 #include "../service/render.h"
 #include "sphsoil.h"
+#include "testutil.h"
 
 static char g_dir[512];
 static char g_h5[600];
@@ -941,10 +942,7 @@ int main(void)
     fprintf(stderr, "test_plot: cannot write the probe result: %s\n", msg);
     return EXIT_FAILURE;
   }
-  SRunner *sr = srunner_create(plot_suite());
-  srunner_run_all(sr, CK_NORMAL);
-  const int failed = srunner_ntests_failed(sr);
-  srunner_free(sr);
+  const int failed = tu_run_suite(plot_suite());
   if (!(keep && keep[0])) {
     char cmd[700];
     snprintf(cmd, sizeof cmd, "rm -rf '%s'", g_dir); /* our own mkdtemp directory */

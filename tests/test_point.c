@@ -11,6 +11,7 @@
 #include <stdlib.h>
 
 #include "mat_testutil.h"
+#include "testutil.h"
 
 START_TEST(test_create_errors)
 {
@@ -184,10 +185,5 @@ static Suite *point_suite(void)
 
 int main(void)
 {
-  SRunner *sr = srunner_create(point_suite());
-  int nf;
-  srunner_run_all(sr, CK_NORMAL);
-  nf = srunner_ntests_failed(sr);
-  srunner_free(sr);
-  return nf == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+  return tu_run_suite(point_suite()) ? EXIT_FAILURE : EXIT_SUCCESS;
 }

@@ -14,6 +14,7 @@
 #include "case.h"
 #include "records.h"
 #include "sphsoil.h"
+#include "testutil.h"
 
 START_TEST(two_column_text)
 {
@@ -169,8 +170,6 @@ int main(void)
 {
   Suite *s = suite_create("records");
   TCase *tc = tcase_create("records");
-  SRunner *sr;
-  int nf;
   tcase_add_test(tc, two_column_text);
   tcase_add_test(tc, two_column_errors);
   tcase_add_test(tc, at2_file);
@@ -179,9 +178,5 @@ int main(void)
   tcase_add_test(tc, records_in_case);
   tcase_add_test(tc, inline_record_units);
   suite_add_tcase(s, tc);
-  sr = srunner_create(s);
-  srunner_run_all(sr, CK_NORMAL);
-  nf = srunner_ntests_failed(sr);
-  srunner_free(sr);
-  return nf ? EXIT_FAILURE : EXIT_SUCCESS;
+  return tu_run_suite(s) ? EXIT_FAILURE : EXIT_SUCCESS;
 }

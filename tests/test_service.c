@@ -38,6 +38,7 @@
 
 #include "http_client.h"
 #include "sphsoil.h"
+#include "testutil.h"
 
 extern char **environ;
 
@@ -1934,9 +1935,5 @@ static Suite *service_suite(void)
 int main(void)
 {
   signal(SIGPIPE, SIG_IGN);
-  SRunner *sr = srunner_create(service_suite());
-  srunner_run_all(sr, CK_NORMAL);
-  const int nf = srunner_ntests_failed(sr);
-  srunner_free(sr);
-  return nf ? EXIT_FAILURE : EXIT_SUCCESS;
+  return tu_run_suite(service_suite()) ? EXIT_FAILURE : EXIT_SUCCESS;
 }

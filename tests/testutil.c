@@ -71,3 +71,12 @@ char *tu_tmpname(const char *suffix)
   snprintf(p, 4096, "%s/sphsoil-test-%ld-%d%s", dir, (long)getpid(), counter++, suffix);
   return p;
 }
+
+int tu_run_suite(Suite *s)
+{
+  SRunner *sr = srunner_create(s);
+  srunner_run_all(sr, CK_NORMAL);
+  const int failed = srunner_ntests_failed(sr);
+  srunner_free(sr);
+  return failed;
+}

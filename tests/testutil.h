@@ -4,6 +4,7 @@
 #ifndef SPHSOIL_TESTUTIL_H
 #define SPHSOIL_TESTUTIL_H
 
+#include <check.h>
 #include <stddef.h>
 
 #include "sphsoil.h"
@@ -22,5 +23,7 @@ double *tu_field(const sphsoil_sim *s, const char *name);
 double tu_rand(unsigned long long *state);
 /* A temporary path (caller frees); suffix like ".h5". */
 char *tu_tmpname(const char *suffix);
+/* Run suite s (and free it): the number of tests that failed. */
+int tu_run_suite(Suite *s);
 
 #endif
