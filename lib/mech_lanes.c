@@ -47,14 +47,6 @@ static inline vl4 gather4j(const uint32_t *b, vl4 i)
 #define VSQRT(x) ((vd4)_mm256_sqrt_pd((__m256d)(x)))
 #define FN(name) lanes4_##name
 #include "mech_lanes_body.h"
-#undef LW
-#undef vd
-#undef vl
-#undef GATHER
-#undef GATHER_J
-#undef STORE_F
-#undef VSQRT
-#undef FN
 #pragma GCC pop_options
 
 #pragma GCC push_options
@@ -73,14 +65,6 @@ typedef long long vl8 __attribute__((vector_size(64)));
 #define VSQRT(x) ((vd8)_mm512_sqrt_pd((__m512d)(x)))
 #define FN(name) lanes8_##name
 #include "mech_lanes_body.h"
-#undef LW
-#undef vd
-#undef vl
-#undef GATHER
-#undef GATHER_J
-#undef STORE_F
-#undef VSQRT
-#undef FN
 #pragma GCC pop_options
 
 int mech_lanes_level(void)

@@ -4,7 +4,8 @@
  * doubles and LW int64: indices and masks), GATHER(base, idx) (doubles at
  * base[idx]), GATHER_J(base, idx) (uint32 at base[idx], widened),
  * STORE_F(base, idx, v, mask) (base[idx] = v where mask), VSQRT(x) and
- * FN(name) defined.  Not a header to include anywhere else.
+ * FN(name) defined; it undefines them at its end.  Not a header to include
+ * anywhere else.
  *
  * Every expression is written exactly as in lib/mechanics.c (same
  * operations in the same order, no contraction: -std=c99 implies
@@ -205,3 +206,12 @@ static void FN(forces)(sphsoil_sim *restrict s, size_t a0, double *restrict visc
 #undef SELL
 #undef AND
 #undef SPLAT
+/* and the caller's definitions, ready for the next width */
+#undef LW
+#undef vd
+#undef vl
+#undef GATHER
+#undef GATHER_J
+#undef STORE_F
+#undef VSQRT
+#undef FN
