@@ -102,7 +102,12 @@ int integ_rates(sphsoil_sim *s, double dt, double *stress_work, long *bad)
     return SPHSOIL_ERR_CASE;
   }
   timers_lap(tm, PH_SEARCH, &t0);
-  tm->pairs += mech_gradient(s);
+  uint64_t pairs = 0;
+  if (mech_gradient(s, &pairs)) {
+    sim_set_error(s, "out of memory laying out the neighbour list of %zu particles", s->p.n);
+    return SPHSOIL_ERR_NOMEM;
+  }
+  tm->pairs += pairs;
   tm->list_pairs += s->nbr.start[s->p.n];
   if (s->cfg->density == DENSITY_CONTINUITY && dt > 0.0) {
     particles *p = &s->p;

@@ -29,21 +29,10 @@ static inline vd4 gather4(const double *b, vl4 i)
 {
   return (vd4){b[i[0]], b[i[1]], b[i[2]], b[i[3]]};
 }
-static inline vl4 gather4j(const uint32_t *b, vl4 i)
-{
-  return (vl4){b[i[0]], b[i[1]], b[i[2]], b[i[3]]};
-}
 #define GATHER(base, idx) gather4((base), (idx))
-#define GATHER_J(base, idx) gather4j((base), (idx))
-/* no scatter in AVX2: the lanes one by one */
-#define STORE_F(base, idx, v, mask)                                                          \
-  do {                                                                                       \
-    const vd4 v_ = (v);                                                                      \
-    const vl4 i_ = (idx), m_ = (mask);                                                       \
-    for (int l_ = 0; l_ < 4; l_++)                                                           \
-      if (m_[l_])                                                                            \
-        (base)[i_[l_]] = v_[l_];                                                             \
-  } while (0)
+#define LOAD_J(p) ((vl4)_mm256_cvtepu32_epi64(_mm_loadu_si128((const __m128i *)(const void *)(p))))
+#define LOAD_D(p) ((vd4)_mm256_loadu_pd(p))
+#define STORE_D(p, v) _mm256_storeu_pd((p), (__m256d)(v))
 #define VSQRT(x) ((vd4)_mm256_sqrt_pd((__m256d)(x)))
 #define FN(name) lanes4_##name
 #include "mech_lanes_body.h"
@@ -57,11 +46,10 @@ typedef long long vl8 __attribute__((vector_size(64)));
 #define vd vd8
 #define vl vl8
 #define GATHER(base, idx) ((vd8)_mm512_i64gather_pd((__m512i)(idx), (base), 8))
-#define GATHER_J(base, idx)                                                                  \
-  ((vl8)_mm512_cvtepu32_epi64(_mm512_i64gather_epi32((__m512i)(idx), (const int *)(base), 4)))
-#define STORE_F(base, idx, v, mask)                                                          \
-  _mm512_mask_i64scatter_pd((base), _mm512_test_epi64_mask((__m512i)(mask), (__m512i)(mask)), \
-                            (__m512i)(idx), (__m512d)(v), 8)
+#define LOAD_J(p)                                                                            \
+  ((vl8)_mm512_cvtepu32_epi64(_mm256_loadu_si256((const __m256i *)(const void *)(p))))
+#define LOAD_D(p) ((vd8)_mm512_loadu_pd(p))
+#define STORE_D(p, v) _mm512_storeu_pd((p), (__m512d)(v))
 #define VSQRT(x) ((vd8)_mm512_sqrt_pd((__m512d)(x)))
 #define FN(name) lanes8_##name
 #include "mech_lanes_body.h"

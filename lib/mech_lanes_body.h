@@ -2,9 +2,9 @@
  * mech_lanes_body.h -- the body of lib/mech_lanes.c for one lane width;
  * included once per width with LW (lanes), vd / vl (vector types of LW
  * doubles and LW int64: indices and masks), GATHER(base, idx) (doubles at
- * base[idx]), GATHER_J(base, idx) (uint32 at base[idx], widened),
- * STORE_F(base, idx, v, mask) (base[idx] = v where mask), VSQRT(x) and
- * FN(name) defined; it undefines them at its end.  Not a header to include
+ * base[idx]), LOAD_J(p) (LW uint32 at p, widened), LOAD_D(p) / STORE_D(p,
+ * v) (LW doubles at p), VSQRT(x) and FN(name) defined; it undefines them
+ * at its end.  Not a header to include
  * anywhere else.
  *
  * Every expression is written exactly as in lib/mechanics.c (same
@@ -13,7 +13,6 @@
  */
 
 #define SEL(m, a, b) ((vd)(((vl)(a) & (m)) | ((vl)(b) & ~(m))))
-#define SELL(m, a, b) (((vl)(a) & (m)) | ((vl)(b) & ~(m)))
 #define AND(a, m) ((vd)((vl)(a) & (m)))
 #define SPLAT(x) ((vd){0} + (x))
 
@@ -24,32 +23,29 @@ static void FN(grad)(const sphsoil_sim *restrict s, size_t a0, int correct, doub
   const nbr_list *restrict nb = &s->nbr;
   const kernel *restrict k = &s->k;
   const double *restrict pos = p->pos, *restrict vel = p->vel, *restrict mass = p->mass;
-  const uint32_t *restrict jl = nb->j;
-  double *restrict af = nb->af;
+  const uint64_t go = nb->goff[a0 / LW]; /* the group's lane-major rows (neighbours.h) */
+  const size_t glen = (size_t)(nb->goff[a0 / LW + 1] - go) / LW;
+  const uint32_t *restrict gj = nb->gj + go;
+  double *restrict gf = nb->gf + go;
   const vd s2v = SPLAT(nb->support * nb->support);
   const vd alpha = SPLAT(k->alpha), ih = SPLAT(k->inv_h), one = SPLAT(1.0), zero = SPLAT(0.0);
-  size_t maxlen = 0;
   vd xa, ya, vxa, vya, rs;
-  vl offv, lenv, selfv, cv = {0};
+  vl lenv, cv = {0};
   for (int i = 0; i < LW; i++) {
     const size_t a = a0 + (size_t)i;
-    offv[i] = (long long)nb->start[a];
     lenv[i] = (long long)(nb->start[a + 1] - nb->start[a]);
-    maxlen = (size_t)lenv[i] > maxlen ? (size_t)lenv[i] : maxlen;
     xa[i] = pos[2 * a];
     ya[i] = pos[2 * a + 1];
     vxa[i] = vel[2 * a];
     vya[i] = vel[2 * a + 1];
     rs[i] = mass[a] * w0; /* self first, then the row */
-    selfv[i] = (long long)a;
   }
   vd lxx = zero, lxy = zero, lyx = zero, lyy = zero, dr = zero;
   vd mxx = zero, mxy = zero, myx = zero, myy = zero;
-  for (size_t q = 0; q < maxlen; q++) {
+  for (size_t q = 0; q < glen; q++) {
     const vl qv = (vl){0} + (long long)q;
-    const vl act = qv < lenv;       /* lanes whose row has an entry q */
-    const vl slot = (offv + qv) & act; /* finished lanes read slot 0 ... */
-    const vl b = SELL(act, GATHER_J(jl, slot), selfv); /* ... and use b = a: r = 0 */
+    const vl act = qv < lenv;      /* lanes whose row has an entry q ... */
+    const vl b = LOAD_J(gj + q * LW); /* ... the others are padded with b = a: r = 0 */
     const vl b2 = b + b;
     const vd xb = GATHER(pos, b2), yb = GATHER(pos + 1, b2);
     const vd vxb = GATHER(vel, b2), vyb = GATHER(vel + 1, b2), mb = GATHER(mass, b);
@@ -68,7 +64,7 @@ static void FN(grad)(const sphsoil_sim *restrict s, size_t a0, int correct, doub
     const vl inner = qh <= one;
     const vd w = AND(SEL(inner, w1, w2), in);
     const vd f = AND(SEL(inner, f1, f2), in);
-    STORE_F(af, offv + qv, f, act);
+    STORE_D(gf + q * LW, f); /* 0 in the padding */
     cv -= in; /* in is -1 where the pair interacts */
     rs += mb * w;
     const vd mf = mb * f;
@@ -110,22 +106,19 @@ static void FN(forces)(sphsoil_sim *restrict s, size_t a0, double *restrict visc
   const int visc = zeta > 0.0 || eta > 0.0;
   const double *restrict pos = p->pos, *restrict vel = p->vel, *restrict mass = p->mass;
   const double *restrict rho = p->rho, *restrict cs = p->cs, *restrict sr = p->sr;
-  const uint32_t *restrict jl = nb->j;
-  const double *restrict af = nb->af;
+  const uint64_t go = nb->goff[a0 / LW];
+  const size_t glen = (size_t)(nb->goff[a0 / LW + 1] - go) / LW;
+  const uint32_t *restrict gj = nb->gj + go;
+  const double *restrict gf = nb->gf + go;
   const vd zero = SPLAT(0.0), one = SPLAT(1.0), half = SPLAT(0.5);
   const vd th2 = SPLAT(s->cfg->visc_theta * h * h), hv = SPLAT(h), etav = SPLAT(eta);
   const vd mz = SPLAT(-zeta * 0.5); /* the first product of -zeta * 0.5 * (...) */
   const double hg = s->cfg->hourglass;
   const vd mhg = SPLAT(-hg * 0.5), hth2 = SPLAT(0.01 * h * h);
   const double *restrict Lg = p->L;
-  size_t maxlen = 0;
   vd xa, ya, vxa, vya, axx, ayy, axy, csa, rhoa, la0, la1, la2, la3;
-  vl offv, lenv, selfv;
   for (int i = 0; i < LW; i++) {
     const size_t a = a0 + (size_t)i;
-    offv[i] = (long long)nb->start[a];
-    lenv[i] = (long long)(nb->start[a + 1] - nb->start[a]);
-    maxlen = (size_t)lenv[i] > maxlen ? (size_t)lenv[i] : maxlen;
     xa[i] = pos[2 * a];
     ya[i] = pos[2 * a + 1];
     vxa[i] = vel[2 * a];
@@ -139,15 +132,11 @@ static void FN(forces)(sphsoil_sim *restrict s, size_t a0, double *restrict visc
     la1[i] = Lg[4 * a + 1];
     la2[i] = Lg[4 * a + 2];
     la3[i] = Lg[4 * a + 3];
-    selfv[i] = (long long)a;
   }
   vd ax = zero, ay = zero, vx = zero, vy = zero;
-  for (size_t q = 0; q < maxlen; q++) {
-    const vl qv = (vl){0} + (long long)q;
-    const vl act = qv < lenv;
-    const vl slot = (offv + qv) & act;
-    const vl b = SELL(act, GATHER_J(jl, slot), selfv); /* finished lanes: b = a ... */
-    const vd fq = AND(GATHER(af, slot), act);            /* ... and F = 0 */
+  for (size_t q = 0; q < glen; q++) {
+    const vl b = LOAD_J(gj + q * LW);  /* the padding: b = a ... */
+    const vd fq = LOAD_D(gf + q * LW); /* ... and F = 0 */
     const vl b2 = b + b, b3 = b2 + b;
     const vd xb = GATHER(pos, b2), yb = GATHER(pos + 1, b2);
     const vd rx = xa - xb, ry = ya - yb;
@@ -203,7 +192,6 @@ static void FN(forces)(sphsoil_sim *restrict s, size_t a0, double *restrict visc
 }
 
 #undef SEL
-#undef SELL
 #undef AND
 #undef SPLAT
 /* and the caller's definitions, ready for the next width */
@@ -211,7 +199,8 @@ static void FN(forces)(sphsoil_sim *restrict s, size_t a0, double *restrict visc
 #undef vd
 #undef vl
 #undef GATHER
-#undef GATHER_J
-#undef STORE_F
+#undef LOAD_J
+#undef LOAD_D
+#undef STORE_D
 #undef VSQRT
 #undef FN

@@ -152,7 +152,7 @@ static inline void kernel_wf_select2(const kernel *restrict k, int cubic, v2d r,
  * kernel, one at a time (in order) for the sums. */
 static inline __attribute__((always_inline)) void
 grad_row(const sphsoil_sim *restrict s, size_t a, int periodic, int cubic, int correct,
-         double w0, size_t *cnt_out, grad_out *o)
+         double w0, double *restrict afr, size_t st, size_t *cnt_out, grad_out *o)
 {
   const particles *restrict p = &s->p;
   const nbr_list *restrict nb = &s->nbr;
@@ -162,7 +162,7 @@ grad_row(const sphsoil_sim *restrict s, size_t a, int periodic, int cubic, int c
   const v2d s2v = v2_set1(s2);
   const double *restrict pos = p->pos, *restrict vel = p->vel, *restrict mass = p->mass;
   const uint32_t *restrict jl = nb->j;
-  double *restrict af = nb->af, *restrict aw = nb->aw;
+  double *restrict aw = nb->aw;
   const v2d xa = v2_load(pos + 2 * a), va = v2_load(vel + 2 * a);
   double rs = mass[a] * w0; /* self first, then the row: rho_a = sum_b m_b W_ab */
   double dr = 0;
@@ -182,8 +182,8 @@ grad_row(const sphsoil_sim *restrict s, size_t a, int periodic, int cubic, int c
     kernel_wf_select2(k, cubic, _mm_sqrt_pd(r2), &w, &f);
     w = _mm_and_pd(w, in);
     f = _mm_and_pd(f, in);
-    af[q] = f[0];
-    af[q + 1] = f[1];
+    afr[(q - c0) * st] = f[0];
+    afr[(q + 1 - c0) * st] = f[1];
     if (aw) {
       aw[q] = w[0];
       aw[q + 1] = w[1];
@@ -203,7 +203,7 @@ grad_row(const sphsoil_sim *restrict s, size_t a, int periodic, int cubic, int c
     kernel_wf_select(k, cubic, sqrt(r2), &w, &f);
     w = in ? w : 0.0;
     f = in ? f : 0.0;
-    af[q] = f;
+    afr[(q - c0) * st] = f;
     if (aw)
       aw[q] = w;
     c += (size_t)in;
@@ -264,10 +264,22 @@ static inline void grad_finish(sphsoil_sim *restrict s, size_t a, int correct, i
 static int lanes_usable(const sphsoil_sim *s)
 {
   return s->lanes > 0 && !s->per.on && s->k.type == KERNEL_CUBIC_SPLINE &&
-         s->cfg->art_stress <= 0.0 && s->p.n < ((size_t)1 << 28);
+         s->cfg->art_stress <= 0.0 && !s->nbr.keep_w && s->p.n < ((size_t)1 << 28);
 }
 
-uint64_t mech_gradient(sphsoil_sim *s)
+/* Where F of entry q (0-based) of row a lives: afr[q * st]. */
+static inline double *row_f(const nbr_list *nb, size_t a, size_t *st)
+{
+  if (nb->lw == 0) {
+    *st = 1;
+    return nb->af + nb->start[a];
+  }
+  const size_t w = (size_t)nb->lw, g = a / w;
+  *st = w;
+  return nb->gf + nb->goff[g] + (a - g * w);
+}
+
+int mech_gradient(sphsoil_sim *s, uint64_t *pairs)
 {
   const size_t n = s->p.n;
   const int periodic = s->per.on, cubic = s->k.type == KERNEL_CUBIC_SPLINE;
@@ -276,29 +288,37 @@ uint64_t mech_gradient(sphsoil_sim *s)
   /* specialised copies of the row for the common cases (constant flags) */
   const int mode = (!periodic && cubic) ? (correct ? 1 : 2) : 0;
   const double w0 = kernel_w(&s->k, 0.0);
-  const int lv = lanes_usable(s) && !s->nbr.aw ? s->lanes : 0;
+  const int lv = lanes_usable(s) ? s->lanes : 0;
   const size_t W = (size_t)mech_lanes_width(lv);
+  if (nbr_lanes_layout(&s->nbr, lv ? (int)W : 0))
+    return -1;
   const size_t ngroups = (n + W - 1) / W;
-  uint32_t *restrict cnt = s->nbr.cnt;
+  nbr_list *nb = &s->nbr;
+  uint32_t *restrict cnt = nb->cnt;
   uint64_t total = 0;
 #pragma omp parallel for num_threads(s->nthreads) schedule(static) reduction(+ : total) \
     if (n > s->omp_min_heavy)
   for (size_t g = 0; g < ngroups; g++) {
     const size_t a0 = g * W, a1 = a0 + W < n ? a0 + W : n;
+    int moved = 0;
     for (size_t a = a0; a < a1; a++)
-      nbr_fix_row(&s->nbr, a); /* a particle crossed an order-cell boundary */
+      moved |= nbr_fix_row(nb, a); /* a particle crossed an order-cell boundary */
+    if (lv && (moved || nb->gstale[g]))
+      nbr_lanes_copy(nb, g);
     grad_out o[8];
     size_t m[8];
     if (lv && a1 - a0 == W) {
       mech_lanes_grad(lv, s, a0, correct, w0, o, m);
     } else {
       for (size_t a = a0; a < a1; a++) {
+        size_t st;
+        double *afr = row_f(nb, a, &st);
         if (mode == 1)
-          grad_row(s, a, 0, 1, 1, w0, &m[a - a0], &o[a - a0]);
+          grad_row(s, a, 0, 1, 1, w0, afr, st, &m[a - a0], &o[a - a0]);
         else if (mode == 2)
-          grad_row(s, a, 0, 1, 0, w0, &m[a - a0], &o[a - a0]);
+          grad_row(s, a, 0, 1, 0, w0, afr, st, &m[a - a0], &o[a - a0]);
         else
-          grad_row(s, a, periodic, cubic, correct, w0, &m[a - a0], &o[a - a0]);
+          grad_row(s, a, periodic, cubic, correct, w0, afr, st, &m[a - a0], &o[a - a0]);
       }
     }
     for (size_t a = a0; a < a1; a++) {
@@ -307,7 +327,8 @@ uint64_t mech_gradient(sphsoil_sim *s)
       grad_finish(s, a, correct, summation, &o[a - a0]);
     }
   }
-  return total;
+  *pairs = total;
+  return 0;
 }
 
 /* Principal decomposition of the in-plane part of a stress for the
@@ -458,7 +479,9 @@ static inline void force_row(sphsoil_sim *restrict s, size_t a, double *restrict
   const double *restrict rho = p->rho, *restrict cs = p->cs, *restrict sr = p->sr;
   const double *restrict artR = p->artR;
   const uint32_t *restrict jl = nb->j;
-  const double *restrict af = nb->af, *restrict aw = nb->aw;
+  const double *restrict aw = nb->aw;
+  size_t st;
+  const double *restrict afr = row_f(nb, a, &st);
   const double xa = pos[2 * a], ya = pos[2 * a + 1];
   const double vxa = vel[2 * a], vya = vel[2 * a + 1];
   const double axx = sr[3 * a], ayy = sr[3 * a + 1], axy = sr[3 * a + 2];
@@ -477,7 +500,7 @@ static inline void force_row(sphsoil_sim *restrict s, size_t a, double *restrict
       tyy += (artR[3 * a + 1] + artR[3 * b + 1]) * fn;
       txy += (artR[3 * a + 2] + artR[3 * b + 2]) * fn;
     }
-    const double mf = mass[b] * af[q];
+    const double mf = mass[b] * afr[(q - c0) * st];
     const double gx = mf * rx, gy = mf * ry;
     ax += txx * gx + txy * gy;
     ay += txy * gx + tyy * gy;
@@ -533,7 +556,7 @@ static inline void force_row(sphsoil_sim *restrict s, size_t a, double *restrict
 void mech_forces(sphsoil_sim *s, double *visc_power)
 {
   const size_t n = s->p.n;
-  const int lv = lanes_usable(s) ? s->lanes : 0;
+  const int lv = s->nbr.lw > 0 ? s->lanes : 0; /* as mech_gradient laid out F */
   const size_t W = (size_t)mech_lanes_width(lv);
   const size_t ngroups = (n + W - 1) / W;
 #pragma omp parallel for num_threads(s->nthreads) schedule(static) if (n > s->omp_min_heavy)

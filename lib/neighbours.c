@@ -53,6 +53,10 @@ void nbr_free(nbr_list *l)
   free(l->cnt);
   free(l->af);
   free(l->aw);
+  free(l->goff);
+  free(l->gj);
+  free(l->gf);
+  free(l->gstale);
   grid_free(&l->grid);
   memset(l, 0, sizeof *l);
 }
@@ -409,11 +413,18 @@ int nbr_build(nbr_list *l, const double *pos, size_t n, double support, double s
     l->cap_pairs = 0;
     free(l->aw);
     l->aw = NULL;
-    if (renew((void **)&l->j, nc, sizeof *l->j) || renew((void **)&l->af, nc, sizeof *l->af) ||
+    if (renew((void **)&l->j, nc, sizeof *l->j) ||
         (l->keep_w && renew((void **)&l->aw, nc, sizeof *l->aw)))
       return -1;
     l->cap_pairs = nc;
   }
+  if (l->lw == 0 && l->cap_af < l->cap_pairs) { /* the lane layout has its own F */
+    l->cap_af = 0;
+    if (renew((void **)&l->af, l->cap_pairs, sizeof *l->af))
+      return -1;
+    l->cap_af = l->cap_pairs;
+  }
+  l->builds++;
 #pragma omp parallel for num_threads(nthreads) schedule(static) if (n > omp_min)
   for (size_t a = 0; a < n; a++) {
     uint32_t *row = l->j + l->start[a];
@@ -424,6 +435,58 @@ int nbr_build(nbr_list *l, const double *pos, size_t n, double support, double s
     l->xb[2 * a + 1] = pos[2 * a + 1];
   }
   l->valid = 1;
+  return 0;
+}
+
+int nbr_lanes_layout(nbr_list *l, int lw)
+{
+  if (lw < 0)
+    lw = 0;
+  if (lw == l->lw && (lw == 0 || l->lanes_for == l->builds))
+    return 0;
+  l->lw = lw;
+  if (lw == 0) {
+    if (l->cap_af < l->cap_pairs) {
+      l->cap_af = 0;
+      if (renew((void **)&l->af, l->cap_pairs, sizeof *l->af))
+        return -1;
+      l->cap_af = l->cap_pairs;
+    }
+    return 0;
+  }
+  free(l->af); /* F lives in gf now */
+  l->af = NULL;
+  l->cap_af = 0;
+  const size_t n = l->n, w = (size_t)lw, ng = (n + w - 1) / w;
+  if (ng + 1 > l->cap_groups) {
+    const size_t nc = ng + ng / 8 + 8;
+    l->cap_groups = 0;
+    if (renew((void **)&l->goff, nc + 1, sizeof *l->goff) ||
+        renew((void **)&l->gstale, nc, sizeof *l->gstale))
+      return -1;
+    l->cap_groups = nc;
+  }
+  l->goff[0] = 0;
+  for (size_t g = 0; g < ng; g++) {
+    const size_t a0 = g * w, a1 = a0 + w < n ? a0 + w : n;
+    uint64_t len = 0;
+    for (size_t a = a0; a < a1; a++) {
+      const uint64_t m = l->start[a + 1] - l->start[a];
+      len = m > len ? m : len;
+    }
+    l->goff[g + 1] = l->goff[g] + len * w;
+  }
+  const size_t slots = (size_t)l->goff[ng];
+  if (slots > l->cap_slots) {
+    const size_t nc = slots + slots / 8 + 64;
+    l->cap_slots = 0;
+    if (renew((void **)&l->gj, nc, sizeof *l->gj) || renew((void **)&l->gf, nc, sizeof *l->gf))
+      return -1;
+    l->cap_slots = nc;
+  }
+  memset(l->gstale, 1, ng);
+  l->ngroups = ng;
+  l->lanes_for = l->builds;
   return 0;
 }
 

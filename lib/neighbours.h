@@ -73,8 +73,24 @@ typedef struct nbr_list {
    * row a is the pair (a, j[q])); exactly 0 for entries at r >= support,
    * which therefore add exact zeros to every sum. */
   uint32_t *cnt;     /* n, interacting pairs (r < support) in row a */
-  double *af;        /* F_ab = (dW/dr)/r: grad_a W_ab = F_ab (x_a - x_b) */
+  double *af;        /* F_ab = (dW/dr)/r: grad_a W_ab = F_ab (x_a - x_b); lw = 0 only */
   double *aw;        /* W_ab (only when keep_w) */
+  size_t cap_af;
+  /* Lane-major rows for the SIMD pair passes (lib/mech_lanes.h), lw > 0
+   * (nbr_lanes_layout): the rows of each group of lw particles g lw ..
+   * g lw + lw - 1 interleaved, entry q of particle g lw + i in slot
+   * goff[g] + q lw + i, every row padded to the group's longest with the
+   * particle's own index, so that one SIMD load takes entry q of lw rows
+   * (no index gather, no scatter of F).  gj mirrors j (nbr_lanes_copy
+   * after a row of the group was re-sorted); gf holds F in place of af.
+   * Same entries in the same order: the sums keep their bits. */
+  int lw;                      /* 0: no lane layout (F in af) */
+  uint64_t builds, lanes_for;  /* nbr_build count; the build the layout is for */
+  size_t ngroups, cap_groups, cap_slots;
+  uint64_t *goff;              /* ngroups + 1 slot offsets */
+  uint32_t *gj;                /* slots: b */
+  double *gf;                  /* slots: F_ab (0 in the padding) */
+  uint8_t *gstale;             /* ngroups: 1, copy the rows before use */
   nbr_grid grid;     /* list cells (side >= radius), used by builds */
 } nbr_list;
 
@@ -133,21 +149,48 @@ static inline uint64_t nbr_key(const nbr_list *l, size_t a, uint32_t b)
 /* Sort row a by nbr_key (after some keys changed). */
 void nbr_sort_row(nbr_list *l, size_t a);
 
-/* Restore the summation order of row a if it is dirty (cheap otherwise). */
-static inline void nbr_fix_row(nbr_list *l, size_t a)
+/* Restore the summation order of row a if it is dirty (cheap otherwise).
+ * Returns 1 if the row was re-sorted. */
+static inline int nbr_fix_row(nbr_list *l, size_t a)
 {
   if (!l->dirty[a])
-    return;
+    return 0;
   l->dirty[a] = 0;
   uint64_t prev = 0;
   for (uint64_t q = l->start[a]; q < l->start[a + 1]; q++) {
     const uint64_t key = nbr_key(l, a, l->j[q]);
     if (key < prev) {
       nbr_sort_row(l, a);
-      return;
+      return 1;
     }
     prev = key;
   }
+  return 0;
+}
+
+/*
+ * Pair-value storage for lane width lw: 0, F per list entry (af); > 0,
+ * the lane-major layout of the current build (goff, gj, gf; af freed),
+ * every group marked stale.  Cheap when nothing changed.  Returns 0 or -1
+ * (out of memory).
+ */
+int nbr_lanes_layout(nbr_list *l, int lw);
+
+/* Copy the rows of group g into gj (after a build or a re-sort). */
+static inline void nbr_lanes_copy(nbr_list *l, size_t g)
+{
+  const size_t lw = (size_t)l->lw, a0 = g * lw, a1 = a0 + lw < l->n ? a0 + lw : l->n;
+  const size_t len = (size_t)(l->goff[g + 1] - l->goff[g]) / lw;
+  uint32_t *restrict dst = l->gj + l->goff[g];
+  for (size_t a = a0; a < a1; a++) {
+    const uint32_t *restrict row = l->j + l->start[a];
+    const size_t m = (size_t)(l->start[a + 1] - l->start[a]), i = a - a0;
+    for (size_t q = 0; q < m; q++)
+      dst[q * lw + i] = row[q];
+    for (size_t q = m; q < len; q++)
+      dst[q * lw + i] = (uint32_t)a;
+  }
+  l->gstale[g] = 0;
 }
 
 /* x_a - x_b with the minimum image in x when periodic. */

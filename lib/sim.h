@@ -187,7 +187,7 @@ void particles_free(particles *p);
 int particles_permute(particles *p, const uint32_t *perm);
 
 /* mechanics.c -- the physics passes, each a gather over neighbour rows. */
-uint64_t mech_gradient(sphsoil_sim *s);
+int mech_gradient(sphsoil_sim *s, uint64_t *pairs); /* 0, or -1 out of memory */
 int mech_stress_update(sphsoil_sim *s, double dt, double *stress_work, long *bad);
 void mech_stress_ratio(sphsoil_sim *s);
 void mech_forces(sphsoil_sim *s, double *visc_power);

@@ -4,7 +4,7 @@
  * without periodicity in x, also after the particles moved by less than
  * half the skin; kernel values stored with the pairs match; rows are in
  * the summation order of a fresh cell search; the list goes stale after
- * half a skin.
+ * half a skin; the lane-major copy for the SIMD passes mirrors the rows.
  */
 #include <check.h>
 #include <math.h>
@@ -366,6 +366,77 @@ START_TEST(stale_after_half_skin)
 }
 END_TEST
 
+/* The lane-major layout holds every row of each group of lw particles
+ * interleaved, in row order, padded with the particle's own index to the
+ * group's longest row; a rebuild lays it out again; lw = 0 gives F per
+ * entry back. */
+static void check_lanes(const nbr_list *l, int lw)
+{
+  const size_t w = (size_t)lw, ng = (l->n + w - 1) / w;
+  ck_assert_uint_eq(l->ngroups, ng);
+  for (size_t g = 0; g < ng; g++) {
+    ck_assert_int_eq(l->gstale[g], 0);
+    const size_t a0 = g * w, a1 = a0 + w < l->n ? a0 + w : l->n;
+    const size_t len = (size_t)(l->goff[g + 1] - l->goff[g]) / w;
+    ck_assert_uint_eq((size_t)(l->goff[g + 1] - l->goff[g]), len * w);
+    size_t longest = 0;
+    for (size_t a = a0; a < a1; a++) {
+      const size_t m = (size_t)(l->start[a + 1] - l->start[a]);
+      longest = m > longest ? m : longest;
+      for (size_t q = 0; q < len; q++) {
+        const uint32_t want = q < m ? l->j[l->start[a] + q] : (uint32_t)a;
+        ck_assert_uint_eq(l->gj[l->goff[g] + q * w + (a - a0)], want);
+      }
+    }
+    ck_assert_uint_eq(len, longest);
+  }
+}
+
+START_TEST(lane_layout)
+{
+  unsigned st = 777u;
+  const size_t n = 1003; /* not a multiple of 4 or 8: a partial last group */
+  double *pos = malloc(2 * n * sizeof *pos);
+  for (size_t a = 0; a < n; a++) {
+    pos[2 * a] = 1.1 * urand(&st);
+    pos[2 * a + 1] = 0.7 * urand(&st);
+  }
+  kernel k;
+  kernel_init(&k, KERNEL_CUBIC_SPLINE, 0.03);
+  const nbr_periodic per = {0, 0, 0};
+  nbr_list l;
+  nbr_init(&l);
+  ck_assert_int_eq(nbr_build(&l, pos, n, k.support, 0.1 * k.support, &per, 16 * n, 1), 0);
+  ck_assert_ptr_nonnull(l.af);
+  for (int lw = 4; lw <= 8; lw += 4) {
+    ck_assert_int_eq(nbr_lanes_layout(&l, lw), 0);
+    ck_assert_ptr_null(l.af); /* F lives in gf */
+    for (size_t g = 0; g < l.ngroups; g++)
+      ck_assert_int_eq(l.gstale[g], 1);
+    for (size_t g = 0; g < l.ngroups; g++)
+      nbr_lanes_copy(&l, g);
+    check_lanes(&l, lw);
+    ck_assert_int_eq(nbr_lanes_layout(&l, lw), 0); /* nothing changed: nothing to do */
+    ck_assert_int_eq(l.gstale[0], 0);
+  }
+  /* a rebuild (different rows) is laid out again */
+  for (size_t a = 0; a < n; a++)
+    pos[2 * a] *= 0.9;
+  ck_assert_int_eq(nbr_build(&l, pos, n, k.support, 0.2 * k.support, &per, 16 * n, 1), 0);
+  ck_assert_int_eq(nbr_lanes_layout(&l, 8), 0);
+  ck_assert_int_eq(l.gstale[l.ngroups - 1], 1);
+  for (size_t g = 0; g < l.ngroups; g++)
+    nbr_lanes_copy(&l, g);
+  check_lanes(&l, 8);
+  /* back to F per entry: nbr_select works again */
+  ck_assert_int_eq(nbr_lanes_layout(&l, 0), 0);
+  ck_assert_ptr_nonnull(l.af);
+  ck_assert_uint_gt(nbr_select(&l, pos, &k, &per, 1), 5 * n);
+  nbr_free(&l);
+  free(pos);
+}
+END_TEST
+
 START_TEST(cell_order_is_permutation)
 {
   unsigned st = 99u;
@@ -399,6 +470,7 @@ int main(void)
   tcase_add_test(tc, errors);
   tcase_add_test(tc, stale_after_half_skin);
   tcase_add_test(tc, cell_order_is_permutation);
+  tcase_add_test(tc, lane_layout);
   suite_add_tcase(s, tc);
   return tu_run_suite(s) ? EXIT_FAILURE : EXIT_SUCCESS;
 }

@@ -58,7 +58,8 @@ static const char *const field_names[] = {
     "density",  "mass",           "plastic_strain", "shear_strain", "material",
     "kind",     "body",           "failed",       "acceleration", "velocity_gradient"};
 
-static void run_case(int variant, int threads, double skin_over_dx, int scalar, run *r)
+/* lanes: -1 the library's SIMD level, else at most this level (0 scalar, 1 AVX2) */
+static void run_case(int variant, int threads, double skin_over_dx, int lanes, run *r)
 {
   char json[8192];
   if (variant == 0)
@@ -74,8 +75,8 @@ static void run_case(int variant, int threads, double skin_over_dx, int scalar, 
     s->nbr_skin = skin_over_dx * s->cfg->dx;
     s->nbr.valid = 0; /* drop the list built at creation */
   }
-  if (scalar)
-    s->lanes = 0; /* the scalar pair passes instead of the SIMD lanes */
+  if (lanes >= 0 && lanes < s->lanes)
+    s->lanes = lanes; /* narrower lanes, or the scalar pair passes */
   ck_assert_msg(sphsoil_sim_run(s) == SPHSOIL_OK, "run: %s", sphsoil_sim_errmsg(s));
   r->n = sphsoil_sim_particle_count(s);
   ck_assert_uint_gt(r->n, 5000);
@@ -141,24 +142,31 @@ static void free_run(run *r)
 
 static void threads_variant(int variant)
 {
-  run one, two, fresh, scalar;
-  run_case(variant, 1, -1.0, 0, &one);
-  run_case(variant, 2, -1.0, 0, &two);
+  run one, two, fresh, scalar, avx2;
+  run_case(variant, 1, -1.0, -1, &one);
+  run_case(variant, 2, -1.0, -1, &two);
   assert_same_bits(&one, &two, "1 vs 2 threads");
   /* the Verlet list was rebuilt only now and then ... */
   ck_assert_int_lt(one.rebuilds, one.steps);
   ck_assert_int_gt(one.rebuilds, 1);
   /* ... and a list rebuilt every step gives the same bits */
-  run_case(variant, 2, 0.0, 0, &fresh);
+  run_case(variant, 2, 0.0, -1, &fresh);
   ck_assert_int_ge(fresh.rebuilds, fresh.steps);
   assert_same_bits(&one, &fresh, "skin vs no skin");
   /* the SIMD lanes (when this CPU has them) give the scalar bits */
-  run_case(variant, 2, -1.0, 1, &scalar);
+  run_case(variant, 2, -1.0, 0, &scalar);
   assert_same_bits(&one, &scalar, "SIMD lanes vs scalar");
+  /* the 4-lane AVX2 version too (the widest lanes ran above); the case
+   * leaves a partial group at the end for both widths (n % 8 = 4 or more
+   * odd: the scalar rows of the last group read the lane layout) */
+  ck_assert_uint_ne(one.n % 4, 0);
+  run_case(variant, 2, -1.0, 1, &avx2);
+  assert_same_bits(&one, &avx2, "AVX2 lanes vs scalar");
   free_run(&one);
   free_run(&two);
   free_run(&fresh);
   free_run(&scalar);
+  free_run(&avx2);
 }
 
 START_TEST(threads_mohr_coulomb_block)
