@@ -64,10 +64,10 @@ static void FN(grad)(const sphsoil_sim *restrict s, size_t a0, int correct, doub
     const vl inner = qh <= one;
     const vd w = AND(SEL(inner, w1, w2), in);
     const vd f = AND(SEL(inner, f1, f2), in);
-    STORE_D(gf + q * LW, f); /* 0 in the padding */
     cv -= in; /* in is -1 where the pair interacts */
     rs += mb * w;
     const vd mf = mb * f;
+    STORE_D(gf + q * LW, mf); /* m_b F for the forces; 0 in the padding */
     const vd gx = mf * rx, gy = mf * ry; /* m_b grad_a W_ab */
     const vd dvx = vxb - vxa, dvy = vyb - vya;
     lxx += dvx * gx;
@@ -136,14 +136,13 @@ static void FN(forces)(sphsoil_sim *restrict s, size_t a0, double *restrict visc
   vd ax = zero, ay = zero, vx = zero, vy = zero;
   for (size_t q = 0; q < glen; q++) {
     const vl b = LOAD_J(gj + q * LW);  /* the padding: b = a ... */
-    const vd fq = LOAD_D(gf + q * LW); /* ... and F = 0 */
+    const vd mf = LOAD_D(gf + q * LW); /* ... and m_b F = 0 */
     const vl b2 = b + b, b3 = b2 + b;
     const vd xb = GATHER(pos, b2), yb = GATHER(pos + 1, b2);
     const vd rx = xa - xb, ry = ya - yb;
     const vd txx = axx + GATHER(sr, b3);
     const vd tyy = ayy + GATHER(sr + 1, b3);
     const vd txy = axy + GATHER(sr + 2, b3);
-    const vd mf = GATHER(mass, b) * fq;
     const vd gx = mf * rx, gy = mf * ry;
     ax += txx * gx + txy * gy;
     ay += txy * gx + tyy * gy;

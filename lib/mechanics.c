@@ -182,8 +182,8 @@ grad_row(const sphsoil_sim *restrict s, size_t a, int periodic, int cubic, int c
     kernel_wf_select2(k, cubic, _mm_sqrt_pd(r2), &w, &f);
     w = _mm_and_pd(w, in);
     f = _mm_and_pd(f, in);
-    afr[(q - c0) * st] = f[0];
-    afr[(q + 1 - c0) * st] = f[1];
+    afr[(q - c0) * st] = mass[b0] * f[0]; /* m_b F for the forces, as GRAD_TERM forms it */
+    afr[(q + 1 - c0) * st] = mass[b1] * f[1];
     if (aw) {
       aw[q] = w[0];
       aw[q + 1] = w[1];
@@ -203,7 +203,7 @@ grad_row(const sphsoil_sim *restrict s, size_t a, int periodic, int cubic, int c
     kernel_wf_select(k, cubic, sqrt(r2), &w, &f);
     w = in ? w : 0.0;
     f = in ? f : 0.0;
-    afr[(q - c0) * st] = f;
+    afr[(q - c0) * st] = mass[b] * f;
     if (aw)
       aw[q] = w;
     c += (size_t)in;
@@ -500,7 +500,7 @@ static inline void force_row(sphsoil_sim *restrict s, size_t a, double *restrict
       tyy += (artR[3 * a + 1] + artR[3 * b + 1]) * fn;
       txy += (artR[3 * a + 2] + artR[3 * b + 2]) * fn;
     }
-    const double mf = mass[b] * afr[(q - c0) * st];
+    const double mf = afr[(q - c0) * st]; /* m_b F (grad_row) */
     const double gx = mf * rx, gy = mf * ry;
     ax += txx * gx + txy * gy;
     ay += txy * gx + tyy * gy;

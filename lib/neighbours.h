@@ -73,7 +73,8 @@ typedef struct nbr_list {
    * row a is the pair (a, j[q])); exactly 0 for entries at r >= support,
    * which therefore add exact zeros to every sum. */
   uint32_t *cnt;     /* n, interacting pairs (r < support) in row a */
-  double *af;        /* F_ab = (dW/dr)/r: grad_a W_ab = F_ab (x_a - x_b); lw = 0 only */
+  double *af;        /* F_ab = (dW/dr)/r: grad_a W_ab = F_ab (x_a - x_b); lw = 0 only.
+                      * The solver's pair passes keep m_b F_ab there (and in gf). */
   double *aw;        /* W_ab (only when keep_w) */
   size_t cap_af;
   /* Lane-major rows for the SIMD pair passes (lib/mech_lanes.h), lw > 0
@@ -89,7 +90,7 @@ typedef struct nbr_list {
   size_t ngroups, cap_groups, cap_slots;
   uint64_t *goff;              /* ngroups + 1 slot offsets */
   uint32_t *gj;                /* slots: b */
-  double *gf;                  /* slots: F_ab (0 in the padding) */
+  double *gf;                  /* slots: F_ab, m_b F_ab in the solver (0 in the padding) */
   uint8_t *gstale;             /* ngroups: 1, copy the rows before use */
   nbr_grid grid;     /* list cells (side >= radius), used by builds */
 } nbr_list;
