@@ -71,6 +71,7 @@ void mat_params_init(mat_params *p, const cfg_material *m)
     p->sin_psi = 0.0, p->cos_psi = 1.0;
   p->tensile_strength = m->tensile_strength;
   p->k0 = m->k0 >= 0.0 ? m->k0 : nu / (1.0 - nu);
+  mc_prepare(p);
 }
 
 int mat_has_linear_softening(const mat_params *p)

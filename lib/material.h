@@ -23,6 +23,25 @@
 #define MAT_FLAG_CRACKED 0x08u /* has been on the tension cut-off at least once */
 
 /* Parameters derived once from a cfg_material. */
+/* The parts of the Mohr-Coulomb return in principal stress space that do
+ * not depend on the cohesion, formed once per material (mc_prepare in
+ * lib/mohr_coulomb.c) instead of at every plastic point: the surface
+ * normals a_i, D b_i of the plastic potentials, and for every candidate
+ * active set its matrix a_i . D b_j, the cofactors of its first row and
+ * its determinant.  Same expressions as before, so the same bits. */
+typedef struct mat_mc_system {
+  double M[3][3];
+  double cof[3]; /* three surfaces: cofactors of row 0 */
+  double det;
+  int ok; /* 0: singular (the set is skipped) */
+} mat_mc_system;
+
+typedef struct mat_mc_cache {
+  double a[6][3], db[6][3]; /* F1..F3, then the cut-offs R1..R3 */
+  double lam, mu2, lam_c;   /* D = lam 11^T + mu2 I; D^-1 = (I - lam_c 11^T) / mu2 */
+  mat_mc_system sys_mc[4], sys_cut[12]; /* as mc_cand_mc, mc_cand_cut */
+} mat_mc_cache;
+
 typedef struct mat_params {
   cfg_model model;
   cfg_integration integration;
@@ -37,6 +56,7 @@ typedef struct mat_params {
   double sin_phi, cos_phi, sin_psi, cos_psi;
   double tensile_strength; /* Pa, < 0 = no cut-off */
   double k0;
+  mat_mc_cache mc; /* Mohr-Coulomb only */
 } mat_params;
 
 /* Fill p from m (degrees to radians, Lame constants, ...). */

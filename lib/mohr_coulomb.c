@@ -238,41 +238,23 @@ void mc_smooth_gradient(const double sig[4], double sin_a, double cos_a, double 
 
 typedef struct mc_surfaces {
   int n; /* 3 without, 6 with the tension cut-off */
-  double a[6][3], db[6][3], k[6];
-  double lam, mu2, lam_c; /* D = lam 11^T + mu2 I; D^-1 = (I - lam_c 11^T) / mu2 */
+  const mat_mc_cache *C;
+  double k[6];
 } mc_surfaces;
 
 static void mc_surfaces_init(const mat_params *p, double c, mc_surfaces *S)
 {
-  double m1 = 0.5 * (1.0 + p->sin_phi), m3 = 0.5 * (1.0 - p->sin_phi);
-  double n1 = 0.5 * (1.0 + p->sin_psi), n3 = 0.5 * (1.0 - p->sin_psi);
   double kmc = c * p->cos_phi, t = p->tensile_strength;
-  double b[6][3];
-  int i, j;
+  int i;
 
-  memset(S->a, 0, sizeof S->a);
-  memset(b, 0, sizeof b);
-  S->a[0][0] = m1, S->a[0][2] = -m3, b[0][0] = n1, b[0][2] = -n3;
-  S->a[1][1] = m1, S->a[1][2] = -m3, b[1][1] = n1, b[1][2] = -n3;
-  S->a[2][0] = m1, S->a[2][1] = -m3, b[2][0] = n1, b[2][1] = -n3;
+  S->C = &p->mc;
   S->k[0] = S->k[1] = S->k[2] = kmc;
   S->n = 3;
   /* the cut-off matters only below the apex c cot(phi) */
   if (t >= 0.0 && (p->sin_phi <= 0.0 || t * p->sin_phi < kmc)) {
     S->n = 6;
-    for (i = 0; i < 3; i++) {
-      S->a[3 + i][i] = 1.0;
-      b[3 + i][i] = 1.0;
+    for (i = 0; i < 3; i++)
       S->k[3 + i] = t;
-    }
-  }
-  S->lam = p->lambda;
-  S->mu2 = 2.0 * p->mu;
-  S->lam_c = p->lambda / (3.0 * p->lambda + 2.0 * p->mu);
-  for (i = 0; i < S->n; i++) {
-    double tr = b[i][0] + b[i][1] + b[i][2];
-    for (j = 0; j < 3; j++)
-      S->db[i][j] = S->lam * tr + S->mu2 * b[i][j];
   }
 }
 
@@ -287,7 +269,7 @@ static int mc_admissible(const mc_surfaces *S, const double s[3], double tol)
   if (s[0] < s[1] - tol || s[1] < s[2] - tol)
     return 0;
   for (i = 0; i < S->n; i++)
-    if (mc_dot3(S->a[i], s) - S->k[i] > tol)
+    if (mc_dot3(S->C->a[i], s) - S->k[i] > tol)
       return 0;
   return 1;
 }
@@ -296,59 +278,7 @@ static int mc_admissible(const mc_surfaces *S, const double s[3], double tol)
 static double mc_energy(const mc_surfaces *S, const double sb[3], const double sc[3])
 {
   double d0 = sb[0] - sc[0], d1 = sb[1] - sc[1], d2 = sb[2] - sc[2], tr = d0 + d1 + d2;
-  return (d0 * d0 + d1 * d1 + d2 * d2 - S->lam_c * tr * tr) / S->mu2;
-}
-
-/* Return onto the active set (n <= 3 surfaces); 0 when the system is singular. */
-static int mc_solve(const mc_surfaces *S, const double sb[3], const signed char *set, int n,
-                    double dl[3], double sc[3])
-{
-  double M[3][3], r[3], det, scale;
-  int i, j;
-
-  for (i = 0; i < n; i++) {
-    r[i] = mc_dot3(S->a[set[i]], sb) - S->k[set[i]];
-    for (j = 0; j < n; j++)
-      M[i][j] = mc_dot3(S->a[set[i]], S->db[set[j]]);
-  }
-  if (n == 1) {
-    if (!(M[0][0] > 0.0))
-      return 0;
-    dl[0] = r[0] / M[0][0];
-  } else if (n == 2) {
-    det = M[0][0] * M[1][1] - M[0][1] * M[1][0];
-    scale = fabs(M[0][0] * M[1][1]) + fabs(M[0][1] * M[1][0]);
-    if (!(fabs(det) > 1e-12 * scale))
-      return 0;
-    dl[0] = (r[0] * M[1][1] - M[0][1] * r[1]) / det;
-    dl[1] = (M[0][0] * r[1] - r[0] * M[1][0]) / det;
-  } else {
-    double c00 = M[1][1] * M[2][2] - M[1][2] * M[2][1];
-    double c01 = M[1][2] * M[2][0] - M[1][0] * M[2][2];
-    double c02 = M[1][0] * M[2][1] - M[1][1] * M[2][0];
-    det = M[0][0] * c00 + M[0][1] * c01 + M[0][2] * c02;
-    scale = 1.0;
-    for (i = 0; i < 3; i++)
-      scale *= fabs(M[i][0]) + fabs(M[i][1]) + fabs(M[i][2]);
-    if (!(fabs(det) > 1e-12 * scale))
-      return 0;
-    /* Cramer's rule */
-    dl[0] = (r[0] * c00 + M[0][1] * (M[1][2] * r[2] - r[1] * M[2][2]) +
-             M[0][2] * (r[1] * M[2][1] - M[1][1] * r[2])) /
-            det;
-    dl[1] = (M[0][0] * (r[1] * M[2][2] - M[1][2] * r[2]) + r[0] * c01 +
-             M[0][2] * (M[1][0] * r[2] - r[1] * M[2][0])) /
-            det;
-    dl[2] = (M[0][0] * (M[1][1] * r[2] - r[1] * M[2][1]) +
-             M[0][1] * (r[1] * M[2][0] - M[1][0] * r[2]) + r[0] * c02) /
-            det;
-  }
-  for (j = 0; j < 3; j++) {
-    sc[j] = sb[j];
-    for (i = 0; i < n; i++)
-      sc[j] -= dl[i] * S->db[set[i]][j];
-  }
-  return 1;
+  return (d0 * d0 + d1 * d1 + d2 * d2 - S->C->lam_c * tr * tr) / S->C->mu2;
 }
 
 /* Candidate active sets: count, then surface indices (0 F1, 1 F2, 2 F3, 3..5 R1..R3). */
@@ -356,6 +286,106 @@ static const signed char mc_cand_mc[][4] = {{1, 0}, {2, 0, 2}, {2, 0, 1}, {3, 0,
 static const signed char mc_cand_cut[][4] = {
   {1, 0},       {1, 3},       {2, 0, 2},    {2, 0, 1},    {2, 0, 3},    {2, 3, 4},
   {3, 0, 2, 3}, {3, 0, 1, 3}, {3, 0, 1, 4}, {3, 0, 3, 4}, {3, 1, 3, 4}, {3, 3, 4, 5}};
+
+/* The matrix of active set `set` (n surfaces), its first-row cofactors,
+ * determinant and whether it can be solved. */
+static void mc_system(const mat_mc_cache *C, const signed char *set, int n, mat_mc_system *Y)
+{
+  double(*M)[3] = Y->M, scale;
+  int i, j;
+
+  memset(Y, 0, sizeof *Y);
+  for (i = 0; i < n; i++)
+    for (j = 0; j < n; j++)
+      M[i][j] = mc_dot3(C->a[set[i]], C->db[set[j]]);
+  if (n == 1) {
+    Y->ok = M[0][0] > 0.0;
+  } else if (n == 2) {
+    Y->det = M[0][0] * M[1][1] - M[0][1] * M[1][0];
+    scale = fabs(M[0][0] * M[1][1]) + fabs(M[0][1] * M[1][0]);
+    Y->ok = fabs(Y->det) > 1e-12 * scale;
+  } else {
+    Y->cof[0] = M[1][1] * M[2][2] - M[1][2] * M[2][1];
+    Y->cof[1] = M[1][2] * M[2][0] - M[1][0] * M[2][2];
+    Y->cof[2] = M[1][0] * M[2][1] - M[1][1] * M[2][0];
+    Y->det = M[0][0] * Y->cof[0] + M[0][1] * Y->cof[1] + M[0][2] * Y->cof[2];
+    scale = 1.0;
+    for (i = 0; i < 3; i++)
+      scale *= fabs(M[i][0]) + fabs(M[i][1]) + fabs(M[i][2]);
+    Y->ok = fabs(Y->det) > 1e-12 * scale;
+  }
+}
+
+void mc_prepare(mat_params *p)
+{
+  mat_mc_cache *C = &p->mc;
+  const double m1 = 0.5 * (1.0 + p->sin_phi), m3 = 0.5 * (1.0 - p->sin_phi);
+  const double n1 = 0.5 * (1.0 + p->sin_psi), n3 = 0.5 * (1.0 - p->sin_psi);
+  double b[6][3];
+  int i, j;
+
+  memset(C, 0, sizeof *C);
+  memset(b, 0, sizeof b);
+  C->a[0][0] = m1, C->a[0][2] = -m3, b[0][0] = n1, b[0][2] = -n3;
+  C->a[1][1] = m1, C->a[1][2] = -m3, b[1][1] = n1, b[1][2] = -n3;
+  C->a[2][0] = m1, C->a[2][1] = -m3, b[2][0] = n1, b[2][1] = -n3;
+  for (i = 0; i < 3; i++) {
+    C->a[3 + i][i] = 1.0;
+    b[3 + i][i] = 1.0;
+  }
+  C->lam = p->lambda;
+  C->mu2 = 2.0 * p->mu;
+  C->lam_c = p->lambda / (3.0 * p->lambda + 2.0 * p->mu);
+  for (i = 0; i < 6; i++) {
+    double tr = b[i][0] + b[i][1] + b[i][2];
+    for (j = 0; j < 3; j++)
+      C->db[i][j] = C->lam * tr + C->mu2 * b[i][j];
+  }
+  for (i = 0; i < 4; i++)
+    mc_system(C, mc_cand_mc[i] + 1, mc_cand_mc[i][0], &C->sys_mc[i]);
+  for (i = 0; i < 12; i++)
+    mc_system(C, mc_cand_cut[i] + 1, mc_cand_cut[i][0], &C->sys_cut[i]);
+}
+
+/* Return onto the active set (n <= 3 surfaces, system Y); 0 when the
+ * system is singular. */
+static int mc_solve(const mc_surfaces *S, const mat_mc_system *Y, const double sb[3],
+                    const signed char *set, int n, double dl[3], double sc[3])
+{
+  const mat_mc_cache *C = S->C;
+  const double(*M)[3] = Y->M;
+  const double det = Y->det;
+  double r[3];
+  int i, j;
+
+  for (i = 0; i < n; i++)
+    r[i] = mc_dot3(C->a[set[i]], sb) - S->k[set[i]];
+  if (!Y->ok)
+    return 0;
+  if (n == 1) {
+    dl[0] = r[0] / M[0][0];
+  } else if (n == 2) {
+    dl[0] = (r[0] * M[1][1] - M[0][1] * r[1]) / det;
+    dl[1] = (M[0][0] * r[1] - r[0] * M[1][0]) / det;
+  } else {
+    /* Cramer's rule */
+    dl[0] = (r[0] * Y->cof[0] + M[0][1] * (M[1][2] * r[2] - r[1] * M[2][2]) +
+             M[0][2] * (r[1] * M[2][1] - M[1][1] * r[2])) /
+            det;
+    dl[1] = (M[0][0] * (r[1] * M[2][2] - M[1][2] * r[2]) + r[0] * Y->cof[1] +
+             M[0][2] * (M[1][0] * r[2] - r[1] * M[2][0])) /
+            det;
+    dl[2] = (M[0][0] * (M[1][1] * r[2] - r[1] * M[2][1]) +
+             M[0][1] * (r[1] * M[2][0] - M[1][0] * r[2]) + r[0] * Y->cof[2]) /
+            det;
+  }
+  for (j = 0; j < 3; j++) {
+    sc[j] = sb[j];
+    for (i = 0; i < n; i++)
+      sc[j] -= dl[i] * C->db[set[i]][j];
+  }
+  return 1;
+}
 
 /*
  * Return of the sorted principal trial stress sb onto the surfaces of
@@ -366,6 +396,7 @@ static unsigned mc_return_sorted(const mat_params *p, double c, const double sb[
 {
   mc_surfaces S;
   const signed char(*cand)[4];
+  const mat_mc_system *sys;
   int nc, i, j;
   double tol, best = HUGE_VAL, sbest[3] = {0.0, 0.0, 0.0}, dl[3], s[3];
   unsigned mbest = 0;
@@ -379,16 +410,18 @@ static unsigned mc_return_sorted(const mat_params *p, double c, const double sb[
   }
   if (S.n == 6) {
     cand = mc_cand_cut;
+    sys = p->mc.sys_cut;
     nc = (int)(sizeof mc_cand_cut / sizeof mc_cand_cut[0]);
   } else {
     cand = mc_cand_mc;
+    sys = p->mc.sys_mc;
     nc = (int)(sizeof mc_cand_mc / sizeof mc_cand_mc[0]);
   }
   for (i = 0; i < nc; i++) {
     int n = cand[i][0], ok = 1;
     double sum = 0.0;
     unsigned mask = 0;
-    if (!mc_solve(&S, sb, cand[i] + 1, n, dl, s))
+    if (!mc_solve(&S, &sys[i], sb, cand[i] + 1, n, dl, s))
       continue;
     for (j = 0; j < n; j++) {
       sum += fabs(dl[j]);
@@ -423,7 +456,7 @@ static unsigned mc_return_sorted(const mat_params *p, double c, const double sb[
     return mbest | MC_MASK_FALLBACK;
   }
   /* Unreachable for valid parameters; the plane return keeps things finite. */
-  mc_solve(&S, sb, mc_cand_mc[0] + 1, 1, dl, sc);
+  mc_solve(&S, &p->mc.sys_mc[0], sb, mc_cand_mc[0] + 1, 1, dl, sc);
   return 1u | MC_MASK_FALLBACK;
 }
 

@@ -15,6 +15,9 @@
 #define MC_LODE_TRANSITION_DEG 25.0
 #define MC_APEX_SMOOTHING 0.05
 
+/* Fill p->mc from the elastic constants and the angles (mat_params_init). */
+void mc_prepare(mat_params *p);
+
 int mc_update(const mat_params *p, double sig[4], const double deps[4], double *kappa,
               unsigned *flags, mat_result *res);
 /* max(f_MC, s1 - sigma_t) (the second only with a tension cut-off), with
