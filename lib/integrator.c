@@ -156,51 +156,60 @@ int integ_step(sphsoil_sim *s, double dt)
   const nbr_periodic per = s->per;
   double t0 = timers_now();
 
+  const size_t nb = sim_nblocks(n);
+  double *parts = s->parts;
+  const double *const wsum[4] = {w_ext, w_bnd, w_dmp, s->work + 3 * n};
+
   /* kick 1 and drift */
-#pragma omp parallel for num_threads(s->nthreads) schedule(static) if (n > s->omp_min_light)
-  for (size_t a = 0; a < n; a++) {
-    double *v = p->vel + 2 * a;
-    const double vx0 = v[0], vy0 = v[1];
-    const double m = p->mass[a];
-    double vx, vy;
-    if (p->kind[a] == KIND_SOIL) {
-      const double ax = p->acc[2 * a], ay = p->acc[2 * a + 1];
-      vx = vx0 + hdt * (ax - alpha * vx0);
-      vy = vy0 + hdt * (ay - alpha * vy0);
-      apply_constraint(p, a, &vx, &vy);
-      const double mx = 0.5 * (vx0 + vx), my = 0.5 * (vy0 + vy);
-      w_ext[a] = m * hdt * (g0[0] * mx + g0[1] * my);
-      /* what the kick changed minus what the accelerations explain */
-      const double dke = m * ((vx - vx0) * mx + (vy - vy0) * my);
-      w_dmp[a] = -(dke - m * hdt * (ax * mx + ay * my));
-      w_bnd[a] = 0.0;
-    } else {
-      double vi[2];
-      loads_imposed_drift(s, s->t, ts0, a, dt, vi);
-      vx = vi[0];
-      vy = vi[1];
-      w_bnd[a] = -m * hdt *
-                 (p->acc_int[2 * a] * 0.5 * (vx0 + vx) + p->acc_int[2 * a + 1] * 0.5 * (vy0 + vy));
-      w_ext[a] = w_dmp[a] = 0.0;
-    }
-    v[0] = vx;
-    v[1] = vy;
-    double *x = p->pos + 2 * a;
-    x[0] += dt * vx;
-    x[1] += dt * vy;
-    if (per.on) {
-      const double L = per.xmax - per.xmin;
-      if (x[0] >= per.xmax)
-        x[0] -= L;
-      else if (x[0] < per.xmin)
-        x[0] += L;
-    }
-    p->disp[2 * a] += dt * vx;
-    p->disp[2 * a + 1] += dt * vy;
+#pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_light)
+  {
+#pragma omp for schedule(static)
+    for (size_t a = 0; a < n; a++) {
+      double *v = p->vel + 2 * a;
+      const double vx0 = v[0], vy0 = v[1];
+      const double m = p->mass[a];
+      double vx, vy;
+      if (p->kind[a] == KIND_SOIL) {
+        const double ax = p->acc[2 * a], ay = p->acc[2 * a + 1];
+        vx = vx0 + hdt * (ax - alpha * vx0);
+        vy = vy0 + hdt * (ay - alpha * vy0);
+        apply_constraint(p, a, &vx, &vy);
+        const double mx = 0.5 * (vx0 + vx), my = 0.5 * (vy0 + vy);
+        w_ext[a] = m * hdt * (g0[0] * mx + g0[1] * my);
+        /* what the kick changed minus what the accelerations explain */
+        const double dke = m * ((vx - vx0) * mx + (vy - vy0) * my);
+        w_dmp[a] = -(dke - m * hdt * (ax * mx + ay * my));
+        w_bnd[a] = 0.0;
+      } else {
+        double vi[2];
+        loads_imposed_drift(s, s->t, ts0, a, dt, vi);
+        vx = vi[0];
+        vy = vi[1];
+        w_bnd[a] = -m * hdt *
+                   (p->acc_int[2 * a] * 0.5 * (vx0 + vx) +
+                    p->acc_int[2 * a + 1] * 0.5 * (vy0 + vy));
+        w_ext[a] = w_dmp[a] = 0.0;
+      }
+      v[0] = vx;
+      v[1] = vy;
+      double *x = p->pos + 2 * a;
+      x[0] += dt * vx;
+      x[1] += dt * vy;
+      if (per.on) {
+        const double L = per.xmax - per.xmin;
+        if (x[0] >= per.xmax)
+          x[0] -= L;
+        else if (x[0] < per.xmin)
+          x[0] += L;
+      }
+      p->disp[2 * a] += dt * vx;
+      p->disp[2 * a + 1] += dt * vy;
   }
-  s->energy.external += sim_sum(w_ext, n);
-  s->energy.boundary += sim_sum(w_bnd, n);
-  s->energy.damping += sim_sum(w_dmp, n);
+  sim_block_sums(wsum, 3, n, parts); /* the threads share the sums too */
+  }
+  s->energy.external += sim_sum_parts(parts, nb);
+  s->energy.boundary += sim_sum_parts(parts + nb, nb);
+  s->energy.damping += sim_sum_parts(parts + 2 * nb, nb);
 
   s->t += dt;
   s->step++;
@@ -222,51 +231,56 @@ int integ_step(sphsoil_sim *s, double dt)
     return SPHSOIL_ERR_UNSTABLE;
   }
   /* viscous power with the velocities the viscosity saw (mech_forces) */
-  s->energy.viscous -= dt * sim_sum(w_bnd, n);
+  s->energy.viscous -= dt * s->visc_sum;
   double ga[2]; /* the total acceleration's body part at ts1 (integ_total_accel) */
   ext_accel(s, ts1, ga);
 
   /* kick 2 */
   double *ke = s->work + 3 * n;
-#pragma omp parallel for num_threads(s->nthreads) schedule(static) if (n > s->omp_min_light)
-  for (size_t a = 0; a < n; a++) {
-    double *v = p->vel + 2 * a;
-    const double vx0 = v[0], vy0 = v[1];
-    const double m = p->mass[a];
-    double vx, vy;
-    if (p->kind[a] == KIND_SOIL) {
-      /* integ_total_accel(s, ts1), fused */
-      const double ax = p->acc[2 * a] = p->acc_int[2 * a] + ga[0];
-      const double ay = p->acc[2 * a + 1] = p->acc_int[2 * a + 1] + ga[1];
-      const double id = 1.0 / (1.0 + alpha * hdt);
-      vx = (vx0 + hdt * ax) * id;
-      vy = (vy0 + hdt * ay) * id;
-      apply_constraint(p, a, &vx, &vy);
-      const double mx = 0.5 * (vx0 + vx), my = 0.5 * (vy0 + vy);
-      w_ext[a] = m * hdt * (g1[0] * mx + g1[1] * my);
-      const double dke = m * ((vx - vx0) * mx + (vy - vy0) * my);
-      w_dmp[a] = -(dke - m * hdt * (ax * mx + ay * my));
-      w_bnd[a] = 0.0;
-      ke[a] = 0.5 * m * (vx * vx + vy * vy);
-    } else {
-      p->acc[2 * a] = p->acc_int[2 * a];
-      p->acc[2 * a + 1] = p->acc_int[2 * a + 1];
-      double vi[2];
-      loads_imposed_velocity(s, s->t, ts1, a, vi);
-      vx = vi[0];
-      vy = vi[1];
-      w_bnd[a] = -m * hdt *
-                 (p->acc_int[2 * a] * 0.5 * (vx0 + vx) + p->acc_int[2 * a + 1] * 0.5 * (vy0 + vy));
-      w_ext[a] = w_dmp[a] = 0.0;
-      ke[a] = 0.0;
-    }
-    v[0] = vx;
-    v[1] = vy;
+#pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_light)
+  {
+#pragma omp for schedule(static)
+    for (size_t a = 0; a < n; a++) {
+      double *v = p->vel + 2 * a;
+      const double vx0 = v[0], vy0 = v[1];
+      const double m = p->mass[a];
+      double vx, vy;
+      if (p->kind[a] == KIND_SOIL) {
+        /* integ_total_accel(s, ts1), fused */
+        const double ax = p->acc[2 * a] = p->acc_int[2 * a] + ga[0];
+        const double ay = p->acc[2 * a + 1] = p->acc_int[2 * a + 1] + ga[1];
+        const double id = 1.0 / (1.0 + alpha * hdt);
+        vx = (vx0 + hdt * ax) * id;
+        vy = (vy0 + hdt * ay) * id;
+        apply_constraint(p, a, &vx, &vy);
+        const double mx = 0.5 * (vx0 + vx), my = 0.5 * (vy0 + vy);
+        w_ext[a] = m * hdt * (g1[0] * mx + g1[1] * my);
+        const double dke = m * ((vx - vx0) * mx + (vy - vy0) * my);
+        w_dmp[a] = -(dke - m * hdt * (ax * mx + ay * my));
+        w_bnd[a] = 0.0;
+        ke[a] = 0.5 * m * (vx * vx + vy * vy);
+      } else {
+        p->acc[2 * a] = p->acc_int[2 * a];
+        p->acc[2 * a + 1] = p->acc_int[2 * a + 1];
+        double vi[2];
+        loads_imposed_velocity(s, s->t, ts1, a, vi);
+        vx = vi[0];
+        vy = vi[1];
+        w_bnd[a] = -m * hdt *
+                   (p->acc_int[2 * a] * 0.5 * (vx0 + vx) +
+                    p->acc_int[2 * a + 1] * 0.5 * (vy0 + vy));
+        w_ext[a] = w_dmp[a] = 0.0;
+        ke[a] = 0.0;
+      }
+      v[0] = vx;
+      v[1] = vy;
   }
-  s->energy.external += sim_sum(w_ext, n);
-  s->energy.boundary += sim_sum(w_bnd, n);
-  s->energy.damping += sim_sum(w_dmp, n);
-  const double kin = sim_sum(ke, n);
+  sim_block_sums(wsum, 4, n, parts);
+  }
+  s->energy.external += sim_sum_parts(parts, nb);
+  s->energy.boundary += sim_sum_parts(parts + nb, nb);
+  s->energy.damping += sim_sum_parts(parts + 2 * nb, nb);
+  const double kin = sim_sum_parts(parts + 3 * nb, nb);
   if (st->damping == DAMPING_KINETIC && kin < s->prev_ke) {
     /* kinetic energy passed a peak: remove it all (Cundall 1987) */
     for (size_t a = 0; a < n; a++)

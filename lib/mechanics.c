@@ -367,73 +367,77 @@ int mech_stress_update(sphsoil_sim *s, double dt, double *stress_work, long *bad
    * on the thread count. */
   double *work = s->work;
   size_t first_bad = SIZE_MAX; /* the lowest index, whatever the threads */
-#pragma omp parallel for num_threads(s->nthreads) schedule(static) if (n > s->omp_min_heavy) \
-    reduction(min : first_bad)
-  for (size_t a = 0; a < n; a++) {
-    /* L was taken at x^{n+1} with v^{n+1/2}; the strain increment of the
-     * midpoint rule needs the gradient on the midpoint configuration,
-     * G = L (I - dt/2 L)^-1 (Hughes & Winget 1980), exact for linear
-     * velocity fields (e.g. rigid rotation stays strain-free). */
-    const double *L0 = p->L + 4 * a;
-    double La[4] = {L0[0], L0[1], L0[2], L0[3]};
-    {
-      const double axx = 1.0 - 0.5 * dt * L0[0], axy = -0.5 * dt * L0[1];
-      const double ayx = -0.5 * dt * L0[2], ayy = 1.0 - 0.5 * dt * L0[3];
-      const double det = axx * ayy - axy * ayx;
-      if (det > 0.5) {
-        const double ixx = ayy / det, ixy = -axy / det, iyx = -ayx / det, iyy = axx / det;
-        La[0] = L0[0] * ixx + L0[1] * iyx;
-        La[1] = L0[0] * ixy + L0[1] * iyy;
-        La[2] = L0[2] * ixx + L0[3] * iyx;
-        La[3] = L0[2] * ixy + L0[3] * iyy;
+  const double *const wsum[1] = {work};
+#pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_heavy)
+  {
+#pragma omp for schedule(static) reduction(min : first_bad)
+    for (size_t a = 0; a < n; a++) {
+      /* L was taken at x^{n+1} with v^{n+1/2}; the strain increment of the
+       * midpoint rule needs the gradient on the midpoint configuration,
+       * G = L (I - dt/2 L)^-1 (Hughes & Winget 1980), exact for linear
+       * velocity fields (e.g. rigid rotation stays strain-free). */
+      const double *L0 = p->L + 4 * a;
+      double La[4] = {L0[0], L0[1], L0[2], L0[3]};
+      {
+        const double axx = 1.0 - 0.5 * dt * L0[0], axy = -0.5 * dt * L0[1];
+        const double ayx = -0.5 * dt * L0[2], ayy = 1.0 - 0.5 * dt * L0[3];
+        const double det = axx * ayy - axy * ayx;
+        if (det > 0.5) {
+          const double ixx = ayy / det, ixy = -axy / det, iyx = -ayx / det, iyy = axx / det;
+          La[0] = L0[0] * ixx + L0[1] * iyx;
+          La[1] = L0[0] * ixy + L0[1] * iyy;
+          La[2] = L0[2] * ixx + L0[3] * iyx;
+          La[3] = L0[2] * ixy + L0[3] * iyy;
+        }
       }
-    }
-    const double dxx = La[0], dyy = La[3], dxy = 0.5 * (La[1] + La[2]);
-    const double w = 0.5 * (La[1] - La[2]); /* W_xy */
-    double *sg = p->sig + 4 * a;
-    /* Hughes-Winget rotation by the spin over dt. */
-    const double h = 0.5 * dt * w;
-    const double den = 1.0 / (1.0 + h * h);
-    const double c = (1.0 - h * h) * den, sn = 2.0 * h * den;
-    const double c2 = c * c, s2 = sn * sn, cs = c * sn;
-    const double sxx = sg[0], syy = sg[1], sxy = sg[3];
-    double rot[4];
-    rot[0] = c2 * sxx + 2.0 * cs * sxy + s2 * syy;
-    rot[1] = s2 * sxx - 2.0 * cs * sxy + c2 * syy;
-    rot[2] = sg[2];
-    rot[3] = cs * (syy - sxx) + (c2 - s2) * sxy;
-    double *ep = p->eps + 3 * a;
-    const double exx = ep[0], eyy = ep[1], exy = ep[2];
-    ep[0] = c2 * exx + 2.0 * cs * exy + s2 * eyy + dxx * dt;
-    ep[1] = s2 * exx - 2.0 * cs * exy + c2 * eyy + dyy * dt;
-    ep[2] = cs * (eyy - exx) + (c2 - s2) * exy + dxy * dt;
-    const double deps[4] = {dxx * dt, dyy * dt, 0.0, dxy * dt};
-    double nsg[4] = {rot[0], rot[1], rot[2], rot[3]};
-    const mat_params *mp = &mats[p->mat[a]];
-    unsigned fl = p->flags[a];
-    double kap = p->kappa[a];
-    int rc = mat_model_get(mp->model)->update(mp, nsg, deps, &kap, &fl, NULL);
-    const double vol = p->mass[a] / p->rho[a];
-    /* Midpoint stress power over the step. */
-    work[a] = vol * (0.5 * (rot[0] + nsg[0]) * deps[0] + 0.5 * (rot[1] + nsg[1]) * deps[1] +
-                     2.0 * 0.5 * (rot[3] + nsg[3]) * deps[3]);
-    memcpy(sg, nsg, sizeof nsg);
-    p->kappa[a] = kap;
-    p->flags[a] = (fl & MAT_FLAG_TENSION) ? fl | MAT_FLAG_CRACKED : fl;
-    if (art > 0.0)
-      art_stress_R(art, sg, p->rho[a], p->artR + 3 * a);
-    {
-      /* sigma / rho^2 for the forces (mech_stress_ratio) */
-      const double ir2 = 1.0 / (p->rho[a] * p->rho[a]);
-      p->sr[3 * a] = sg[0] * ir2;
-      p->sr[3 * a + 1] = sg[1] * ir2;
-      p->sr[3 * a + 2] = sg[3] * ir2;
-    }
-    if (rc != 0 || !isfinite(sg[0]) || !isfinite(sg[1]) || !isfinite(sg[2]) ||
-        !isfinite(sg[3]))
-      first_bad = a < first_bad ? a : first_bad;
+      const double dxx = La[0], dyy = La[3], dxy = 0.5 * (La[1] + La[2]);
+      const double w = 0.5 * (La[1] - La[2]); /* W_xy */
+      double *sg = p->sig + 4 * a;
+      /* Hughes-Winget rotation by the spin over dt. */
+      const double h = 0.5 * dt * w;
+      const double den = 1.0 / (1.0 + h * h);
+      const double c = (1.0 - h * h) * den, sn = 2.0 * h * den;
+      const double c2 = c * c, s2 = sn * sn, cs = c * sn;
+      const double sxx = sg[0], syy = sg[1], sxy = sg[3];
+      double rot[4];
+      rot[0] = c2 * sxx + 2.0 * cs * sxy + s2 * syy;
+      rot[1] = s2 * sxx - 2.0 * cs * sxy + c2 * syy;
+      rot[2] = sg[2];
+      rot[3] = cs * (syy - sxx) + (c2 - s2) * sxy;
+      double *ep = p->eps + 3 * a;
+      const double exx = ep[0], eyy = ep[1], exy = ep[2];
+      ep[0] = c2 * exx + 2.0 * cs * exy + s2 * eyy + dxx * dt;
+      ep[1] = s2 * exx - 2.0 * cs * exy + c2 * eyy + dyy * dt;
+      ep[2] = cs * (eyy - exx) + (c2 - s2) * exy + dxy * dt;
+      const double deps[4] = {dxx * dt, dyy * dt, 0.0, dxy * dt};
+      double nsg[4] = {rot[0], rot[1], rot[2], rot[3]};
+      const mat_params *mp = &mats[p->mat[a]];
+      unsigned fl = p->flags[a];
+      double kap = p->kappa[a];
+      int rc = mat_model_get(mp->model)->update(mp, nsg, deps, &kap, &fl, NULL);
+      const double vol = p->mass[a] / p->rho[a];
+      /* Midpoint stress power over the step. */
+      work[a] = vol * (0.5 * (rot[0] + nsg[0]) * deps[0] + 0.5 * (rot[1] + nsg[1]) * deps[1] +
+                       2.0 * 0.5 * (rot[3] + nsg[3]) * deps[3]);
+      memcpy(sg, nsg, sizeof nsg);
+      p->kappa[a] = kap;
+      p->flags[a] = (fl & MAT_FLAG_TENSION) ? fl | MAT_FLAG_CRACKED : fl;
+      if (art > 0.0)
+        art_stress_R(art, sg, p->rho[a], p->artR + 3 * a);
+      {
+        /* sigma / rho^2 for the forces (mech_stress_ratio) */
+        const double ir2 = 1.0 / (p->rho[a] * p->rho[a]);
+        p->sr[3 * a] = sg[0] * ir2;
+        p->sr[3 * a + 1] = sg[1] * ir2;
+        p->sr[3 * a + 2] = sg[3] * ir2;
+      }
+      if (rc != 0 || !isfinite(sg[0]) || !isfinite(sg[1]) || !isfinite(sg[2]) ||
+          !isfinite(sg[3]))
+        first_bad = a < first_bad ? a : first_bad;
   }
-  *stress_work = sim_sum(work, n);
+  sim_block_sums(wsum, 1, n, s->parts);
+  }
+  *stress_work = sim_sum_parts(s->parts, sim_nblocks(n));
   *bad = first_bad == SIZE_MAX ? -1 : (long)first_bad;
   return 0;
 }
@@ -559,15 +563,22 @@ void mech_forces(sphsoil_sim *s, double *visc_power)
   const int lv = s->nbr.lw > 0 ? s->lanes : 0; /* as mech_gradient laid out F */
   const size_t W = (size_t)mech_lanes_width(lv);
   const size_t ngroups = (n + W - 1) / W;
-#pragma omp parallel for num_threads(s->nthreads) schedule(static) if (n > s->omp_min_heavy)
-  for (size_t g = 0; g < ngroups; g++) {
-    const size_t a0 = g * W, a1 = a0 + W < n ? a0 + W : n;
-    if (lv && a1 - a0 == W)
-      mech_lanes_forces(lv, s, a0, visc_power);
-    else
-      for (size_t a = a0; a < a1; a++)
-        force_row(s, a, visc_power);
+  const double *const wsum[1] = {visc_power};
+#pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_heavy)
+  {
+#pragma omp for schedule(static)
+    for (size_t g = 0; g < ngroups; g++) {
+      const size_t a0 = g * W, a1 = a0 + W < n ? a0 + W : n;
+      if (lv && a1 - a0 == W)
+        mech_lanes_forces(lv, s, a0, visc_power);
+      else
+        for (size_t a = a0; a < a1; a++)
+          force_row(s, a, visc_power);
   }
+  if (visc_power)
+    sim_block_sums(wsum, 1, n, s->parts);
+  }
+  s->visc_sum = visc_power ? sim_sum_parts(s->parts, sim_nblocks(n)) : 0.0;
 }
 
 double mech_max_signal_speed(const sphsoil_sim *s)

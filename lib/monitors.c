@@ -17,18 +17,41 @@ static const char *const builtin_names[SER_NBUILTIN] = {
     "external_work", "boundary_work", "viscous_dissipation",
     "plastic_dissipation", "damping_dissipation", "energy_error"};
 
-/* Blocked pairwise sum with a fixed block size: deterministic and accurate. */
+/* Blocked sum with a fixed block size: deterministic and accurate. */
 double sim_sum(const double *v, size_t n)
 {
-  enum { BLOCK = 256 };
   double total = 0.0;
-  for (size_t i0 = 0; i0 < n; i0 += BLOCK) {
-    const size_t i1 = i0 + BLOCK < n ? i0 + BLOCK : n;
+  for (size_t i0 = 0; i0 < n; i0 += SIM_SUM_BLOCK) {
+    const size_t i1 = i0 + SIM_SUM_BLOCK < n ? i0 + SIM_SUM_BLOCK : n;
     double part = 0.0;
     for (size_t i = i0; i < i1; i++)
       part += v[i];
     total += part;
   }
+  return total;
+}
+
+void sim_block_sums(const double *const *v, int nv, size_t n, double *part)
+{
+  const size_t nb = sim_nblocks(n);
+#pragma omp for schedule(static)
+  for (size_t k = 0; k < nb; k++) {
+    const size_t i0 = k * SIM_SUM_BLOCK, i1 = i0 + SIM_SUM_BLOCK < n ? i0 + SIM_SUM_BLOCK : n;
+    for (int j = 0; j < nv; j++) {
+      const double *restrict x = v[j];
+      double sum = 0.0;
+      for (size_t i = i0; i < i1; i++)
+        sum += x[i];
+      part[(size_t)j * nb + k] = sum;
+    }
+  }
+}
+
+double sim_sum_parts(const double *part, size_t nblocks)
+{
+  double total = 0.0;
+  for (size_t k = 0; k < nblocks; k++)
+    total += part[k];
   return total;
 }
 

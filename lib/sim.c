@@ -218,8 +218,9 @@ sphsoil_status sphsoil_sim_create(const sphsoil_case *c, sphsoil_sim **out, char
     FAIL(SPHSOIL_ERR_NOMEM, "out of memory for %zu particles", g.n);
   const size_t n = g.n;
   s->work = calloc(4 * (n ? n : 1), sizeof *s->work);
+  s->parts = calloc(4 * sim_nblocks(n) + 1, sizeof *s->parts);
   s->inv_id = calloc(n ? n : 1, sizeof *s->inv_id);
-  if (!s->work || !s->inv_id)
+  if (!s->work || !s->parts || !s->inv_id)
     FAIL(SPHSOIL_ERR_NOMEM, "out of memory for %zu particles", n);
   s->max_cells = 16 * n + 4096;
   particles *p = &s->p;
@@ -734,6 +735,7 @@ void sphsoil_sim_destroy(sphsoil_sim *s)
   free(s->series.data);
   free(s->mats);
   free(s->work);
+  free(s->parts);
   free(s->inv_id);
   free(s->frame_buf);
   free(s->frame_ibuf);

@@ -154,6 +154,8 @@ struct sphsoil_sim {
   energy_book energy;
   sim_timers timers;      /* phase times and counters (bench/bench.c reads them) */
   double *work;           /* 4n doubles of scratch for fixed-order sums */
+  double *parts;          /* 4 x sim_nblocks(n) block partials of those sums */
+  double visc_sum;        /* sum of the viscous power of the last mech_forces */
   uint32_t *inv_id;       /* case-order index -> solver index */
   long reorder_every;     /* steps between locality reorderings (0 = never) */
   double c_max;           /* largest P-wave speed, m/s */
@@ -190,6 +192,8 @@ int particles_permute(particles *p, const uint32_t *perm);
 int mech_gradient(sphsoil_sim *s, uint64_t *pairs); /* 0, or -1 out of memory */
 int mech_stress_update(sphsoil_sim *s, double dt, double *stress_work, long *bad);
 void mech_stress_ratio(sphsoil_sim *s);
+/* Accelerations; visc_power (may be NULL) gets m v . a_visc per particle
+ * and s->visc_sum its fixed-order sum. */
 void mech_forces(sphsoil_sim *s, double *visc_power);
 double mech_max_signal_speed(const sphsoil_sim *s);
 
@@ -218,7 +222,21 @@ void sim_set_error(sphsoil_sim *s, const char *fmt, ...)
 #endif
     ;
 
-/* Fixed-order sum of n values (deterministic whatever the thread count). */
+/* Fixed-order sum of n values (deterministic whatever the thread count):
+ * blocks of SIM_SUM_BLOCK values summed in order, then the block sums in
+ * order. */
+#define SIM_SUM_BLOCK 256
 double sim_sum(const double *v, size_t n);
+static inline size_t sim_nblocks(size_t n)
+{
+  return (n + SIM_SUM_BLOCK - 1) / SIM_SUM_BLOCK;
+}
+/* The block sums of sim_sum for nv arrays v[i] of n values each, into
+ * part[i * sim_nblocks(n) + k].  Inside a parallel region it is a
+ * worksharing loop (an orphaned omp for, ending in a barrier), so the
+ * threads share the O(n) work; outside one it runs serially.  Then
+ * sim_sum_parts gives sim_sum's total, bit for bit. */
+void sim_block_sums(const double *const *v, int nv, size_t n, double *part);
+double sim_sum_parts(const double *part, size_t nblocks);
 
 #endif
