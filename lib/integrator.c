@@ -204,8 +204,8 @@ int integ_step(sphsoil_sim *s, double dt)
       }
       p->disp[2 * a] += dt * vx;
       p->disp[2 * a + 1] += dt * vy;
-  }
-  sim_block_sums(wsum, 3, n, parts); /* the threads share the sums too */
+    }
+    sim_block_sums(wsum, 3, n, parts); /* the threads share the sums too */
   }
   s->energy.external += sim_sum_parts(parts, nb);
   s->energy.boundary += sim_sum_parts(parts + nb, nb);
@@ -274,8 +274,8 @@ int integ_step(sphsoil_sim *s, double dt)
       }
       v[0] = vx;
       v[1] = vy;
-  }
-  sim_block_sums(wsum, 4, n, parts);
+    }
+    sim_block_sums(wsum, 4, n, parts);
   }
   s->energy.external += sim_sum_parts(parts, nb);
   s->energy.boundary += sim_sum_parts(parts + nb, nb);

@@ -434,8 +434,8 @@ int mech_stress_update(sphsoil_sim *s, double dt, double *stress_work, long *bad
       if (rc != 0 || !isfinite(sg[0]) || !isfinite(sg[1]) || !isfinite(sg[2]) ||
           !isfinite(sg[3]))
         first_bad = a < first_bad ? a : first_bad;
-  }
-  sim_block_sums(wsum, 1, n, s->parts);
+    }
+    sim_block_sums(wsum, 1, n, s->parts);
   }
   *stress_work = sim_sum_parts(s->parts, sim_nblocks(n));
   *bad = first_bad == SIZE_MAX ? -1 : (long)first_bad;
@@ -574,9 +574,9 @@ void mech_forces(sphsoil_sim *s, double *visc_power)
       else
         for (size_t a = a0; a < a1; a++)
           force_row(s, a, visc_power);
-  }
-  if (visc_power)
-    sim_block_sums(wsum, 1, n, s->parts);
+    }
+    if (visc_power)
+      sim_block_sums(wsum, 1, n, s->parts);
   }
   s->visc_sum = visc_power ? sim_sum_parts(s->parts, sim_nblocks(n)) : 0.0;
 }
