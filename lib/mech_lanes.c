@@ -65,13 +65,13 @@ int mech_lanes_level(void)
   return 0;
 }
 
-void mech_lanes_grad(int level, const sphsoil_sim *s, size_t a0, int correct, double w0,
-                     grad_out *o, size_t *cnt)
+void mech_lanes_grad(int level, const sphsoil_sim *s, size_t a0, int correct, int summation,
+                     double w0, grad_out *o, size_t *cnt)
 {
   if (level == 2)
-    lanes8_grad(s, a0, correct, w0, o, cnt);
+    lanes8_grad(s, a0, correct, summation, w0, o, cnt);
   else
-    lanes4_grad(s, a0, correct, w0, o, cnt);
+    lanes4_grad(s, a0, correct, summation, w0, o, cnt);
 }
 
 void mech_lanes_forces(int level, sphsoil_sim *s, size_t a0, double *visc_power)
@@ -89,10 +89,10 @@ int mech_lanes_level(void)
   return 0;
 }
 
-void mech_lanes_grad(int level, const sphsoil_sim *s, size_t a0, int correct, double w0,
-                     grad_out *o, size_t *cnt)
+void mech_lanes_grad(int level, const sphsoil_sim *s, size_t a0, int correct, int summation,
+                     double w0, grad_out *o, size_t *cnt)
 {
-  (void)level, (void)s, (void)a0, (void)correct, (void)w0, (void)o, (void)cnt;
+  (void)level, (void)s, (void)a0, (void)correct, (void)summation, (void)w0, (void)o, (void)cnt;
 }
 
 void mech_lanes_forces(int level, sphsoil_sim *s, size_t a0, double *visc_power)

@@ -16,8 +16,8 @@
 #define AND(a, m) ((vd)((vl)(a) & (m)))
 #define SPLAT(x) ((vd){0} + (x))
 
-static void FN(grad)(const sphsoil_sim *restrict s, size_t a0, int correct, double w0,
-                     grad_out *restrict o, size_t *restrict cnt)
+static void FN(grad)(const sphsoil_sim *restrict s, size_t a0, int correct, int summation,
+                     double w0, grad_out *restrict o, size_t *restrict cnt)
 {
   const particles *restrict p = &s->p;
   const nbr_list *restrict nb = &s->nbr;
@@ -65,7 +65,8 @@ static void FN(grad)(const sphsoil_sim *restrict s, size_t a0, int correct, doub
     const vd w = AND(SEL(inner, w1, w2), in);
     const vd f = AND(SEL(inner, f1, f2), in);
     cv -= in; /* in is -1 where the pair interacts */
-    rs += mb * w;
+    if (summation) /* rho = sum m W, else the continuity rate (only one is used) */
+      rs += mb * w;
     const vd mf = mb * f;
     STORE_D(gf + q * LW, mf); /* m_b F for the forces; 0 in the padding */
     const vd gx = mf * rx, gy = mf * ry; /* m_b grad_a W_ab */
@@ -74,7 +75,8 @@ static void FN(grad)(const sphsoil_sim *restrict s, size_t a0, int correct, doub
     lxy += dvx * gy;
     lyx += dvy * gx;
     lyy += dvy * gy;
-    dr -= dvx * gx + dvy * gy;
+    if (!summation)
+      dr -= dvx * gx + dvy * gy;
     if (correct) {
       mxx -= rx * gx;
       mxy -= rx * gy;

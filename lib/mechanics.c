@@ -134,14 +134,16 @@ static inline void kernel_wf_select2(const kernel *restrict k, int cubic, v2d r,
 /* The sums of one entry (its kernel values w, f: zero outside the support). */
 #define GRAD_TERM(B, R, W, F)                                                               \
   do {                                                                                     \
-    rs += mass[B] * (W);                                                                   \
+    if (summation) /* rho = sum m W, else the continuity rate (only one is used) */        \
+      rs += mass[B] * (W);                                                                 \
     const double mf_ = mass[B] * (F);                                                      \
     const v2d g_ = v2_set1(mf_) * (R); /* m_b grad_a W_ab */                               \
     const v2d dv_ = v2_load(vel + 2 * (size_t)(B)) - va;                                   \
     lx += v2_set1(dv_[0]) * g_;                                                            \
     ly += v2_set1(dv_[1]) * g_;                                                            \
     const v2d dg_ = dv_ * g_;                                                              \
-    dr -= dg_[0] + dg_[1]; /* sum m_b (v_a - v_b).grad W */                                \
+    if (!summation)                                                                        \
+      dr -= dg_[0] + dg_[1]; /* sum m_b (v_a - v_b).grad W */                              \
     if (correct) {                                                                         \
       mx -= v2_set1((R)[0]) * g_; /* (x_b - x_a) = -r */                                   \
       my -= v2_set1((R)[1]) * g_;                                                          \
@@ -152,7 +154,7 @@ static inline void kernel_wf_select2(const kernel *restrict k, int cubic, v2d r,
  * kernel, one at a time (in order) for the sums. */
 static inline __attribute__((always_inline)) void
 grad_row(const sphsoil_sim *restrict s, size_t a, int periodic, int cubic, int correct,
-         double w0, double *restrict afr, size_t st, size_t *cnt_out, grad_out *o)
+         int summation, double w0, double *restrict afr, size_t st, size_t *cnt_out, grad_out *o)
 {
   const particles *restrict p = &s->p;
   const nbr_list *restrict nb = &s->nbr;
@@ -308,17 +310,18 @@ int mech_gradient(sphsoil_sim *s, uint64_t *pairs)
     grad_out o[8];
     size_t m[8];
     if (lv && a1 - a0 == W) {
-      mech_lanes_grad(lv, s, a0, correct, w0, o, m);
+      mech_lanes_grad(lv, s, a0, correct, summation, w0, o, m);
     } else {
       for (size_t a = a0; a < a1; a++) {
         size_t st;
         double *afr = row_f(nb, a, &st);
         if (mode == 1)
-          grad_row(s, a, 0, 1, 1, w0, afr, st, &m[a - a0], &o[a - a0]);
+          grad_row(s, a, 0, 1, 1, summation, w0, afr, st, &m[a - a0], &o[a - a0]);
         else if (mode == 2)
-          grad_row(s, a, 0, 1, 0, w0, afr, st, &m[a - a0], &o[a - a0]);
+          grad_row(s, a, 0, 1, 0, summation, w0, afr, st, &m[a - a0], &o[a - a0]);
         else
-          grad_row(s, a, periodic, cubic, correct, w0, afr, st, &m[a - a0], &o[a - a0]);
+          grad_row(s, a, periodic, cubic, correct, summation, w0, afr, st, &m[a - a0],
+                   &o[a - a0]);
       }
     }
     for (size_t a = a0; a < a1; a++) {

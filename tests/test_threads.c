@@ -64,6 +64,8 @@ static void run_case(int variant, int threads, double skin_over_dx, int lanes, r
   char json[8192];
   if (variant == 0)
     snprintf(json, sizeof json, block_case, "cubic_spline", "summation", "true", 0.0, "");
+  else if (variant == 2) /* the SIMD lanes with the continuity rate, no correction */
+    snprintf(json, sizeof json, block_case, "cubic_spline", "continuity", "false", 0.0, "");
   else
     snprintf(json, sizeof json, block_case, "wendland_c2", "continuity", "false", 0.2,
              "\"domain\": {\"periodic_x\": [-0.01, 1.49]},");
@@ -181,6 +183,12 @@ START_TEST(threads_periodic_continuity_wendland)
 }
 END_TEST
 
+START_TEST(threads_continuity_uncorrected_block)
+{
+  threads_variant(2);
+}
+END_TEST
+
 int main(void)
 {
   Suite *s = suite_create("threads");
@@ -188,6 +196,7 @@ int main(void)
   tcase_set_timeout(tc, 600);
   tcase_add_test(tc, threads_mohr_coulomb_block);
   tcase_add_test(tc, threads_periodic_continuity_wendland);
+  tcase_add_test(tc, threads_continuity_uncorrected_block);
   suite_add_tcase(s, tc);
   return tu_run_suite(s) ? EXIT_FAILURE : EXIT_SUCCESS;
 }
