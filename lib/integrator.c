@@ -141,6 +141,29 @@ static void apply_constraint(const particles *p, size_t a, double *vx, double *v
     *vy = 0.0;
 }
 
+/* The energy booked for the kick of particle a from v0 to v over hdt (the
+ * head comment): a soil particle, the work of the body acceleration g and
+ * what the kick changed beyond its acceleration (ax, ay) explains (the
+ * damping); an imposed one, the work of its internal force at the mean
+ * velocity (boundary work).  w[0] external, w[1] boundary, w[2] damping. */
+static inline void kick_work(const particles *p, size_t a, double hdt, const double g[2],
+                             double ax, double ay, double vx0, double vy0, double vx, double vy,
+                             double w[3])
+{
+  const double m = p->mass[a];
+  if (p->kind[a] == KIND_SOIL) {
+    const double mx = 0.5 * (vx0 + vx), my = 0.5 * (vy0 + vy);
+    w[0] = m * hdt * (g[0] * mx + g[1] * my);
+    const double dke = m * ((vx - vx0) * mx + (vy - vy0) * my);
+    w[2] = -(dke - m * hdt * (ax * mx + ay * my));
+    w[1] = 0.0;
+  } else {
+    w[1] = -m * hdt *
+           (p->acc_int[2 * a] * 0.5 * (vx0 + vx) + p->acc_int[2 * a + 1] * 0.5 * (vy0 + vy));
+    w[0] = w[2] = 0.0;
+  }
+}
+
 int integ_step(sphsoil_sim *s, double dt)
 {
   particles *p = &s->p;
@@ -167,29 +190,22 @@ int integ_step(sphsoil_sim *s, double dt)
     for (size_t a = 0; a < n; a++) {
       double *v = p->vel + 2 * a;
       const double vx0 = v[0], vy0 = v[1];
-      const double m = p->mass[a];
-      double vx, vy;
+      const double ax = p->acc[2 * a], ay = p->acc[2 * a + 1];
+      double vx, vy, w[3];
       if (p->kind[a] == KIND_SOIL) {
-        const double ax = p->acc[2 * a], ay = p->acc[2 * a + 1];
         vx = vx0 + hdt * (ax - alpha * vx0);
         vy = vy0 + hdt * (ay - alpha * vy0);
         apply_constraint(p, a, &vx, &vy);
-        const double mx = 0.5 * (vx0 + vx), my = 0.5 * (vy0 + vy);
-        w_ext[a] = m * hdt * (g0[0] * mx + g0[1] * my);
-        /* what the kick changed minus what the accelerations explain */
-        const double dke = m * ((vx - vx0) * mx + (vy - vy0) * my);
-        w_dmp[a] = -(dke - m * hdt * (ax * mx + ay * my));
-        w_bnd[a] = 0.0;
       } else {
         double vi[2];
         loads_imposed_drift(s, s->t, ts0, a, dt, vi);
         vx = vi[0];
         vy = vi[1];
-        w_bnd[a] = -m * hdt *
-                   (p->acc_int[2 * a] * 0.5 * (vx0 + vx) +
-                    p->acc_int[2 * a + 1] * 0.5 * (vy0 + vy));
-        w_ext[a] = w_dmp[a] = 0.0;
       }
+      kick_work(p, a, hdt, g0, ax, ay, vx0, vy0, vx, vy, w);
+      w_ext[a] = w[0];
+      w_bnd[a] = w[1];
+      w_dmp[a] = w[2];
       v[0] = vx;
       v[1] = vy;
       double *x = p->pos + 2 * a;
@@ -244,34 +260,29 @@ int integ_step(sphsoil_sim *s, double dt)
       double *v = p->vel + 2 * a;
       const double vx0 = v[0], vy0 = v[1];
       const double m = p->mass[a];
-      double vx, vy;
-      if (p->kind[a] == KIND_SOIL) {
-        /* integ_total_accel(s, ts1), fused */
-        const double ax = p->acc[2 * a] = p->acc_int[2 * a] + ga[0];
-        const double ay = p->acc[2 * a + 1] = p->acc_int[2 * a + 1] + ga[1];
+      const int soil = p->kind[a] == KIND_SOIL;
+      /* integ_total_accel(s, ts1), fused */
+      const double ax = p->acc[2 * a] = soil ? p->acc_int[2 * a] + ga[0] : p->acc_int[2 * a];
+      const double ay = p->acc[2 * a + 1] =
+          soil ? p->acc_int[2 * a + 1] + ga[1] : p->acc_int[2 * a + 1];
+      double vx, vy, w[3];
+      if (soil) {
         const double id = 1.0 / (1.0 + alpha * hdt);
         vx = (vx0 + hdt * ax) * id;
         vy = (vy0 + hdt * ay) * id;
         apply_constraint(p, a, &vx, &vy);
-        const double mx = 0.5 * (vx0 + vx), my = 0.5 * (vy0 + vy);
-        w_ext[a] = m * hdt * (g1[0] * mx + g1[1] * my);
-        const double dke = m * ((vx - vx0) * mx + (vy - vy0) * my);
-        w_dmp[a] = -(dke - m * hdt * (ax * mx + ay * my));
-        w_bnd[a] = 0.0;
         ke[a] = 0.5 * m * (vx * vx + vy * vy);
       } else {
-        p->acc[2 * a] = p->acc_int[2 * a];
-        p->acc[2 * a + 1] = p->acc_int[2 * a + 1];
         double vi[2];
         loads_imposed_velocity(s, s->t, ts1, a, vi);
         vx = vi[0];
         vy = vi[1];
-        w_bnd[a] = -m * hdt *
-                   (p->acc_int[2 * a] * 0.5 * (vx0 + vx) +
-                    p->acc_int[2 * a + 1] * 0.5 * (vy0 + vy));
-        w_ext[a] = w_dmp[a] = 0.0;
         ke[a] = 0.0;
       }
+      kick_work(p, a, hdt, g1, ax, ay, vx0, vy0, vx, vy, w);
+      w_ext[a] = w[0];
+      w_bnd[a] = w[1];
+      w_dmp[a] = w[2];
       v[0] = vx;
       v[1] = vy;
     }
