@@ -145,22 +145,23 @@ static void apply_constraint(const particles *p, size_t a, double *vx, double *v
  * head comment): a soil particle, the work of the body acceleration g and
  * what the kick changed beyond its acceleration (ax, ay) explains (the
  * damping); an imposed one, the work of its internal force at the mean
- * velocity (boundary work).  w[0] external, w[1] boundary, w[2] damping. */
+ * velocity (boundary work): into w[0][a] (external), w[1][a] (boundary)
+ * and w[2][a] (damping). */
 static inline void kick_work(const particles *p, size_t a, double hdt, const double g[2],
                              double ax, double ay, double vx0, double vy0, double vx, double vy,
-                             double w[3])
+                             double *const w[3])
 {
   const double m = p->mass[a];
   if (p->kind[a] == KIND_SOIL) {
     const double mx = 0.5 * (vx0 + vx), my = 0.5 * (vy0 + vy);
-    w[0] = m * hdt * (g[0] * mx + g[1] * my);
+    w[0][a] = m * hdt * (g[0] * mx + g[1] * my);
     const double dke = m * ((vx - vx0) * mx + (vy - vy0) * my);
-    w[2] = -(dke - m * hdt * (ax * mx + ay * my));
-    w[1] = 0.0;
+    w[2][a] = -(dke - m * hdt * (ax * mx + ay * my));
+    w[1][a] = 0.0;
   } else {
-    w[1] = -m * hdt *
-           (p->acc_int[2 * a] * 0.5 * (vx0 + vx) + p->acc_int[2 * a + 1] * 0.5 * (vy0 + vy));
-    w[0] = w[2] = 0.0;
+    w[1][a] = -m * hdt *
+              (p->acc_int[2 * a] * 0.5 * (vx0 + vx) + p->acc_int[2 * a + 1] * 0.5 * (vy0 + vy));
+    w[0][a] = w[2][a] = 0.0;
   }
 }
 
@@ -182,6 +183,7 @@ int integ_step(sphsoil_sim *s, double dt)
   const size_t nb = sim_nblocks(n);
   double *parts = s->parts;
   const double *const wsum[4] = {w_ext, w_bnd, w_dmp, s->work + 3 * n};
+  double *const wk[3] = {w_ext, w_bnd, w_dmp};
 
   /* kick 1 and drift */
 #pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_light)
@@ -191,7 +193,7 @@ int integ_step(sphsoil_sim *s, double dt)
       double *v = p->vel + 2 * a;
       const double vx0 = v[0], vy0 = v[1];
       const double ax = p->acc[2 * a], ay = p->acc[2 * a + 1];
-      double vx, vy, w[3];
+      double vx, vy;
       if (p->kind[a] == KIND_SOIL) {
         vx = vx0 + hdt * (ax - alpha * vx0);
         vy = vy0 + hdt * (ay - alpha * vy0);
@@ -202,10 +204,7 @@ int integ_step(sphsoil_sim *s, double dt)
         vx = vi[0];
         vy = vi[1];
       }
-      kick_work(p, a, hdt, g0, ax, ay, vx0, vy0, vx, vy, w);
-      w_ext[a] = w[0];
-      w_bnd[a] = w[1];
-      w_dmp[a] = w[2];
+      kick_work(p, a, hdt, g0, ax, ay, vx0, vy0, vx, vy, wk);
       v[0] = vx;
       v[1] = vy;
       double *x = p->pos + 2 * a;
@@ -265,7 +264,7 @@ int integ_step(sphsoil_sim *s, double dt)
       const double ax = p->acc[2 * a] = soil ? p->acc_int[2 * a] + ga[0] : p->acc_int[2 * a];
       const double ay = p->acc[2 * a + 1] =
           soil ? p->acc_int[2 * a + 1] + ga[1] : p->acc_int[2 * a + 1];
-      double vx, vy, w[3];
+      double vx, vy;
       if (soil) {
         const double id = 1.0 / (1.0 + alpha * hdt);
         vx = (vx0 + hdt * ax) * id;
@@ -279,10 +278,7 @@ int integ_step(sphsoil_sim *s, double dt)
         vy = vi[1];
         ke[a] = 0.0;
       }
-      kick_work(p, a, hdt, g1, ax, ay, vx0, vy0, vx, vy, w);
-      w_ext[a] = w[0];
-      w_bnd[a] = w[1];
-      w_dmp[a] = w[2];
+      kick_work(p, a, hdt, g1, ax, ay, vx0, vy0, vx, vy, wk);
       v[0] = vx;
       v[1] = vy;
     }
