@@ -51,6 +51,18 @@ void integ_total_accel(sphsoil_sim *s, double t_stage)
   }
 }
 
+/* The skin of a list built now (sim.h, SIM_NBR_SKIN_MIN_OVER_DX). */
+static double list_skin(const sphsoil_sim *s, double dt)
+{
+  const double top = s->nbr_skin;
+  if (!(dt > 0.0) || s->reorder_every <= 0 || s->check_step != s->step - 1)
+    return top; /* no recent top speed (start-up), or no reordering to outlive */
+  const double need = 4.0 * s->check_vmax * dt * (double)s->reorder_every;
+  const double lo = SIM_NBR_SKIN_MIN_OVER_DX * s->cfg->dx;
+  const double skin = need > lo ? need : lo;
+  return skin < top ? skin : top;
+}
+
 /* Neighbours, density, velocity gradient, stress, forces at the current
  * positions and velocities.  dt = 0 at start-up (no stress increment).
  * The neighbour list is rebuilt only when it is stale (Verlet skin); its
@@ -65,8 +77,8 @@ int integ_rates(sphsoil_sim *s, double dt, double *stress_work, long *bad)
                        s->nthreads);
   if (rc == 1) {
     tm->rebuilds++;
-    rc = nbr_build(&s->nbr, s->p.pos, s->p.n, s->k.support, s->nbr_skin, &s->per, s->max_cells,
-                   s->nthreads);
+    rc = nbr_build(&s->nbr, s->p.pos, s->p.n, s->k.support, list_skin(s, dt), &s->per,
+                   s->max_cells, s->nthreads);
   }
   if (rc == -1) {
     sim_set_error(s, "out of memory building the neighbour list of %zu particles", s->p.n);

@@ -30,6 +30,18 @@
 #ifndef SIM_NBR_SKIN_OVER_DX
 #define SIM_NBR_SKIN_OVER_DX 0.15
 #endif
+/* That is the largest skin.  A new list takes a smaller one when the
+ * present top speed shows that the list would outlive the next locality
+ * reordering anyway (which renumbers the particles and so rebuilds it):
+ * skin = 4 vmax dt reorder_every (twice what it needs to last that long),
+ * at least SIM_NBR_SKIN_MIN_OVER_DX dx.  Skin entries only add exact
+ * zeros, so the skin changes no bit of a result (test_threads); fewer of
+ * them are less work: compression case 2 (slow loading, 27.1 -> 25.5
+ * entries per row at 0.03 dx) ran 6.8 % faster in alternating runs, while
+ * fast flows (the bench, the embankments) keep 0.15 dx. */
+#ifndef SIM_NBR_SKIN_MIN_OVER_DX
+#define SIM_NBR_SKIN_MIN_OVER_DX 0.02
+#endif
 
 /* Built-in series, always recorded, in this order before the monitors. */
 enum {
@@ -128,7 +140,7 @@ struct sphsoil_sim {
   mat_params *mats; /* cfg->nmaterials */
   kernel k;
   nbr_list nbr;
-  double nbr_skin;  /* m, Verlet skin of the neighbour list (0: rebuild every step) */
+  double nbr_skin;  /* m, largest Verlet skin of the neighbour list (0: rebuild every step) */
   nbr_periodic per;
   size_t max_cells;
 

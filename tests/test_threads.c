@@ -2,7 +2,8 @@
  * test_threads.c -- results do not depend on the thread count, on the
  * neighbour-list skin or on the SIMD path: the same case on 1 and 2
  * threads, with the list rebuilt every step, and with the scalar pair
- * passes gives the same bits in every field and every series.  The cases have more than 5000 particles, so that every parallel
+ * passes gives the same bits in every field and every series; slow
+ * loading takes a small skin and keeps the bits of a list without one.  The cases have more than 5000 particles, so that every parallel
  * loop of the solver runs on both threads, yield (Mohr-Coulomb with K0
  * stresses below the active limit), move across cells (neighbour-list
  * rebuilds) and run past a locality reordering (100 steps).
@@ -189,6 +190,62 @@ START_TEST(threads_continuity_uncorrected_block)
 }
 END_TEST
 
+/* Slow loading (compression case 1, the platen at 0.01 m/s): the lists
+ * take a skin of a fraction of the largest (they outlive the next
+ * reordering anyway), are still rebuilt only at the reorderings, and the
+ * bits are those of a list rebuilt every step without a skin. */
+static double *compression_fields(double skin_scale, sphsoil_sim **keep)
+{
+  sphsoil_case *c = tu_case_file("cases/compression_case1.json");
+  sphsoil_sim *s = tu_sim(c);
+  sphsoil_case_destroy(c);
+  ck_assert_int_eq(sphsoil_sim_set_threads(s, 2), SPHSOIL_OK);
+  s->nbr_skin *= skin_scale;
+  s->nbr.valid = 0;
+  ck_assert_int_eq(sphsoil_sim_advance(s, HUGE_VAL, 1000), SPHSOIL_OK);
+  const size_t n = sphsoil_sim_particle_count(s);
+  size_t total = 0;
+  for (size_t f = 0; f < sizeof field_names / sizeof *field_names; f++)
+    total += (size_t)sphsoil_field_components(field_names[f]) * n;
+  double *v = malloc(total * sizeof *v);
+  ck_assert_ptr_nonnull(v);
+  size_t off = 0;
+  for (size_t f = 0; f < sizeof field_names / sizeof *field_names; f++) {
+    const size_t k = (size_t)sphsoil_field_components(field_names[f]) * n;
+    ck_assert_int_eq(sphsoil_sim_get_field(s, field_names[f], v + off, k), SPHSOIL_OK);
+    off += k;
+  }
+  if (keep)
+    *keep = s;
+  else
+    sphsoil_sim_destroy(s);
+  return v;
+}
+
+START_TEST(slow_loading_small_skin)
+{
+  sphsoil_sim *s = NULL;
+  double *adaptive = compression_fields(1.0, &s);
+  const double skin = s->nbr.radius - s->k.support;
+  printf("slow loading: list skin %.3g dx (largest %.3g dx), %ld rebuilds, %ld reorders in %ld "
+         "steps\n",
+         skin / s->cfg->dx, s->nbr_skin / s->cfg->dx, s->timers.rebuilds, s->timers.reorders,
+         sphsoil_sim_step(s));
+  ck_assert_double_lt(skin, 0.5 * s->nbr_skin);
+  ck_assert_double_ge(skin, 0.99 * SIM_NBR_SKIN_MIN_OVER_DX * s->cfg->dx);
+  ck_assert_int_le(s->timers.rebuilds, s->timers.reorders + 2);
+  const size_t n = sphsoil_sim_particle_count(s);
+  sphsoil_sim_destroy(s);
+  double *fresh = compression_fields(0.0, NULL); /* every step, no skin */
+  size_t nv = 0;
+  for (size_t f = 0; f < sizeof field_names / sizeof *field_names; f++)
+    nv += (size_t)sphsoil_field_components(field_names[f]) * n;
+  ck_assert_int_eq(memcmp(adaptive, fresh, nv * sizeof *adaptive), 0);
+  free(adaptive);
+  free(fresh);
+}
+END_TEST
+
 int main(void)
 {
   Suite *s = suite_create("threads");
@@ -197,6 +254,7 @@ int main(void)
   tcase_add_test(tc, threads_mohr_coulomb_block);
   tcase_add_test(tc, threads_periodic_continuity_wendland);
   tcase_add_test(tc, threads_continuity_uncorrected_block);
+  tcase_add_test(tc, slow_loading_small_skin);
   suite_add_tcase(s, tc);
   return tu_run_suite(s) ? EXIT_FAILURE : EXIT_SUCCESS;
 }
