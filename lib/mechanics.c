@@ -281,6 +281,47 @@ static inline double *row_f(const nbr_list *nb, size_t a, size_t *st)
   return nb->gf + nb->goff[g] + (a - g * w);
 }
 
+/* Pass 1 for lane group g (particles g W .. g W + W - 1): rows in order,
+ * the lane copy current, sums, density and gradient.  Returns the
+ * interacting pairs. */
+static inline uint64_t grad_group(sphsoil_sim *s, size_t g, size_t W, int lv, int mode,
+                                  int correct, int summation, double w0)
+{
+  const size_t n = s->p.n;
+  const int periodic = s->per.on, cubic = s->k.type == KERNEL_CUBIC_SPLINE;
+  nbr_list *nb = &s->nbr;
+  const size_t a0 = g * W, a1 = a0 + W < n ? a0 + W : n;
+  int moved = 0;
+  for (size_t a = a0; a < a1; a++)
+    moved |= nbr_fix_row(nb, a); /* a particle crossed an order-cell boundary */
+  if (lv && (moved || nb->gstale[g]))
+    nbr_lanes_copy(nb, g);
+  grad_out o[8];
+  size_t m[8];
+  if (lv && a1 - a0 == W) {
+    mech_lanes_grad(lv, s, a0, correct, summation, w0, o, m);
+  } else {
+    for (size_t a = a0; a < a1; a++) {
+      size_t st;
+      double *afr = row_f(nb, a, &st);
+      if (mode == 1)
+        grad_row(s, a, 0, 1, 1, summation, w0, afr, st, &m[a - a0], &o[a - a0]);
+      else if (mode == 2)
+        grad_row(s, a, 0, 1, 0, summation, w0, afr, st, &m[a - a0], &o[a - a0]);
+      else
+        grad_row(s, a, periodic, cubic, correct, summation, w0, afr, st, &m[a - a0],
+                 &o[a - a0]);
+    }
+  }
+  uint64_t total = 0;
+  for (size_t a = a0; a < a1; a++) {
+    nb->cnt[a] = (uint32_t)m[a - a0];
+    total += m[a - a0];
+    grad_finish(s, a, correct, summation, &o[a - a0]);
+  }
+  return total;
+}
+
 int mech_gradient(sphsoil_sim *s, uint64_t *pairs)
 {
   const size_t n = s->p.n;
@@ -295,39 +336,18 @@ int mech_gradient(sphsoil_sim *s, uint64_t *pairs)
   if (nbr_lanes_layout(&s->nbr, lv ? (int)W : 0))
     return -1;
   const size_t ngroups = (n + W - 1) / W;
-  nbr_list *nb = &s->nbr;
-  uint32_t *restrict cnt = nb->cnt;
+  const size_t chunk = sim_chunk(s, ngroups, 4);
   uint64_t total = 0;
-#pragma omp parallel for num_threads(s->nthreads) schedule(static) reduction(+ : total) \
-    if (n > s->omp_min_heavy)
-  for (size_t g = 0; g < ngroups; g++) {
-    const size_t a0 = g * W, a1 = a0 + W < n ? a0 + W : n;
-    int moved = 0;
-    for (size_t a = a0; a < a1; a++)
-      moved |= nbr_fix_row(nb, a); /* a particle crossed an order-cell boundary */
-    if (lv && (moved || nb->gstale[g]))
-      nbr_lanes_copy(nb, g);
-    grad_out o[8];
-    size_t m[8];
-    if (lv && a1 - a0 == W) {
-      mech_lanes_grad(lv, s, a0, correct, summation, w0, o, m);
+#pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_heavy)
+  {
+    if (chunk) {
+#pragma omp for schedule(dynamic, chunk) reduction(+ : total)
+      for (size_t g = 0; g < ngroups; g++)
+        total += grad_group(s, g, W, lv, mode, correct, summation, w0);
     } else {
-      for (size_t a = a0; a < a1; a++) {
-        size_t st;
-        double *afr = row_f(nb, a, &st);
-        if (mode == 1)
-          grad_row(s, a, 0, 1, 1, summation, w0, afr, st, &m[a - a0], &o[a - a0]);
-        else if (mode == 2)
-          grad_row(s, a, 0, 1, 0, summation, w0, afr, st, &m[a - a0], &o[a - a0]);
-        else
-          grad_row(s, a, periodic, cubic, correct, summation, w0, afr, st, &m[a - a0],
-                   &o[a - a0]);
-      }
-    }
-    for (size_t a = a0; a < a1; a++) {
-      cnt[a] = (uint32_t)m[a - a0];
-      total += m[a - a0];
-      grad_finish(s, a, correct, summation, &o[a - a0]);
+#pragma omp for schedule(static) reduction(+ : total)
+      for (size_t g = 0; g < ngroups; g++)
+        total += grad_group(s, g, W, lv, mode, correct, summation, w0);
     }
   }
   *pairs = total;
@@ -360,83 +380,97 @@ static void art_stress_R(double eps_art, const double sig[4], double rho, double
   R[2] = rd * s2t;
 }
 
-int mech_stress_update(sphsoil_sim *s, double dt, double *stress_work, long *bad)
+/* The stress update of particle a over dt (its own data only); the stress
+ * power into work[a].  Returns 1 if the stress is not finite. */
+static inline int stress_one(sphsoil_sim *restrict s, size_t a, double dt, double *restrict work)
 {
   particles *restrict p = &s->p;
-  const size_t n = p->n;
   const mat_params *mats = s->mats;
   const double art = s->cfg->art_stress;
+  /* L was taken at x^{n+1} with v^{n+1/2}; the strain increment of the
+   * midpoint rule needs the gradient on the midpoint configuration,
+   * G = L (I - dt/2 L)^-1 (Hughes & Winget 1980), exact for linear
+   * velocity fields (e.g. rigid rotation stays strain-free). */
+  const double *L0 = p->L + 4 * a;
+  double La[4] = {L0[0], L0[1], L0[2], L0[3]};
+  {
+    const double axx = 1.0 - 0.5 * dt * L0[0], axy = -0.5 * dt * L0[1];
+    const double ayx = -0.5 * dt * L0[2], ayy = 1.0 - 0.5 * dt * L0[3];
+    const double det = axx * ayy - axy * ayx;
+    if (det > 0.5) {
+      const double ixx = ayy / det, ixy = -axy / det, iyx = -ayx / det, iyy = axx / det;
+      La[0] = L0[0] * ixx + L0[1] * iyx;
+      La[1] = L0[0] * ixy + L0[1] * iyy;
+      La[2] = L0[2] * ixx + L0[3] * iyx;
+      La[3] = L0[2] * ixy + L0[3] * iyy;
+    }
+  }
+  const double dxx = La[0], dyy = La[3], dxy = 0.5 * (La[1] + La[2]);
+  const double w = 0.5 * (La[1] - La[2]); /* W_xy */
+  double *sg = p->sig + 4 * a;
+  /* Hughes-Winget rotation by the spin over dt. */
+  const double h = 0.5 * dt * w;
+  const double den = 1.0 / (1.0 + h * h);
+  const double c = (1.0 - h * h) * den, sn = 2.0 * h * den;
+  const double c2 = c * c, s2 = sn * sn, cs = c * sn;
+  const double sxx = sg[0], syy = sg[1], sxy = sg[3];
+  double rot[4];
+  rot[0] = c2 * sxx + 2.0 * cs * sxy + s2 * syy;
+  rot[1] = s2 * sxx - 2.0 * cs * sxy + c2 * syy;
+  rot[2] = sg[2];
+  rot[3] = cs * (syy - sxx) + (c2 - s2) * sxy;
+  double *ep = p->eps + 3 * a;
+  const double exx = ep[0], eyy = ep[1], exy = ep[2];
+  ep[0] = c2 * exx + 2.0 * cs * exy + s2 * eyy + dxx * dt;
+  ep[1] = s2 * exx - 2.0 * cs * exy + c2 * eyy + dyy * dt;
+  ep[2] = cs * (eyy - exx) + (c2 - s2) * exy + dxy * dt;
+  const double deps[4] = {dxx * dt, dyy * dt, 0.0, dxy * dt};
+  double nsg[4] = {rot[0], rot[1], rot[2], rot[3]};
+  const mat_params *mp = &mats[p->mat[a]];
+  unsigned fl = p->flags[a];
+  double kap = p->kappa[a];
+  int rc = mat_model_get(mp->model)->update(mp, nsg, deps, &kap, &fl, NULL);
+  const double vol = p->mass[a] / p->rho[a];
+  /* Midpoint stress power over the step. */
+  work[a] = vol * (0.5 * (rot[0] + nsg[0]) * deps[0] + 0.5 * (rot[1] + nsg[1]) * deps[1] +
+                   2.0 * 0.5 * (rot[3] + nsg[3]) * deps[3]);
+  memcpy(sg, nsg, sizeof nsg);
+  p->kappa[a] = kap;
+  p->flags[a] = (fl & MAT_FLAG_TENSION) ? fl | MAT_FLAG_CRACKED : fl;
+  if (art > 0.0)
+    art_stress_R(art, sg, p->rho[a], p->artR + 3 * a);
+  {
+    /* sigma / rho^2 for the forces (mech_stress_ratio) */
+    const double ir2 = 1.0 / (p->rho[a] * p->rho[a]);
+    p->sr[3 * a] = sg[0] * ir2;
+    p->sr[3 * a + 1] = sg[1] * ir2;
+    p->sr[3 * a + 2] = sg[3] * ir2;
+  }
+  return rc != 0 || !isfinite(sg[0]) || !isfinite(sg[1]) || !isfinite(sg[2]) ||
+         !isfinite(sg[3]);
+}
+
+int mech_stress_update(sphsoil_sim *s, double dt, double *stress_work, long *bad)
+{
+  const size_t n = s->p.n;
   /* Per-particle work, summed in a fixed order so results do not depend
    * on the thread count. */
   double *work = s->work;
   size_t first_bad = SIZE_MAX; /* the lowest index, whatever the threads */
   const double *const wsum[1] = {work};
+  const size_t chunk = sim_chunk(s, n, 32);
 #pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_heavy)
   {
+    if (chunk) {
+#pragma omp for schedule(dynamic, chunk) reduction(min : first_bad)
+      for (size_t a = 0; a < n; a++)
+        if (stress_one(s, a, dt, work))
+          first_bad = a < first_bad ? a : first_bad;
+    } else {
 #pragma omp for schedule(static) reduction(min : first_bad)
-    for (size_t a = 0; a < n; a++) {
-      /* L was taken at x^{n+1} with v^{n+1/2}; the strain increment of the
-       * midpoint rule needs the gradient on the midpoint configuration,
-       * G = L (I - dt/2 L)^-1 (Hughes & Winget 1980), exact for linear
-       * velocity fields (e.g. rigid rotation stays strain-free). */
-      const double *L0 = p->L + 4 * a;
-      double La[4] = {L0[0], L0[1], L0[2], L0[3]};
-      {
-        const double axx = 1.0 - 0.5 * dt * L0[0], axy = -0.5 * dt * L0[1];
-        const double ayx = -0.5 * dt * L0[2], ayy = 1.0 - 0.5 * dt * L0[3];
-        const double det = axx * ayy - axy * ayx;
-        if (det > 0.5) {
-          const double ixx = ayy / det, ixy = -axy / det, iyx = -ayx / det, iyy = axx / det;
-          La[0] = L0[0] * ixx + L0[1] * iyx;
-          La[1] = L0[0] * ixy + L0[1] * iyy;
-          La[2] = L0[2] * ixx + L0[3] * iyx;
-          La[3] = L0[2] * ixy + L0[3] * iyy;
-        }
-      }
-      const double dxx = La[0], dyy = La[3], dxy = 0.5 * (La[1] + La[2]);
-      const double w = 0.5 * (La[1] - La[2]); /* W_xy */
-      double *sg = p->sig + 4 * a;
-      /* Hughes-Winget rotation by the spin over dt. */
-      const double h = 0.5 * dt * w;
-      const double den = 1.0 / (1.0 + h * h);
-      const double c = (1.0 - h * h) * den, sn = 2.0 * h * den;
-      const double c2 = c * c, s2 = sn * sn, cs = c * sn;
-      const double sxx = sg[0], syy = sg[1], sxy = sg[3];
-      double rot[4];
-      rot[0] = c2 * sxx + 2.0 * cs * sxy + s2 * syy;
-      rot[1] = s2 * sxx - 2.0 * cs * sxy + c2 * syy;
-      rot[2] = sg[2];
-      rot[3] = cs * (syy - sxx) + (c2 - s2) * sxy;
-      double *ep = p->eps + 3 * a;
-      const double exx = ep[0], eyy = ep[1], exy = ep[2];
-      ep[0] = c2 * exx + 2.0 * cs * exy + s2 * eyy + dxx * dt;
-      ep[1] = s2 * exx - 2.0 * cs * exy + c2 * eyy + dyy * dt;
-      ep[2] = cs * (eyy - exx) + (c2 - s2) * exy + dxy * dt;
-      const double deps[4] = {dxx * dt, dyy * dt, 0.0, dxy * dt};
-      double nsg[4] = {rot[0], rot[1], rot[2], rot[3]};
-      const mat_params *mp = &mats[p->mat[a]];
-      unsigned fl = p->flags[a];
-      double kap = p->kappa[a];
-      int rc = mat_model_get(mp->model)->update(mp, nsg, deps, &kap, &fl, NULL);
-      const double vol = p->mass[a] / p->rho[a];
-      /* Midpoint stress power over the step. */
-      work[a] = vol * (0.5 * (rot[0] + nsg[0]) * deps[0] + 0.5 * (rot[1] + nsg[1]) * deps[1] +
-                       2.0 * 0.5 * (rot[3] + nsg[3]) * deps[3]);
-      memcpy(sg, nsg, sizeof nsg);
-      p->kappa[a] = kap;
-      p->flags[a] = (fl & MAT_FLAG_TENSION) ? fl | MAT_FLAG_CRACKED : fl;
-      if (art > 0.0)
-        art_stress_R(art, sg, p->rho[a], p->artR + 3 * a);
-      {
-        /* sigma / rho^2 for the forces (mech_stress_ratio) */
-        const double ir2 = 1.0 / (p->rho[a] * p->rho[a]);
-        p->sr[3 * a] = sg[0] * ir2;
-        p->sr[3 * a + 1] = sg[1] * ir2;
-        p->sr[3 * a + 2] = sg[3] * ir2;
-      }
-      if (rc != 0 || !isfinite(sg[0]) || !isfinite(sg[1]) || !isfinite(sg[2]) ||
-          !isfinite(sg[3]))
-        first_bad = a < first_bad ? a : first_bad;
+      for (size_t a = 0; a < n; a++)
+        if (stress_one(s, a, dt, work))
+          first_bad = a < first_bad ? a : first_bad;
     }
     sim_block_sums(wsum, 1, n, s->parts);
   }
@@ -559,6 +593,17 @@ static inline void force_row(sphsoil_sim *restrict s, size_t a, double *restrict
     visc_power[a] = mass[a] * (vxa * vx + vya * vy);
 }
 
+/* Pass 2 for lane group g. */
+static inline void force_group(sphsoil_sim *s, size_t g, size_t W, int lv, double *visc_power)
+{
+  const size_t n = s->p.n, a0 = g * W, a1 = a0 + W < n ? a0 + W : n;
+  if (lv && a1 - a0 == W)
+    mech_lanes_forces(lv, s, a0, visc_power);
+  else
+    for (size_t a = a0; a < a1; a++)
+      force_row(s, a, visc_power);
+}
+
 /* Pair pass 2 (needs p->sr of this step). */
 void mech_forces(sphsoil_sim *s, double *visc_power)
 {
@@ -567,16 +612,17 @@ void mech_forces(sphsoil_sim *s, double *visc_power)
   const size_t W = (size_t)mech_lanes_width(lv);
   const size_t ngroups = (n + W - 1) / W;
   const double *const wsum[1] = {visc_power};
+  const size_t chunk = sim_chunk(s, ngroups, 4);
 #pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_heavy)
   {
+    if (chunk) {
+#pragma omp for schedule(dynamic, chunk)
+      for (size_t g = 0; g < ngroups; g++)
+        force_group(s, g, W, lv, visc_power);
+    } else {
 #pragma omp for schedule(static)
-    for (size_t g = 0; g < ngroups; g++) {
-      const size_t a0 = g * W, a1 = a0 + W < n ? a0 + W : n;
-      if (lv && a1 - a0 == W)
-        mech_lanes_forces(lv, s, a0, visc_power);
-      else
-        for (size_t a = a0; a < a1; a++)
-          force_row(s, a, visc_power);
+      for (size_t g = 0; g < ngroups; g++)
+        force_group(s, g, W, lv, visc_power);
     }
     if (visc_power)
       sim_block_sums(wsum, 1, n, s->parts);

@@ -178,6 +178,7 @@ sphsoil_status sphsoil_sim_create(const sphsoil_case *c, sphsoil_sim **out, char
   s->nthreads = 1;
   s->omp_min_heavy = SIM_OMP_MIN_HEAVY;
   s->omp_min_light = SIM_OMP_MIN_LIGHT;
+  s->dynamic_min = SIM_DYNAMIC_MIN;
   s->nbr.omp_min = SIM_OMP_MIN_LIGHT;
   s->lanes = mech_lanes_level();
   s->check_step = -1;

@@ -131,6 +131,7 @@ struct sphsoil_sim {
   char stop_reason[SIM_ERRMSG_MAX];
   int nthreads;
   size_t omp_min_heavy, omp_min_light; /* SIM_OMP_MIN_* (the bench varies them) */
+  size_t dynamic_min; /* SIM_DYNAMIC_MIN (sim_chunk) */
   int lanes;        /* SIMD level of the pair passes (mech_lanes.h); 0: scalar */
   long state_serial; /* bumped when fields are set from outside the step */
   long check_step, check_serial; /* state of the last passed blow-up check ... */
@@ -233,6 +234,31 @@ void sim_set_error(sphsoil_sim *s, const char *fmt, ...)
     __attribute__((format(printf, 2, 3)))
 #endif
     ;
+
+/* Schedule of the heavy loops (pair passes, stress update) of an
+ * n-particle system over `items` (lane groups or particles): 0 for a
+ * static split, else the chunk of a dynamic schedule, about 128 chunks
+ * and at least `least` items.  Each item writes only its own outputs, so
+ * the schedule changes no bit of a result.  On the virtual machine
+ * measured a thread is now and then held up for 20 us or more (in a
+ * quarter of the force passes of compression case 2); with chunks the
+ * other thread takes over the rest instead of waiting at the barrier,
+ * but a static split keeps each particle's data on one core from pass to
+ * pass.  Whole runs alternating the two builds, 2 threads (bench/bench.c,
+ * mean of each series of pairs): 1113 particles (compression case 2)
+ * -10 % with dynamic chunks, 1e4 -6 %, 1e5 -5, +11 and +14 % (3, 3 and 6
+ * pairs; the static build's own spread is about 5 %), 1e6 +9 and +7 %;
+ * hence dynamic from SIM_DYNAMIC_MIN particles on (not measured between
+ * 1e4 and 1e5; s->dynamic_min, tests vary it). */
+#ifndef SIM_DYNAMIC_MIN
+#define SIM_DYNAMIC_MIN 50000
+#endif
+static inline size_t sim_chunk(const struct sphsoil_sim *s, size_t items, size_t least)
+{
+  if (s->p.n < s->dynamic_min)
+    return 0;
+  return items / 128 > least ? items / 128 : least;
+}
 
 /* Fixed-order sum of n values (deterministic whatever the thread count):
  * blocks of SIM_SUM_BLOCK values summed in order, then the block sums in

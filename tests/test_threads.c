@@ -1,7 +1,7 @@
 /*
  * test_threads.c -- results do not depend on the thread count, on the
  * neighbour-list skin or on the SIMD path: the same case on 1 and 2
- * threads, with the list rebuilt every step, and with the scalar pair
+ * threads (static and dynamic schedules), with the list rebuilt every step, and with the scalar pair
  * passes gives the same bits in every field and every series; slow
  * loading takes a small skin and keeps the bits of a list without one.  The cases have more than 5000 particles, so that every parallel
  * loop of the solver runs on both threads, yield (Mohr-Coulomb with K0
@@ -73,13 +73,16 @@ static void run_case(int variant, int threads, double skin_over_dx, int lanes, r
   sphsoil_case *c = tu_case_json(json);
   sphsoil_sim *s = tu_sim(c);
   sphsoil_case_destroy(c);
-  ck_assert_int_eq(sphsoil_sim_set_threads(s, threads), SPHSOIL_OK);
+  /* threads 3: 2 threads with the heavy loops scheduled dynamically */
+  ck_assert_int_eq(sphsoil_sim_set_threads(s, threads == 3 ? 2 : threads), SPHSOIL_OK);
   if (skin_over_dx >= 0.0) {
     s->nbr_skin = skin_over_dx * s->cfg->dx;
     s->nbr.valid = 0; /* drop the list built at creation */
   }
   if (lanes >= 0 && lanes < s->lanes)
     s->lanes = lanes; /* narrower lanes, or the scalar pair passes */
+  if (threads == 3)
+    s->dynamic_min = 0;
   ck_assert_msg(sphsoil_sim_run(s) == SPHSOIL_OK, "run: %s", sphsoil_sim_errmsg(s));
   r->n = sphsoil_sim_particle_count(s);
   ck_assert_uint_gt(r->n, 5000);
@@ -149,6 +152,10 @@ static void threads_variant(int variant)
   run_case(variant, 1, -1.0, -1, &one);
   run_case(variant, 2, -1.0, -1, &two);
   assert_same_bits(&one, &two, "1 vs 2 threads");
+  run dyn;
+  run_case(variant, 3, -1.0, -1, &dyn);
+  assert_same_bits(&one, &dyn, "1 thread vs 2 with dynamic scheduling");
+  free_run(&dyn);
   /* the Verlet list was rebuilt only now and then ... */
   ck_assert_int_lt(one.rebuilds, one.steps);
   ck_assert_int_gt(one.rebuilds, 1);
