@@ -346,6 +346,17 @@ double rd_text_width(cairo_t *cr, const char *s)
   return te.x_advance;
 }
 
+double rd_ticks_width(cairo_t *cr, const double *t, size_t nt, double step, double fac)
+{
+  double w = 0.0;
+  char buf[64];
+  for (size_t i = 0; i < nt; i++) {
+    rd_format_tick(t[i] / fac, step / fac, buf, sizeof buf);
+    w = fmax(w, rd_text_width(cr, buf));
+  }
+  return w;
+}
+
 void rd_fit_text(cairo_t *cr, const char *s, double width, char *buf, size_t n)
 {
   snprintf(buf, n, "%s", s);

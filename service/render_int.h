@@ -55,6 +55,9 @@ void rd_font(cairo_t *cr, double size, int bold);
 void rd_text(cairo_t *cr, const char *s, double x, double y, double ax, double ay,
              double angle);
 double rd_text_width(cairo_t *cr, const char *s);
+/* The widest of the nt tick labels t[i] / fac on a grid of step / fac
+ * (rd_format_tick), for the axis margin. */
+double rd_ticks_width(cairo_t *cr, const double *t, size_t nt, double step, double fac);
 /* Shorten s with an ellipsis into buf so it fits in width pixels. */
 void rd_fit_text(cairo_t *cr, const char *s, double width, char *buf, size_t n);
 

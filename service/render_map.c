@@ -186,17 +186,6 @@ static double estimate_dx(const map_data *d)
   return a > 0.0 ? sqrt(a / k) : fmax(x1 - x0, y1 - y0) / k;
 }
 
-static double max_label_width(cairo_t *cr, const double *t, size_t nt, double step, double fac)
-{
-  double w = 0.0;
-  char buf[64];
-  for (size_t i = 0; i < nt; i++) {
-    rd_format_tick(t[i] / fac, step / fac, buf, sizeof buf);
-    w = fmax(w, rd_text_width(cr, buf));
-  }
-  return w;
-}
-
 static sphsoil_status map_render(const sphsoil_result *r, const render_map_opts *oin,
                                  const char *path, unsigned char **png, size_t *png_size,
                                  render_map_info *info_out, char *err, size_t n)
@@ -368,7 +357,7 @@ static sphsoil_status map_render(const sphsoil_result *r, const render_map_opts 
     }
   } else {
     right_w = 1.2 * f + tick + 0.3 * f +
-              max_label_width(cr, info.ticks, info.nticks, vstep, vs.factor) + 0.6 * f + f;
+              rd_ticks_width(cr, info.ticks, info.nticks, vstep, vs.factor) + 0.6 * f + f;
   }
   if (ngrey)
     right_w = fmax(right_w, 1.6 * f + rd_text_width(cr, "fixed / prescribed"));
@@ -379,7 +368,7 @@ static sphsoil_status map_render(const sphsoil_result *r, const render_map_opts 
   double xt[RENDER_MAX_TICKS], yt[RENDER_MAX_TICKS], xstep, ystep;
   size_t nyt = render_nice_ticks(wy0, wy1, 6, yt, RENDER_MAX_TICKS, &ystep);
   rd_font(cr, 0.85 * f, 0);
-  const double L = 0.8 * f + f + 0.6 * f + max_label_width(cr, yt, nyt, ystep, 1.0) + 0.3 * f +
+  const double L = 0.8 * f + f + 0.6 * f + rd_ticks_width(cr, yt, nyt, ystep, 1.0) + 0.3 * f +
                    tick;
   const double aw = W - L - R, ah = H - T - B;
   if (aw < 20.0 || ah < 20.0) {

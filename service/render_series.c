@@ -111,17 +111,6 @@ static void axis_label(const rd_case *c, const char *const *names, size_t k, con
     snprintf(buf + len, n - len, " (%s)", s->label);
 }
 
-static double max_tick_width(cairo_t *cr, const double *t, size_t nt, double step, double fac)
-{
-  double w = 0.0;
-  char buf[64];
-  for (size_t i = 0; i < nt; i++) {
-    rd_format_tick(t[i] / fac, step / fac, buf, sizeof buf);
-    w = fmax(w, rd_text_width(cr, buf));
-  }
-  return w;
-}
-
 static sphsoil_status series_render(const sphsoil_result *const *r, size_t nr,
                                     const render_series_opts *oin, const char *path,
                                     unsigned char **png, size_t *png_size,
@@ -276,7 +265,7 @@ static sphsoil_status series_render(const sphsoil_result *const *r, size_t nr,
                                    RENDER_MAX_TICKS, &ystep);
   rd_font(cr, 0.85 * f, 0);
   const double L = 0.8 * f + f + 0.6 * f +
-                   max_tick_width(cr, info.yticks, info.nyticks, ystep, ysc.factor) +
+                   rd_ticks_width(cr, info.yticks, info.nyticks, ystep, ysc.factor) +
                    0.3 * f + tick;
   info.axes.x = round(L);
   info.axes.y = round(T);
