@@ -266,7 +266,7 @@ static inline void grad_finish(sphsoil_sim *restrict s, size_t a, int correct, i
 static int lanes_usable(const sphsoil_sim *s)
 {
   return s->lanes > 0 && !s->per.on && s->k.type == KERNEL_CUBIC_SPLINE &&
-         s->cfg->art_stress <= 0.0 && !s->nbr.keep_w && s->p.n < ((size_t)1 << 28);
+         s->cfg->art_stress <= 0.0 && s->p.n < ((size_t)1 << 28);
 }
 
 /* Where F of entry q (0-based) of row a lives: afr[q * st]. */
