@@ -16,6 +16,37 @@
 #define AND(a, m) ((vd)((vl)(a) & (m)))
 #define SPLAT(x) ((vd){0} + (x))
 
+/*
+ * Entry q of a lane group's rows as the gradient sweep needs it: the
+ * neighbour's velocity and mass, the separation, its square and length.
+ * The sweeps fetch entry q + 1 before they sum entry q (software
+ * pipelining): the gathers and the square root, the long-latency part,
+ * then overlap the kernel and the sums of the entry before.  Measured on
+ * compression case 2, one thread, AVX-512: gradient 125 -> 74 ns per
+ * particle-step, forces 109 -> 102; the same operations on the same
+ * operands, so the same bits.
+ */
+typedef struct {
+  vd rx, ry, vxb, vyb, mb, r2, r;
+} FN(grad_entry);
+
+static inline __attribute__((always_inline)) FN(grad_entry)
+    FN(grad_fetch)(const double *restrict pos, const double *restrict vel,
+                   const double *restrict mass, const uint32_t *restrict jq, vd xa, vd ya)
+{
+  FN(grad_entry) e;
+  const vl b = LOAD_J(jq); /* rows shorter than the group's are padded with b = a: r = 0 */
+  const vl b2 = b + b;
+  e.rx = xa - GATHER(pos, b2);
+  e.ry = ya - GATHER(pos + 1, b2);
+  e.vxb = GATHER(vel, b2);
+  e.vyb = GATHER(vel + 1, b2);
+  e.mb = GATHER(mass, b);
+  e.r2 = e.rx * e.rx + e.ry * e.ry;
+  e.r = VSQRT(e.r2);
+  return e;
+}
+
 static void FN(grad)(const sphsoil_sim *restrict s, size_t a0, int correct, int summation,
                      double w0, grad_out *restrict o, size_t *restrict cnt)
 {
@@ -42,17 +73,19 @@ static void FN(grad)(const sphsoil_sim *restrict s, size_t a0, int correct, int 
   }
   vd lxx = zero, lxy = zero, lyx = zero, lyy = zero, dr = zero;
   vd mxx = zero, mxy = zero, myx = zero, myy = zero;
+  /* software pipelined: entry q + 1 is fetched before entry q is summed
+   * (see FN(grad_fetch)) */
+  FN(grad_entry) nx = {zero, zero, zero, zero, zero, zero, zero};
+  if (glen > 0)
+    nx = FN(grad_fetch)(pos, vel, mass, gj, xa, ya);
   for (size_t q = 0; q < glen; q++) {
     const vl qv = (vl){0} + (long long)q;
-    const vl act = qv < lenv;      /* lanes whose row has an entry q ... */
-    const vl b = LOAD_J(gj + q * LW); /* ... the others are padded with b = a: r = 0 */
-    const vl b2 = b + b;
-    const vd xb = GATHER(pos, b2), yb = GATHER(pos + 1, b2);
-    const vd vxb = GATHER(vel, b2), vyb = GATHER(vel + 1, b2), mb = GATHER(mass, b);
-    const vd rx = xa - xb, ry = ya - yb;
-    const vd r2 = rx * rx + ry * ry;
+    const vl act = qv < lenv; /* lanes whose row has an entry q */
+    const vd rx = nx.rx, ry = nx.ry, vxb = nx.vxb, vyb = nx.vyb, mb = nx.mb, r2 = nx.r2;
+    const vd r = nx.r;
+    if (q + 1 < glen)
+      nx = FN(grad_fetch)(pos, vel, mass, gj + (q + 1) * LW, xa, ya);
     const vl in = (r2 < s2v) & act;
-    const vd r = VSQRT(r2);
     /* kernel_wf_select, cubic spline */
     const vd qh = r * ih;
     const vd w1 = alpha * (one - SPLAT(1.5) * qh * qh + SPLAT(0.75) * qh * qh * qh);
@@ -136,39 +169,69 @@ static void FN(forces)(sphsoil_sim *restrict s, size_t a0, double *restrict visc
     la3[i] = Lg[4 * a + 3];
   }
   vd ax = zero, ay = zero, vx = zero, vy = zero;
+  const int vh = visc || hg > 0.0;
+  vd nmf = zero, nrx = zero, nry = zero, nsxx = zero, nsyy = zero, nsxy = zero;
+  vd nrab = zero, ncab = zero, nvdotr = zero, nedotr = zero, ndv = one, ndh = one, nqd = zero;
+  vl napv = (vl){0}, naph = (vl){0};
+#define FORCE_FETCH(Q)                                                                      \
+  do {                                                                                      \
+    const vl b_ = LOAD_J(gj + (Q) * LW); /* the padding: b = a ... */                       \
+    nmf = LOAD_D(gf + (Q) * LW);         /* ... and m_b F = 0 */                            \
+    const vl b2_ = b_ + b_, b3_ = b2_ + b_;                                                 \
+    const vd rx_ = xa - GATHER(pos, b2_), ry_ = ya - GATHER(pos + 1, b2_);                  \
+    nrx = rx_;                                                                              \
+    nry = ry_;                                                                              \
+    nsxx = GATHER(sr, b3_);                                                                 \
+    nsyy = GATHER(sr + 1, b3_);                                                             \
+    nsxy = GATHER(sr + 2, b3_);                                                             \
+    if (vh) { /* as force_row in mechanics.c */                                             \
+      const vd vxab_ = vxa - GATHER(vel, b2_), vyab_ = vya - GATHER(vel + 1, b2_);          \
+      const vd r2_ = rx_ * rx_ + ry_ * ry_;                                                 \
+      const vd rab_ = half * (rhoa + GATHER(rho, b_));                                      \
+      ncab = csa + GATHER(cs, b_);                                                          \
+      vd vdotr_ = zero, edotr_ = zero, dv_ = one, dh_ = one;                                \
+      vl apv_ = (vl){0}, aph_ = (vl){0};                                                    \
+      if (visc) {                                                                           \
+        vdotr_ = vxab_ * rx_ + vyab_ * ry_;                                                 \
+        apv_ = vdotr_ < zero;                                                               \
+        dv_ = SEL(apv_, r2_ + th2, one);                                                    \
+      }                                                                                     \
+      if (hg > 0.0) {                                                                       \
+        const vl b4_ = b2_ + b2_;                                                           \
+        const vd ex_ =                                                                      \
+            vxab_ - half * ((la0 + GATHER(Lg, b4_)) * rx_ + (la1 + GATHER(Lg + 1, b4_)) * ry_); \
+        const vd ey_ = vyab_ - half * ((la2 + GATHER(Lg + 2, b4_)) * rx_ +                  \
+                                     (la3 + GATHER(Lg + 3, b4_)) * ry_);                    \
+        edotr_ = ex_ * rx_ + ey_ * ry_;                                                     \
+        aph_ = edotr_ < zero;                                                               \
+        dh_ = SEL(aph_, r2_ + hth2, one);                                                   \
+      }                                                                                     \
+      nrab = rab_;                                                                          \
+      nvdotr = vdotr_;                                                                      \
+      nedotr = edotr_;                                                                      \
+      ndv = dv_;                                                                            \
+      ndh = dh_;                                                                            \
+      napv = apv_;                                                                          \
+      naph = aph_;                                                                          \
+      nqd = one / (rab_ * dv_ * dh_);                                                       \
+    }                                                                                       \
+  } while (0)
+  if (glen > 0)
+    FORCE_FETCH(0);
   for (size_t q = 0; q < glen; q++) {
-    const vl b = LOAD_J(gj + q * LW);  /* the padding: b = a ... */
-    const vd mf = LOAD_D(gf + q * LW); /* ... and m_b F = 0 */
-    const vl b2 = b + b, b3 = b2 + b;
-    const vd xb = GATHER(pos, b2), yb = GATHER(pos + 1, b2);
-    const vd rx = xa - xb, ry = ya - yb;
-    const vd txx = axx + GATHER(sr, b3);
-    const vd tyy = ayy + GATHER(sr + 1, b3);
-    const vd txy = axy + GATHER(sr + 2, b3);
+    const vd mf = nmf, rx = nrx, ry = nry, sxx = nsxx, syy = nsyy, sxy = nsxy;
+    const vd rab = nrab, cab = ncab, vdotr = nvdotr, edotr = nedotr, dv = ndv, dh = ndh;
+    const vd qd = nqd;
+    const vl apv = napv, aph = naph;
+    if (q + 1 < glen)
+      FORCE_FETCH(q + 1);
+    const vd txx = axx + sxx;
+    const vd tyy = ayy + syy;
+    const vd txy = axy + sxy;
     const vd gx = mf * rx, gy = mf * ry;
     ax += txx * gx + txy * gy;
     ay += txy * gx + tyy * gy;
-    if (visc || hg > 0.0) { /* as force_row in mechanics.c */
-      const vd vxab = vxa - GATHER(vel, b2), vyab = vya - GATHER(vel + 1, b2);
-      const vd r2 = rx * rx + ry * ry;
-      const vd rab = half * (rhoa + GATHER(rho, b)), cab = csa + GATHER(cs, b);
-      vd vdotr = zero, edotr = zero, dv = one, dh = one;
-      vl apv = (vl){0}, aph = (vl){0};
-      if (visc) {
-        vdotr = vxab * rx + vyab * ry;
-        apv = vdotr < zero;
-        dv = SEL(apv, r2 + th2, one);
-      }
-      if (hg > 0.0) {
-        const vl b4 = b2 + b2;
-        const vd ex = vxab - half * ((la0 + GATHER(Lg, b4)) * rx + (la1 + GATHER(Lg + 1, b4)) * ry);
-        const vd ey =
-            vyab - half * ((la2 + GATHER(Lg + 2, b4)) * rx + (la3 + GATHER(Lg + 3, b4)) * ry);
-        edotr = ex * rx + ey * ry;
-        aph = edotr < zero;
-        dh = SEL(aph, r2 + hth2, one);
-      }
-      const vd qd = one / (rab * dv * dh);
+    if (vh) {
       const vd irab = qd * dv * dh;
       vd pi = zero;
       if (visc) {
@@ -192,6 +255,7 @@ static void FN(forces)(sphsoil_sim *restrict s, size_t a0, double *restrict visc
   }
 }
 
+#undef FORCE_FETCH
 #undef SEL
 #undef AND
 #undef SPLAT
