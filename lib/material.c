@@ -54,6 +54,8 @@ void mat_params_init(mat_params *p, const cfg_material *m)
   p->lambda = E * nu / ((1.0 + nu) * (1.0 - 2.0 * nu));
   p->mu = E / (2.0 * (1.0 + nu));
   p->bulk = E / (3.0 * (1.0 - 2.0 * nu));
+  p->inv2mu = 0.5 / p->mu;
+  p->lam_vol = p->lambda / (2.0 * p->mu * (3.0 * p->lambda + 2.0 * p->mu));
   p->wave_speed = sqrt(E * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu) * m->density));
   p->c_peak = m->cohesion;
   p->c_res = m->residual_cohesion;
@@ -149,9 +151,8 @@ void mat_elastic_increment(const mat_params *p, double sig[4], const double deps
 
 void mat_elastic_strain(const mat_params *p, const double sig[4], double eps[4])
 {
-  double inv2mu = 0.5 / p->mu;
-  double vol = p->lambda / (2.0 * p->mu * (3.0 * p->lambda + 2.0 * p->mu)) *
-               (sig[0] + sig[1] + sig[2]);
+  const double inv2mu = p->inv2mu;
+  const double vol = p->lam_vol * (sig[0] + sig[1] + sig[2]);
   eps[0] = inv2mu * sig[0] - vol;
   eps[1] = inv2mu * sig[1] - vol;
   eps[2] = inv2mu * sig[2] - vol;
@@ -173,7 +174,7 @@ double mat_equivalent_strain(const double de[4])
   return sqrt(2.0 / 3.0 * (ex * ex + ey * ey + ez * ez + 2.0 * de[3] * de[3]));
 }
 
-void mat_principal_decompose(const double sig[4], mat_principal *pr)
+void mat_principal_values(const double sig[4], mat_principal *pr)
 {
   double m = 0.5 * (sig[0] + sig[1]), hd = 0.5 * (sig[0] - sig[1]);
   /* sqrt of the sum, not hypot: stresses are far from overflow, and hypot
@@ -181,13 +182,9 @@ void mat_principal_decompose(const double sig[4], mat_principal *pr)
   double r = sqrt(hd * hd + sig[3] * sig[3]);
   double la = m + r, lb = m - r, zz = sig[2];
 
-  if (r > 0.0) {
-    pr->c2 = hd / r;
-    pr->s2 = sig[3] / r;
-  } else {
-    pr->c2 = 1.0;
-    pr->s2 = 0.0;
-  }
+  pr->hd = hd;
+  pr->sxy = sig[3];
+  pr->r = r;
   if (zz >= la) {
     pr->izz = 0;
     pr->s[0] = zz, pr->s[1] = la, pr->s[2] = lb;
@@ -198,6 +195,25 @@ void mat_principal_decompose(const double sig[4], mat_principal *pr)
     pr->izz = 2;
     pr->s[0] = la, pr->s[1] = lb, pr->s[2] = zz;
   }
+}
+
+void mat_principal_directions(mat_principal *pr)
+{
+  const double r = pr->r;
+
+  if (r > 0.0) {
+    pr->c2 = pr->hd / r;
+    pr->s2 = pr->sxy / r;
+  } else {
+    pr->c2 = 1.0;
+    pr->s2 = 0.0;
+  }
+}
+
+void mat_principal_decompose(const double sig[4], mat_principal *pr)
+{
+  mat_principal_values(sig, pr);
+  mat_principal_directions(pr);
 }
 
 void mat_principal_compose(const mat_principal *pr, const double s[3], double sig[4])

@@ -49,6 +49,8 @@ typedef struct mat_params {
   double young, poisson;
   double lambda, mu; /* Lame constants, Pa */
   double bulk;       /* Pa */
+  double inv2mu, lam_vol; /* 1 / (2 mu), lambda / (2 mu (3 lambda + 2 mu)): the
+                             compliance of mat_elastic_strain, formed once */
   double wave_speed; /* P-wave speed, m/s */
   double c_peak, c_res; /* cohesion, Pa */
   double kappa_r;    /* softening plastic strain; 0 = sudden drop on failure */
@@ -116,8 +118,15 @@ typedef struct mat_principal {
   double s[3];
   int izz;
   double c2, s2;
+  double hd, sxy, r; /* (sxx - syy) / 2, sxy and the in-plane radius, for the directions */
 } mat_principal;
 void mat_principal_decompose(const double sig[4], mat_principal *pr);
+/* The principal values alone (pr->s, pr->izz; pr->c2, pr->s2 unset), and
+ * then the directions: the two halves of mat_principal_decompose, for a
+ * caller that needs the directions only sometimes (the return mappings,
+ * after the yield test). */
+void mat_principal_values(const double sig[4], mat_principal *pr);
+void mat_principal_directions(mat_principal *pr);
 /* The tensor with the eigenvectors of pr and principal values s (sorted in
  * the same slots as pr->s). */
 void mat_principal_compose(const mat_principal *pr, const double s[3], double sig[4]);

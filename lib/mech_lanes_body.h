@@ -169,7 +169,7 @@ static void FN(forces)(sphsoil_sim *restrict s, size_t a0, double *restrict visc
     la3[i] = Lg[4 * a + 3];
   }
   vd ax = zero, ay = zero, vx = zero, vy = zero;
-  const int vh = visc || hg > 0.0;
+  const int vh = visc || hg > 0.0, csu = s->cs_uniform;
   vd nmf = zero, nrx = zero, nry = zero, nsxx = zero, nsyy = zero, nsxy = zero;
   vd nrab = zero, ncab = zero, nvdotr = zero, nedotr = zero, ndv = one, ndh = one, nqd = zero;
   vl napv = (vl){0}, naph = (vl){0};
@@ -188,7 +188,7 @@ static void FN(forces)(sphsoil_sim *restrict s, size_t a0, double *restrict visc
       const vd vxab_ = vxa - GATHER(vel, b2_), vyab_ = vya - GATHER(vel + 1, b2_);          \
       const vd r2_ = rx_ * rx_ + ry_ * ry_;                                                 \
       const vd rab_ = half * (rhoa + GATHER(rho, b_));                                      \
-      ncab = csa + GATHER(cs, b_);                                                          \
+      ncab = csa + (csu ? csa : GATHER(cs, b_)); /* the same sum when c_b = c_a */       \
       vd vdotr_ = zero, edotr_ = zero, dv_ = one, dh_ = one;                                \
       vl apv_ = (vl){0}, aph_ = (vl){0};                                                    \
       if (visc) {                                                                           \

@@ -495,7 +495,7 @@ static unsigned mc_exact(const mat_params *p, double sig[4], double *kappa, unsi
   unsigned mask;
   int i;
 
-  mat_principal_decompose(sig, &pr);
+  mat_principal_values(sig, &pr);
   c = mat_cohesion(p, *kappa, *flags);
   {
     double f = 0.5 * (pr.s[0] - pr.s[2]) + 0.5 * (pr.s[0] + pr.s[2]) * p->sin_phi - c * p->cos_phi;
@@ -507,6 +507,7 @@ static unsigned mc_exact(const mat_params *p, double sig[4], double *kappa, unsi
     if (f > 0.0)
       *flags |= MAT_FLAG_FAILED;
   }
+  mat_principal_directions(&pr);
   c = mat_cohesion(p, *kappa, *flags); /* the residual after a sudden drop */
   ctx.p = p;
   memcpy(ctx.sb, pr.s, sizeof ctx.sb);
@@ -529,9 +530,15 @@ static int mc_update_rm(const mat_params *p, double sig[4], const double deps[4]
   unsigned fl = *flags & ~(MAT_FLAG_PLASTIC | MAT_FLAG_TENSION), mask;
   int i;
 
-  memcpy(sb, sig, sizeof sb);
-  mat_elastic_increment(p, sb, deps);
-  memcpy(s, sb, sizeof s);
+  /* The trial stress straight into s, element by element: a block copy of
+   * an array just written element by element (memcpy(s, sb) after the
+   * increment) stalls on store forwarding (perf: half of this function). */
+  for (i = 0; i < 4; i++)
+    s[i] = sig[i];
+  mat_elastic_increment(p, s, deps);
+  if (res)
+    for (i = 0; i < 4; i++)
+      sb[i] = s[i];
   mask = mc_exact(p, s, kappa, &fl);
   if (mask & MC_MASK_PLASTIC)
     fl |= MAT_FLAG_PLASTIC;

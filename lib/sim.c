@@ -254,6 +254,9 @@ sphsoil_status sphsoil_sim_create(const sphsoil_case *c, sphsoil_sim **out, char
       p->vel[2 * a + 1] = vy;
     }
   }
+  s->cs_uniform = 1;
+  for (size_t a = 1; a < n; a++)
+    s->cs_uniform &= p->cs[a] == p->cs[0];
   double *bb = s->bbox0;
   bb[0] = bb[1] = HUGE_VAL;
   bb[2] = bb[3] = -HUGE_VAL;

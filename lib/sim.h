@@ -133,6 +133,8 @@ struct sphsoil_sim {
   size_t omp_min_heavy, omp_min_light; /* SIM_OMP_MIN_* (the bench varies them) */
   size_t dynamic_min; /* SIM_DYNAMIC_MIN (sim_chunk) */
   int lanes;        /* SIMD level of the pair passes (mech_lanes.h); 0: scalar */
+  int cs_uniform;   /* every particle has the same wave speed p.cs (one material, or
+                       several with the same E, nu, rho0): the forces need not gather it */
   long state_serial; /* bumped when fields are set from outside the step */
   long check_step, check_serial; /* state of the last passed blow-up check ... */
   double check_vmax;             /* ... and its largest speed (integ_check) */
