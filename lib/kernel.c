@@ -16,6 +16,13 @@ void kernel_init(kernel *k, cfg_kernel type, double h)
     k->alpha = 10.0 / (7.0 * M_PI * h * h); /* eq. (14) */
   else
     k->alpha = 7.0 / (4.0 * M_PI * h * h);
+  const double a = k->alpha, ih2 = k->inv_h * k->inv_h;
+  k->cw1 = -1.5 * a;
+  k->cw2 = 0.75 * a;
+  k->cw3 = 0.25 * a;
+  k->cf1 = -3.0 * a * ih2;
+  k->cf2 = 2.25 * a * ih2;
+  k->cf3 = -0.75 * a * k->inv_h;
 }
 
 double kernel_w(const kernel *k, double r)

@@ -21,6 +21,10 @@ typedef struct kernel {
   double inv_h;
   double support; /* 2h, m */
   double alpha;   /* normalisation, 1/m^2 */
+  /* cubic spline in Horner form (kernel_wf): W = alpha + q^2 (cw1 + cw2 q)
+   * and F = cf1 + cf2 q for q <= 1, W = cw3 t^3 and F = cf3 t^2 / r with
+   * t = 2 - q beyond; 8 fewer operations per pair than the textbook form */
+  double cw1, cw2, cw3, cf1, cf2, cf3;
 } kernel;
 
 void kernel_init(kernel *k, cfg_kernel type, double h);
@@ -42,13 +46,13 @@ static inline void kernel_wf(const kernel *restrict k, double r, double *restric
   }
   if (k->type == KERNEL_CUBIC_SPLINE) {
     if (q <= 1.0) {
-      *w = k->alpha * (1.0 - 1.5 * q * q + 0.75 * q * q * q);
+      *w = k->alpha + q * q * (k->cw1 + k->cw2 * q);
       /* dW/dr = alpha (-3 q + 2.25 q^2) / h; divided by r = q h */
-      *f = k->alpha * (-3.0 + 2.25 * q) * k->inv_h * k->inv_h;
+      *f = k->cf1 + k->cf2 * q;
     } else {
-      const double t = 2.0 - q;
-      *w = 0.25 * k->alpha * t * t * t;
-      *f = q > 0.0 ? -0.75 * k->alpha * t * t * k->inv_h / r : 0.0;
+      const double t = 2.0 - q, t2 = t * t;
+      *w = k->cw3 * t2 * t;
+      *f = q > 0.0 ? k->cf3 * t2 / r : 0.0;
     }
   } else {
     const double t = 1.0 - 0.5 * q;

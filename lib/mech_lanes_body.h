@@ -71,6 +71,8 @@ static void FN(grad)(const sphsoil_sim *restrict s, size_t a0, int correct, int 
     vya[i] = vel[2 * a + 1];
     rs[i] = mass[a] * w0; /* self first, then the row */
   }
+  const vd cw1 = SPLAT(k->cw1), cw2 = SPLAT(k->cw2), cw3 = SPLAT(k->cw3);
+  const vd cf1 = SPLAT(k->cf1), cf2 = SPLAT(k->cf2), cf3 = SPLAT(k->cf3);
   vd lxx = zero, lxy = zero, lyx = zero, lyy = zero, dr = zero;
   vd mxx = zero, mxy = zero, myx = zero, myy = zero;
   /* software pipelined: entry q + 1 is fetched before entry q is summed
@@ -88,12 +90,12 @@ static void FN(grad)(const sphsoil_sim *restrict s, size_t a0, int correct, int 
     const vl in = (r2 < s2v) & act;
     /* kernel_wf_select, cubic spline */
     const vd qh = r * ih;
-    const vd w1 = alpha * (one - SPLAT(1.5) * qh * qh + SPLAT(0.75) * qh * qh * qh);
-    const vd f1 = alpha * (SPLAT(-3.0) + SPLAT(2.25) * qh) * ih * ih;
-    const vd t = SPLAT(2.0) - qh;
+    const vd w1 = alpha + qh * qh * (cw1 + cw2 * qh);
+    const vd f1 = cf1 + cf2 * qh;
+    const vd t = SPLAT(2.0) - qh, t2 = t * t;
     const vd rsafe = SEL(r > zero, r, one);
-    const vd w2 = SPLAT(0.25) * alpha * t * t * t;
-    const vd f2 = SPLAT(-0.75) * alpha * t * t * ih / rsafe;
+    const vd w2 = cw3 * t2 * t;
+    const vd f2 = cf3 * t2 / rsafe;
     const vl inner = qh <= one;
     const vd w = AND(SEL(inner, w1, w2), in);
     const vd f = AND(SEL(inner, f1, f2), in);
@@ -150,8 +152,8 @@ static void FN(forces)(sphsoil_sim *restrict s, size_t a0, double *restrict visc
   const vd mz = SPLAT(-zeta * 0.5); /* the first product of -zeta * 0.5 * (...) */
   const double hg = s->cfg->hourglass;
   const vd mhg = SPLAT(-hg * 0.5), hth2 = SPLAT(0.01 * h * h);
-  const double *restrict Lg = p->L;
-  vd xa, ya, vxa, vya, axx, ayy, axy, csa, rhoa, la0, la1, la2, la3;
+  const double *restrict hdg = p->hd;
+  vd xa, ya, vxa, vya, axx, ayy, axy, csa, rhoa, ha0, ha1, ha2;
   for (int i = 0; i < LW; i++) {
     const size_t a = a0 + (size_t)i;
     xa[i] = pos[2 * a];
@@ -163,10 +165,9 @@ static void FN(forces)(sphsoil_sim *restrict s, size_t a0, double *restrict visc
     axy[i] = sr[3 * a + 2];
     csa[i] = cs[a];
     rhoa[i] = rho[a];
-    la0[i] = Lg[4 * a];
-    la1[i] = Lg[4 * a + 1];
-    la2[i] = Lg[4 * a + 2];
-    la3[i] = Lg[4 * a + 3];
+    ha0[i] = hdg[3 * a];
+    ha1[i] = hdg[3 * a + 1];
+    ha2[i] = hdg[3 * a + 2];
   }
   vd ax = zero, ay = zero, vx = zero, vy = zero;
   const int vh = visc || hg > 0.0, csu = s->cs_uniform;
@@ -189,23 +190,21 @@ static void FN(forces)(sphsoil_sim *restrict s, size_t a0, double *restrict visc
       const vd r2_ = rx_ * rx_ + ry_ * ry_;                                                 \
       const vd rab_ = half * (rhoa + GATHER(rho, b_));                                      \
       ncab = csa + (csu ? csa : GATHER(cs, b_)); /* the same sum when c_b = c_a */       \
+      const vd vr_ = vxab_ * rx_ + vyab_ * ry_;                                           \
       vd vdotr_ = zero, edotr_ = zero, dv_ = one, dh_ = one;                                \
       vl apv_ = (vl){0}, aph_ = (vl){0};                                                    \
-      if (visc) {                                                                           \
-        vdotr_ = vxab_ * rx_ + vyab_ * ry_;                                                 \
-        apv_ = vdotr_ < zero;                                                               \
-        dv_ = SEL(apv_, r2_ + th2, one);                                                    \
-      }                                                                                     \
-      if (hg > 0.0) {                                                                       \
-        const vl b4_ = b2_ + b2_;                                                           \
-        const vd ex_ =                                                                      \
-            vxab_ - half * ((la0 + GATHER(Lg, b4_)) * rx_ + (la1 + GATHER(Lg + 1, b4_)) * ry_); \
-        const vd ey_ = vyab_ - half * ((la2 + GATHER(Lg + 2, b4_)) * rx_ +                  \
-                                     (la3 + GATHER(Lg + 3, b4_)) * ry_);                    \
-        edotr_ = ex_ * rx_ + ey_ * ry_;                                                     \
-        aph_ = edotr_ < zero;                                                               \
-        dh_ = SEL(aph_, r2_ + hth2, one);                                                   \
-      }                                                                                     \
+      if (visc) {                                                                          \
+        vdotr_ = vr_;                                                                      \
+        apv_ = vdotr_ < zero;                                                              \
+        dv_ = SEL(apv_, r2_ + th2, one);                                                   \
+      }                                                                                    \
+      if (hg > 0.0) {                                                                      \
+        edotr_ = vr_ - ((ha0 + GATHER(hdg, b3_)) * (rx_ * rx_) +                           \
+                        (ha1 + GATHER(hdg + 1, b3_)) * (rx_ * ry_) +                       \
+                        (ha2 + GATHER(hdg + 2, b3_)) * (ry_ * ry_));                       \
+        aph_ = edotr_ < zero;                                                              \
+        dh_ = SEL(aph_, r2_ + hth2, one);                                                  \
+      }                                                                                    \
       nrab = rab_;                                                                          \
       nvdotr = vdotr_;                                                                      \
       nedotr = edotr_;                                                                      \

@@ -65,12 +65,12 @@ static inline void kernel_wf_select(const kernel *restrict k, int cubic, double 
 {
   const double q = r * k->inv_h;
   if (cubic) {
-    const double w1 = k->alpha * (1.0 - 1.5 * q * q + 0.75 * q * q * q);
-    const double f1 = k->alpha * (-3.0 + 2.25 * q) * k->inv_h * k->inv_h;
-    const double t = 2.0 - q;
+    const double w1 = k->alpha + q * q * (k->cw1 + k->cw2 * q);
+    const double f1 = k->cf1 + k->cf2 * q;
+    const double t = 2.0 - q, t2 = t * t;
     const double rs = r > 0.0 ? r : 1.0; /* q <= 1 there: the select drops f2 */
-    const double w2 = 0.25 * k->alpha * t * t * t;
-    const double f2 = -0.75 * k->alpha * t * t * k->inv_h / rs;
+    const double w2 = k->cw3 * t2 * t;
+    const double f2 = k->cf3 * t2 / rs;
     const int inner = q <= 1.0;
     *w = inner ? w1 : w2;
     *f = inner ? f1 : f2;
@@ -114,12 +114,12 @@ static inline void kernel_wf_select2(const kernel *restrict k, int cubic, v2d r,
   const v2d one = v2_set1(1.0);
   const v2d q = r * ih;
   if (cubic) {
-    const v2d w1 = alpha * (one - v2_set1(1.5) * q * q + v2_set1(0.75) * q * q * q);
-    const v2d f1 = alpha * (v2_set1(-3.0) + v2_set1(2.25) * q) * ih * ih;
-    const v2d t = v2_set1(2.0) - q;
+    const v2d w1 = alpha + q * q * (v2_set1(k->cw1) + v2_set1(k->cw2) * q);
+    const v2d f1 = v2_set1(k->cf1) + v2_set1(k->cf2) * q;
+    const v2d t = v2_set1(2.0) - q, t2 = t * t;
     const v2d rs = v2_sel(_mm_cmpgt_pd(r, _mm_setzero_pd()), r, one);
-    const v2d w2 = v2_set1(0.25) * alpha * t * t * t;
-    const v2d f2 = v2_set1(-0.75) * alpha * t * t * ih / rs;
+    const v2d w2 = v2_set1(k->cw3) * t2 * t;
+    const v2d f2 = v2_set1(k->cf3) * t2 / rs;
     const v2d inner = _mm_cmple_pd(q, one);
     *w = v2_sel(inner, w1, w2);
     *f = v2_sel(inner, f1, f2);
@@ -253,11 +253,14 @@ static inline void grad_finish(sphsoil_sim *restrict s, size_t a, int correct, i
       lyy = nyy;
     }
   }
-  double *L = p->L + 4 * a;
+  double *L = p->L + 4 * a, *hd = p->hd + 3 * a;
   L[0] = lxx;
   L[1] = lxy;
   L[2] = lyx;
   L[3] = lyy;
+  hd[0] = 0.5 * lxx;
+  hd[1] = 0.5 * (lxy + lyx);
+  hd[2] = 0.5 * lyy;
   p->drho[a] = o->dr;
 }
 
@@ -555,18 +558,19 @@ static inline void force_row(sphsoil_sim *restrict s, size_t a, double *restrict
       const double vxab = vxa - vel[2 * b], vyab = vya - vel[2 * b + 1];
       const double r2 = rx * rx + ry * ry;
       const double rab = 0.5 * (rho[a] + rho[b]), cab = cs[a] + cs[b];
+      const double vr = vxab * rx + vyab * ry;
       double vdotr = 0.0, edotr = 0.0, dv = 1.0, dh = 1.0;
       int apv = 0, aph = 0;
       if (visc) {
-        vdotr = vxab * rx + vyab * ry;
+        vdotr = vr;
         apv = vdotr < 0.0;
         dv = apv ? r2 + th2 : 1.0;
       }
       if (hg > 0.0) {
-        const double *La = p->L + 4 * a, *Lb = p->L + 4 * b;
-        const double ex = vxab - 0.5 * ((La[0] + Lb[0]) * rx + (La[1] + Lb[1]) * ry);
-        const double ey = vyab - 0.5 * ((La[2] + Lb[2]) * rx + (La[3] + Lb[3]) * ry);
-        edotr = ex * rx + ey * ry;
+        /* e_ab . x_ab = v_ab . x_ab - x_ab . (L_a + L_b) x_ab / 2 */
+        const double *ha = p->hd + 3 * a, *hb = p->hd + 3 * b;
+        edotr = vr - ((ha[0] + hb[0]) * (rx * rx) + (ha[1] + hb[1]) * (rx * ry) +
+                      (ha[2] + hb[2]) * (ry * ry));
         aph = edotr < 0.0;
         dh = aph ? r2 + hth2 : 1.0;
       }

@@ -74,6 +74,8 @@ typedef struct particles {
   double *acc;     /* 2n, total acceleration, m/s^2 */
   double *acc_int; /* 2n, internal (stress + viscosity) acceleration */
   double *L;       /* 4n velocity gradient dv_i/dx_j (xx xy yx yy), 1/s */
+  double *hd;      /* 3n, (Lxx / 2, (Lxy + Lyx) / 2, Lyy / 2): what the hourglass
+                      damping needs of L (x . L x), formed with L in the gradient pass */
   double *drho;    /* n, continuity rate, kg/m^3/s */
   double *artR;    /* 3n, artificial stress R (xx yy xy), Gray et al. 2001; NULL when off */
   /* cold: bookkeeping */
