@@ -145,6 +145,25 @@ int integ_rates(sphsoil_sim *s, double dt, double *stress_work, long *bad)
   return SPHSOIL_OK;
 }
 
+/* The squared speed of particle a, and whether it fails the blow-up checks
+ * of integ_check: faster than vlim, a position not finite, outside the
+ * case's bounds b (when has_bounds). */
+static inline double check_v2(const particles *p, size_t a)
+{
+  const double vx = p->vel[2 * a], vy = p->vel[2 * a + 1];
+  return vx * vx + vy * vy;
+}
+
+static inline int check_bad(const particles *p, size_t a, double vlim, int has_bounds,
+                            const double *b)
+{
+  const double x = p->pos[2 * a], y = p->pos[2 * a + 1];
+  int bad = !(check_v2(p, a) <= vlim * vlim) || !isfinite(x) || !isfinite(y);
+  if (has_bounds)
+    bad |= x < b[0] || y < b[1] || x > b[2] || y > b[3];
+  return bad;
+}
+
 static void apply_constraint(const particles *p, size_t a, double *vx, double *vy)
 {
   if (p->constraint[a] == CONSTRAINT_FIX_X)
@@ -197,10 +216,14 @@ int integ_step(sphsoil_sim *s, double dt)
   const double *const wsum[4] = {w_ext, w_bnd, w_dmp, s->work + 3 * n};
   double *const wk[3] = {w_ext, w_bnd, w_dmp};
 
-  /* kick 1 and drift */
+  /* kick 1 and drift, and the bounding box of the new positions for the
+   * neighbour search (nbr_prepare; the same min / max as its own scan) */
+  double bx0 = HUGE_VAL, by0 = HUGE_VAL, bx1 = -HUGE_VAL, by1 = -HUGE_VAL;
+  int bbad = 0;
 #pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_light)
   {
-#pragma omp for schedule(static)
+#pragma omp for schedule(static) reduction(min : bx0, by0) reduction(max : bx1, by1) \
+    reduction(| : bbad)
     for (size_t a = 0; a < n; a++) {
       double *v = p->vel + 2 * a;
       const double vx0 = v[0], vy0 = v[1];
@@ -231,8 +254,22 @@ int integ_step(sphsoil_sim *s, double dt)
       }
       p->disp[2 * a] += dt * vx;
       p->disp[2 * a + 1] += dt * vy;
+      const double xn = x[0], yn = x[1];
+      bbad |= !isfinite(xn) || !isfinite(yn);
+      bx0 = xn < bx0 ? xn : bx0;
+      bx1 = xn > bx1 ? xn : bx1;
+      by0 = yn < by0 ? yn : by0;
+      by1 = yn > by1 ? yn : by1;
     }
     sim_block_sums(wsum, 3, n, parts); /* the threads share the sums too */
+  }
+  if (n > 0) {
+    const int ok = !bbad && isfinite(bx0) && isfinite(bx1) && isfinite(by0) && isfinite(by1);
+    s->nbr.bb[0] = bx0;
+    s->nbr.bb[1] = by0;
+    s->nbr.bb[2] = bx1;
+    s->nbr.bb[3] = by1;
+    s->nbr.bb_given = ok ? 1 : -1;
   }
   s->energy.external += sim_sum_parts(parts, nb);
   s->energy.boundary += sim_sum_parts(parts + nb, nb);
@@ -262,11 +299,17 @@ int integ_step(sphsoil_sim *s, double dt)
   double ga[2]; /* the total acceleration's body part at ts1 (integ_total_accel) */
   ext_accel(s, ts1, ga);
 
-  /* kick 2 */
+  /* kick 2, and the blow-up checks of integ_check on the new state (its
+   * largest speed and lowest failing index: the same reductions) */
   double *ke = s->work + 3 * n;
+  const double vlim = s->cfg->max_speed_factor * s->c_max;
+  const int cbounds = s->cfg->has_bounds;
+  const double *cb = s->cfg->bounds;
+  double cvmax = 0.0;
+  size_t cfirst = SIZE_MAX;
 #pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_light)
   {
-#pragma omp for schedule(static)
+#pragma omp for schedule(static) reduction(max : cvmax) reduction(min : cfirst)
     for (size_t a = 0; a < n; a++) {
       double *v = p->vel + 2 * a;
       const double vx0 = v[0], vy0 = v[1];
@@ -293,6 +336,10 @@ int integ_step(sphsoil_sim *s, double dt)
       kick_work(p, a, hdt, g1, ax, ay, vx0, vy0, vx, vy, wk);
       v[0] = vx;
       v[1] = vy;
+      if (check_bad(p, a, vlim, cbounds, cb))
+        cfirst = a < cfirst ? a : cfirst;
+      else
+        cvmax = check_v2(p, a) > cvmax ? check_v2(p, a) : cvmax;
     }
     sim_block_sums(wsum, 4, n, parts);
   }
@@ -309,6 +356,13 @@ int integ_step(sphsoil_sim *s, double dt)
     s->prev_ke = 0.0;
   } else {
     s->prev_ke = kin;
+    if (cfirst == SIZE_MAX) {
+      /* integ_check of this state will find nothing: tell it so (a failing
+       * state, or one whose velocities the damping zeroed, it scans itself) */
+      s->check_step = s->step;
+      s->check_serial = s->state_serial;
+      s->check_vmax = sqrt(cvmax);
+    }
   }
   s->prog_ke = kin;
   if (kin > s->stage_ke_peak)
@@ -353,24 +407,17 @@ int integ_check(sphsoil_sim *s, double *vmax_out)
   const double vlim = s->cfg->max_speed_factor * s->c_max;
   const int bounds = s->cfg->has_bounds;
   const double *bb = s->cfg->bounds;
-  const double *restrict vel = p->vel, *restrict pos = p->pos;
   double vmax = 0.0;
   size_t first = SIZE_MAX;
   /* a reduction: the largest speed, and the lowest index that fails (the
-   * one a serial scan would name) */
+   * one a serial scan would name); kick 2 of integ_step does the same */
 #pragma omp parallel for num_threads(s->nthreads) schedule(static) if (n > s->omp_min_light) \
     reduction(max : vmax) reduction(min : first)
   for (size_t a = 0; a < n; a++) {
-    const double vx = vel[2 * a], vy = vel[2 * a + 1];
-    const double v2 = vx * vx + vy * vy;
-    const double x = pos[2 * a], y = pos[2 * a + 1];
-    int bad = !(v2 <= vlim * vlim) || !isfinite(x) || !isfinite(y);
-    if (bounds)
-      bad |= x < bb[0] || y < bb[1] || x > bb[2] || y > bb[3];
-    if (bad)
+    if (check_bad(p, a, vlim, bounds, bb))
       first = a < first ? a : first;
     else
-      vmax = v2 > vmax ? v2 : vmax;
+      vmax = check_v2(p, a) > vmax ? check_v2(p, a) : vmax;
   }
   long worst = first == SIZE_MAX ? -1 : (long)first;
   const char *why = worst >= 0 ? check_one(s, first, vlim) : NULL;

@@ -213,11 +213,13 @@ int nbr_prepare(nbr_list *l, const double *pos, size_t n, double support,
   l->support = support;
   l->periodic = per && per->on;
   if (n == 0) {
+    l->bb_given = 0;
     l->order.nx = l->order.ny = 0;
     return l->valid && l->n == 0 ? 0 : 1;
   }
   const size_t omp_min = l->omp_min;
-  int rc = bounds(pos, n, l->bb, nthreads, omp_min);
+  int rc = l->bb_given ? (l->bb_given > 0 ? 0 : -2) : bounds(pos, n, l->bb, nthreads, omp_min);
+  l->bb_given = 0;
   if (rc == 0) {
     /* the window for the list's larger radius (skin) also fits the order's */
     fit_window(l->bb, pos, n, support, max_cells);

@@ -69,6 +69,9 @@ typedef struct nbr_list {
   uint8_t *moved;    /* n, 1: the order cell changed at this step */
   uint8_t *dirty;    /* n, 1: row a may be out of order (a or a neighbour moved) */
   double bb[4];      /* bounding box of this step: xmin ymin xmax ymax */
+  int bb_given;      /* 1: the caller has put the box of pos into bb (the drift
+                        forms it as it moves the particles), -1: a position
+                        there was not finite; nbr_prepare uses it once */
   /* Kernel values of the current positions, per list entry (slot q of
    * row a is the pair (a, j[q])); exactly 0 for entries at r >= support,
    * which therefore add exact zeros to every sum. */
