@@ -171,6 +171,8 @@ static void FN(forces)(sphsoil_sim *restrict s, size_t a0, double *restrict visc
   }
   vd ax = zero, ay = zero, vx = zero, vy = zero;
   const int vh = visc || hg > 0.0, csu = s->cs_uniform;
+  /* with one wave speed the products of the constants and c_a + c_b hoist */
+  const vd mzc = mz * (csa + csa), mhgc = mhg * (csa + csa);
   vd nmf = zero, nrx = zero, nry = zero, nsxx = zero, nsyy = zero, nsxy = zero;
   vd nrab = zero, ncab = zero, nvdotr = zero, nedotr = zero, ndv = one, ndh = one, nqd = zero;
   vl napv = (vl){0}, naph = (vl){0};
@@ -235,11 +237,11 @@ static void FN(forces)(sphsoil_sim *restrict s, size_t a0, double *restrict visc
       vd pi = zero;
       if (visc) {
         const vd mu = hv * vdotr * (qd * rab * dh);
-        pi = AND((mz * cab * mu + etav * mu * mu) * irab, apv);
+        pi = AND(((csu ? mzc : mz * cab) * mu + etav * mu * mu) * irab, apv);
       }
       if (hg > 0.0) {
         const vd mu = hv * edotr * (qd * rab * dv);
-        pi += AND((mhg * cab * mu) * irab, aph);
+        pi += AND(((csu ? mhgc : mhg * cab) * mu) * irab, aph);
       }
       vx -= pi * gx;
       vy -= pi * gy;
