@@ -234,10 +234,9 @@ int integ_step(sphsoil_sim *s, double dt)
         vy = vy0 + hdt * (ay - alpha * vy0);
         apply_constraint(p, a, &vx, &vy);
       } else {
-        double vi[2];
-        loads_imposed_drift(s, s->t, ts0, a, dt, vi);
-        vx = vi[0];
-        vy = vi[1];
+        const loads_vel vi = loads_imposed_drift(s, s->t, ts0, a, dt);
+        vx = vi.x;
+        vy = vi.y;
       }
       kick_work(p, a, hdt, g0, ax, ay, vx0, vy0, vx, vy, wk);
       v[0] = vx;
@@ -327,10 +326,9 @@ int integ_step(sphsoil_sim *s, double dt)
         apply_constraint(p, a, &vx, &vy);
         ke[a] = 0.5 * m * (vx * vx + vy * vy);
       } else {
-        double vi[2];
-        loads_imposed_velocity(s, s->t, ts1, a, vi);
-        vx = vi[0];
-        vy = vi[1];
+        const loads_vel vi = loads_imposed_velocity(s, s->t, ts1, a);
+        vx = vi.x;
+        vy = vi.y;
         ke[a] = 0.0;
       }
       kick_work(p, a, hdt, g1, ax, ay, vx0, vy0, vx, vy, wk);

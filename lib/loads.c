@@ -133,40 +133,41 @@ double loads_base_velocity(const sphsoil_sim *s, double t_stage)
   return s->base_vel_table[i] + f * (s->base_vel_table[i + 1] - s->base_vel_table[i]);
 }
 
-void loads_imposed_velocity(const sphsoil_sim *s, double t, double t_stage, size_t a, double v[2])
+loads_vel loads_imposed_velocity(const sphsoil_sim *s, double t, double t_stage, size_t a)
 {
   const particles *p = &s->p;
-  v[0] = v[1] = 0.0;
+  loads_vel v = {0.0, 0.0};
   if (p->kind[a] == KIND_FIXED) {
-    v[0] = loads_base_velocity(s, t_stage);
-    return;
+    v.x = loads_base_velocity(s, t_stage);
+    return v;
   }
   if (p->kind[a] != KIND_PRESCRIBED)
-    return;
+    return v;
   const cfg_body *b = &s->cfg->bodies[p->body[a]];
-  v[0] = b->velocity[0];
-  v[1] = b->velocity[1];
+  v.x = b->velocity[0];
+  v.y = b->velocity[1];
   switch (b->motion) {
   case MOTION_SINUSOID: {
     const double sn = sin(2.0 * M_PI * b->frequency * t + b->phase);
-    v[0] += b->amplitude[0] * sn;
-    v[1] += b->amplitude[1] * sn;
+    v.x += b->amplitude[0] * sn;
+    v.y += b->amplitude[1] * sn;
     break;
   }
   case MOTION_ROTATION: {
     const double rx = nbr_dx(&s->per, p->pos[2 * a], b->center[0]);
     const double ry = p->pos[2 * a + 1] - b->center[1];
-    v[0] += -b->omega * ry;
-    v[1] += b->omega * rx;
+    v.x += -b->omega * ry;
+    v.y += b->omega * rx;
     break;
   }
   default:
     break;
   }
+  return v;
 }
 
-void loads_imposed_drift(const sphsoil_sim *s, double t, double t_stage, size_t a, double dt,
-                         double v[2])
+loads_vel loads_imposed_drift(const sphsoil_sim *s, double t, double t_stage, size_t a,
+                              double dt)
 {
   const particles *p = &s->p;
   if (p->kind[a] == KIND_PRESCRIBED && s->cfg->bodies[p->body[a]].motion == MOTION_ROTATION) {
@@ -176,9 +177,9 @@ void loads_imposed_drift(const sphsoil_sim *s, double t, double t_stage, size_t 
     const double rx = nbr_dx(&s->per, p->pos[2 * a], b->center[0]);
     const double ry = p->pos[2 * a + 1] - b->center[1];
     const double c = cos(b->omega * dt), sn = sin(b->omega * dt);
-    v[0] = b->velocity[0] + ((c - 1.0) * rx - sn * ry) / dt;
-    v[1] = b->velocity[1] + (sn * rx + (c - 1.0) * ry) / dt;
-    return;
+    const loads_vel v = {b->velocity[0] + ((c - 1.0) * rx - sn * ry) / dt,
+                         b->velocity[1] + (sn * rx + (c - 1.0) * ry) / dt};
+    return v;
   }
-  loads_imposed_velocity(s, t + 0.5 * dt, t_stage + 0.5 * dt, a, v);
+  return loads_imposed_velocity(s, t + 0.5 * dt, t_stage + 0.5 * dt, a);
 }

@@ -31,19 +31,66 @@ double sim_sum(const double *v, size_t n)
   return total;
 }
 
+/* The sums of blocks k0 .. k1 - 1 (at most 4) of x into out[k0 ..]: each
+ * block's sum in index order, as sim_sum forms it, but the blocks' chains
+ * interleaved, so that the adds are not one long dependency chain (4
+ * cycles an add on the machines measured; interleaved, about 1). */
+static void block_sums_4(const double *restrict x, size_t n, size_t k0, size_t k1,
+                         double *restrict out)
+{
+  const size_t B = SIM_SUM_BLOCK;
+  double s[4] = {0.0, 0.0, 0.0, 0.0};
+  size_t len[4] = {0, 0, 0, 0};
+  const double *xb[4] = {x, x, x, x};
+  for (size_t k = k0; k < k1; k++) {
+    const size_t i0 = k * B, i1 = i0 + B < n ? i0 + B : n;
+    xb[k - k0] = x + i0;
+    len[k - k0] = i1 - i0;
+  }
+  /* only the last block can be short: all four run to its length together */
+  const size_t common = len[k1 - k0 - 1];
+  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+  const double *restrict x0 = xb[0], *restrict x1 = xb[1], *restrict x2 = xb[2],
+                         *restrict x3 = xb[3];
+  const int m = (int)(k1 - k0);
+  if (m == 4) {
+    for (size_t i = 0; i < common; i++) {
+      s0 += x0[i];
+      s1 += x1[i];
+      s2 += x2[i];
+      s3 += x3[i];
+    }
+  } else if (m == 3) {
+    for (size_t i = 0; i < common; i++) {
+      s0 += x0[i];
+      s1 += x1[i];
+      s2 += x2[i];
+    }
+  } else if (m == 2) {
+    for (size_t i = 0; i < common; i++) {
+      s0 += x0[i];
+      s1 += x1[i];
+    }
+  } else {
+    for (size_t i = 0; i < common; i++)
+      s0 += x0[i];
+  }
+  s[0] = s0, s[1] = s1, s[2] = s2, s[3] = s3;
+  for (int b = 0; b < m; b++) {
+    for (size_t i = common; i < len[b]; i++)
+      s[b] += xb[b][i];
+    out[k0 + (size_t)b] = s[b];
+  }
+}
+
 void sim_block_sums(const double *const *v, int nv, size_t n, double *part)
 {
-  const size_t nb = sim_nblocks(n);
+  const size_t nb = sim_nblocks(n), ng = (nb + 3) / 4;
 #pragma omp for schedule(static)
-  for (size_t k = 0; k < nb; k++) {
-    const size_t i0 = k * SIM_SUM_BLOCK, i1 = i0 + SIM_SUM_BLOCK < n ? i0 + SIM_SUM_BLOCK : n;
-    for (int j = 0; j < nv; j++) {
-      const double *restrict x = v[j];
-      double sum = 0.0;
-      for (size_t i = i0; i < i1; i++)
-        sum += x[i];
-      part[(size_t)j * nb + k] = sum;
-    }
+  for (size_t g = 0; g < ng; g++) {
+    const size_t k0 = 4 * g, k1 = k0 + 4 < nb ? k0 + 4 : nb;
+    for (int j = 0; j < nv; j++)
+      block_sums_4(v[j], n, k0, k1, part + (size_t)j * nb);
   }
 }
 

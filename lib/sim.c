@@ -275,9 +275,13 @@ sphsoil_status sphsoil_sim_create(const sphsoil_case *c, sphsoil_sim **out, char
   stage_begin(s);
   if (loads_base_prepare(s))
     FAIL(SPHSOIL_ERR_NOMEM, "out of memory for the base motion table");
-  for (size_t a = 0; a < n; a++)
-    if (p->kind[a] != KIND_SOIL)
-      loads_imposed_velocity(s, 0.0, 0.0, a, p->vel + 2 * a);
+  for (size_t a = 0; a < n; a++) {
+    if (p->kind[a] != KIND_SOIL) {
+      const loads_vel v = loads_imposed_velocity(s, 0.0, 0.0, a);
+      p->vel[2 * a] = v.x;
+      p->vel[2 * a + 1] = v.y;
+    }
+  }
   double sw;
   long bad;
   int rc = integ_rates(s, 0.0, &sw, &bad);

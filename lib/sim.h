@@ -218,12 +218,18 @@ double mech_max_signal_speed(const sphsoil_sim *s);
 double loads_accel(const cfg_accel *a, double t_stage);
 int loads_base_prepare(sphsoil_sim *s);
 double loads_base_velocity(const sphsoil_sim *s, double t_stage);
-void loads_imposed_velocity(const sphsoil_sim *s, double t, double t_stage, size_t a,
-                            double v[2]);
+/* A velocity returned in registers: the kicks read it straight after the
+ * call, and a 16-byte reload of two 8-byte stores through memory stalls
+ * on store forwarding (perf: 14 % of the first kick). */
+typedef struct loads_vel {
+  double x, y;
+} loads_vel;
+/* The imposed velocity of particle a (fixed, prescribed) at t. */
+loads_vel loads_imposed_velocity(const sphsoil_sim *s, double t, double t_stage, size_t a);
 /* The velocity that carries imposed particle a from t to t + dt by x += dt v
  * (exact for rotations, midpoint velocity otherwise). */
-void loads_imposed_drift(const sphsoil_sim *s, double t, double t_stage, size_t a, double dt,
-                         double v[2]);
+loads_vel loads_imposed_drift(const sphsoil_sim *s, double t, double t_stage, size_t a,
+                              double dt);
 
 /* monitors.c */
 int monitors_init(sphsoil_sim *s);
