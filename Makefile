@@ -60,6 +60,14 @@ PROGRAM := $(BUILD)/sphsoil
 
 all: $(STATIC) $(SHARED) $(PROGRAM) $(BUILD)/sphsoil.pc
 
+# The kicks take an imposed velocity (two doubles in registers) and GCC's
+# SLP vectoriser packs it into one vector through the stack: a 16-byte load
+# of two 8-byte stores, which stalls on store forwarding (perf: 18 % of the
+# second kick). Without SLP in this file the kicks are 3.5 ns per
+# particle-step faster (compression case 2, one thread); results bitwise
+# unchanged.
+$(BUILD)/obj/lib/integrator.o: LIB_CFLAGS += -fno-tree-slp-vectorize
+
 $(BUILD)/obj/lib/%.o: lib/%.c
 	@mkdir -p $(dir $@)
 	$(CC) $(LIB_CFLAGS) -MMD -MP -c $< -o $@
