@@ -216,6 +216,7 @@ int integ_step(sphsoil_sim *s, double dt)
   const double *const wsum[4] = {w_ext, w_bnd, w_dmp, s->work + 3 * n};
   double *const wk[3] = {w_ext, w_bnd, w_dmp};
 
+  loads_kick_table(s, s->t, ts0, dt, 1);
   /* kick 1 and drift, and the bounding box of the new positions for the
    * neighbour search (nbr_prepare; the same min / max as its own scan) */
   double bx0 = HUGE_VAL, by0 = HUGE_VAL, bx1 = -HUGE_VAL, by1 = -HUGE_VAL;
@@ -234,7 +235,9 @@ int integ_step(sphsoil_sim *s, double dt)
         vy = vy0 + hdt * (ay - alpha * vy0);
         apply_constraint(p, a, &vx, &vy);
       } else {
-        const loads_vel vi = loads_imposed_drift(s, s->t, ts0, a, dt);
+        const int j = p->body[a];
+        const loads_vel vi = s->body_uniform[j] ? s->body_vel[j]
+                                                : loads_imposed_drift(s, s->t, ts0, a, dt);
         vx = vi.x;
         vy = vi.y;
       }
@@ -298,6 +301,7 @@ int integ_step(sphsoil_sim *s, double dt)
   double ga[2]; /* the total acceleration's body part at ts1 (integ_total_accel) */
   ext_accel(s, ts1, ga);
 
+  loads_kick_table(s, s->t, ts1, dt, 0);
   /* kick 2, and the blow-up checks of integ_check on the new state (its
    * largest speed and lowest failing index: the same reductions) */
   double *ke = s->work + 3 * n;
@@ -326,7 +330,9 @@ int integ_step(sphsoil_sim *s, double dt)
         apply_constraint(p, a, &vx, &vy);
         ke[a] = 0.5 * m * (vx * vx + vy * vy);
       } else {
-        const loads_vel vi = loads_imposed_velocity(s, s->t, ts1, a);
+        const int j = p->body[a];
+        const loads_vel vi = s->body_uniform[j] ? s->body_vel[j]
+                                                : loads_imposed_velocity(s, s->t, ts1, a);
         vx = vi.x;
         vy = vi.y;
         ke[a] = 0.0;

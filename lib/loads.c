@@ -133,37 +133,54 @@ double loads_base_velocity(const sphsoil_sim *s, double t_stage)
   return s->base_vel_table[i] + f * (s->base_vel_table[i + 1] - s->base_vel_table[i]);
 }
 
-loads_vel loads_imposed_velocity(const sphsoil_sim *s, double t, double t_stage, size_t a)
+/* The velocity of a fixed or prescribed body at t, but for the rotation
+ * term (which depends on the particle). */
+static loads_vel body_velocity(const sphsoil_sim *s, const cfg_body *b, double t, double t_stage)
 {
-  const particles *p = &s->p;
   loads_vel v = {0.0, 0.0};
-  if (p->kind[a] == KIND_FIXED) {
+  if (b->kind == KIND_FIXED) {
     v.x = loads_base_velocity(s, t_stage);
     return v;
   }
-  if (p->kind[a] != KIND_PRESCRIBED)
-    return v;
-  const cfg_body *b = &s->cfg->bodies[p->body[a]];
   v.x = b->velocity[0];
   v.y = b->velocity[1];
-  switch (b->motion) {
-  case MOTION_SINUSOID: {
+  if (b->motion == MOTION_SINUSOID) {
     const double sn = sin(2.0 * M_PI * b->frequency * t + b->phase);
     v.x += b->amplitude[0] * sn;
     v.y += b->amplitude[1] * sn;
-    break;
   }
-  case MOTION_ROTATION: {
+  return v;
+}
+
+loads_vel loads_imposed_velocity(const sphsoil_sim *s, double t, double t_stage, size_t a)
+{
+  const particles *p = &s->p;
+  if (p->kind[a] != KIND_FIXED && p->kind[a] != KIND_PRESCRIBED) {
+    const loads_vel z = {0.0, 0.0};
+    return z;
+  }
+  const cfg_body *b = &s->cfg->bodies[p->body[a]];
+  loads_vel v = body_velocity(s, b, t, t_stage);
+  if (b->kind == KIND_PRESCRIBED && b->motion == MOTION_ROTATION) {
     const double rx = nbr_dx(&s->per, p->pos[2 * a], b->center[0]);
     const double ry = p->pos[2 * a + 1] - b->center[1];
     v.x += -b->omega * ry;
     v.y += b->omega * rx;
-    break;
-  }
-  default:
-    break;
   }
   return v;
+}
+
+void loads_kick_table(sphsoil_sim *s, double t, double t_stage, double dt, int drift)
+{
+  for (size_t j = 0; j < s->cfg->nbodies; j++) {
+    const cfg_body *b = &s->cfg->bodies[j];
+    const int imposed = b->kind == KIND_FIXED || b->kind == KIND_PRESCRIBED;
+    const int rotation = b->kind == KIND_PRESCRIBED && b->motion == MOTION_ROTATION;
+    s->body_uniform[j] = (uint8_t)(imposed && !rotation);
+    if (s->body_uniform[j])
+      s->body_vel[j] = drift ? body_velocity(s, b, t + 0.5 * dt, t_stage + 0.5 * dt)
+                             : body_velocity(s, b, t, t_stage);
+  }
 }
 
 loads_vel loads_imposed_drift(const sphsoil_sim *s, double t, double t_stage, size_t a,

@@ -221,7 +221,9 @@ sphsoil_status sphsoil_sim_create(const sphsoil_case *c, sphsoil_sim **out, char
   s->work = calloc(4 * (n ? n : 1), sizeof *s->work);
   s->parts = calloc(4 * sim_nblocks(n) + 1, sizeof *s->parts);
   s->inv_id = calloc(n ? n : 1, sizeof *s->inv_id);
-  if (!s->work || !s->parts || !s->inv_id)
+  s->body_vel = calloc(cf->nbodies ? cf->nbodies : 1, sizeof *s->body_vel);
+  s->body_uniform = calloc(cf->nbodies ? cf->nbodies : 1, sizeof *s->body_uniform);
+  if (!s->work || !s->parts || !s->inv_id || !s->body_vel || !s->body_uniform)
     FAIL(SPHSOIL_ERR_NOMEM, "out of memory for %zu particles", n);
   s->max_cells = 16 * n + 4096;
   particles *p = &s->p;
@@ -748,6 +750,8 @@ void sphsoil_sim_destroy(sphsoil_sim *s)
   free(s->frame_buf);
   free(s->frame_ibuf);
   free(s->base_vel_table);
+  free(s->body_vel);
+  free(s->body_uniform);
   free(s->monitor_point);
   free(s->monitor_v0);
   free(s->out_path);

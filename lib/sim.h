@@ -127,6 +127,11 @@ typedef struct stage_log {
 #define SIM_OMP_MIN_LIGHT 128
 #endif
 
+/* An imposed velocity (loads.c), returned by value. */
+typedef struct loads_vel {
+  double x, y;
+} loads_vel;
+
 struct sphsoil_sim {
   cfg_case *cfg;
   char errmsg[SIM_ERRMSG_MAX];
@@ -180,6 +185,8 @@ struct sphsoil_sim {
   double *frame_buf;      /* case-order scratch for frames (17 n) */
   int *frame_ibuf;        /* 2 n */
   double *base_vel_table; /* base motion of the current stage: velocity table */
+  loads_vel *body_vel;     /* nbodies: loads_kick_table */
+  uint8_t *body_uniform;   /* nbodies: 1, body_vel holds the body's imposed velocity */
   size_t base_n;          /* entries, uniformly spaced by base_step from the stage start */
   double base_step;       /* s */
 
@@ -218,18 +225,18 @@ double mech_max_signal_speed(const sphsoil_sim *s);
 double loads_accel(const cfg_accel *a, double t_stage);
 int loads_base_prepare(sphsoil_sim *s);
 double loads_base_velocity(const sphsoil_sim *s, double t_stage);
-/* A velocity returned in registers: the kicks read it straight after the
- * call, and a 16-byte reload of two 8-byte stores through memory stalls
- * on store forwarding (perf: 14 % of the first kick). */
-typedef struct loads_vel {
-  double x, y;
-} loads_vel;
 /* The imposed velocity of particle a (fixed, prescribed) at t. */
 loads_vel loads_imposed_velocity(const sphsoil_sim *s, double t, double t_stage, size_t a);
 /* The velocity that carries imposed particle a from t to t + dt by x += dt v
  * (exact for rotations, midpoint velocity otherwise). */
 loads_vel loads_imposed_drift(const sphsoil_sim *s, double t, double t_stage, size_t a,
                               double dt);
+/* The kick's imposed velocity of each body whose particles all get the
+ * same one (fixed bodies, prescribed constant or sinusoidal motion; not a
+ * rotation): into s->body_vel, flagged in s->body_uniform; what
+ * loads_imposed_velocity at t (drift 0) or loads_imposed_drift over dt
+ * (drift 1) gives each particle, formed once per body. */
+void loads_kick_table(sphsoil_sim *s, double t, double t_stage, double dt, int drift);
 
 /* monitors.c */
 int monitors_init(sphsoil_sim *s);
