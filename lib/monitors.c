@@ -39,7 +39,6 @@ static void block_sums_4(const double *restrict x, size_t n, size_t k0, size_t k
                          double *restrict out)
 {
   const size_t B = SIM_SUM_BLOCK;
-  double s[4] = {0.0, 0.0, 0.0, 0.0};
   size_t len[4] = {0, 0, 0, 0};
   const double *xb[4] = {x, x, x, x};
   for (size_t k = k0; k < k1; k++) {
@@ -75,11 +74,12 @@ static void block_sums_4(const double *restrict x, size_t n, size_t k0, size_t k
     for (size_t i = 0; i < common; i++)
       s0 += x0[i];
   }
-  s[0] = s0, s[1] = s1, s[2] = s2, s[3] = s3;
+  const double head[4] = {s0, s1, s2, s3};
   for (int b = 0; b < m; b++) {
+    double sum = head[b]; /* the rest of a full block before a short last one */
     for (size_t i = common; i < len[b]; i++)
-      s[b] += xb[b][i];
-    out[k0 + (size_t)b] = s[b];
+      sum += xb[b][i];
+    out[k0 + (size_t)b] = sum;
   }
 }
 
