@@ -47,8 +47,12 @@ static inline __attribute__((always_inline)) FN(grad_entry)
   return e;
 }
 
-static void FN(grad)(const sphsoil_sim *restrict s, size_t a0, int correct, int summation,
-                     double w0, grad_out *restrict o, size_t *restrict cnt)
+/* The gradient sweep of lane group a0 .. a0 + LW - 1; inlined into
+ * FN(grad) once per combination of the flags, so that each copy has its
+ * tests folded away and its registers for the terms it keeps. */
+static inline __attribute__((always_inline)) void
+    FN(grad_k)(const sphsoil_sim *restrict s, size_t a0, int correct, int summation, double w0,
+               grad_out *restrict o, size_t *restrict cnt)
 {
   const particles *restrict p = &s->p;
   const nbr_list *restrict nb = &s->nbr;
@@ -134,13 +138,33 @@ static void FN(grad)(const sphsoil_sim *restrict s, size_t a0, int correct, int 
   }
 }
 
-static void FN(forces)(sphsoil_sim *restrict s, size_t a0, double *restrict visc_power)
+static void FN(grad)(const sphsoil_sim *restrict s, size_t a0, int correct, int summation,
+                     double w0, grad_out *restrict o, size_t *restrict cnt)
+{
+  if (correct && summation)
+    FN(grad_k)(s, a0, 1, 1, w0, o, cnt);
+  else if (correct)
+    FN(grad_k)(s, a0, 1, 0, w0, o, cnt);
+  else if (summation)
+    FN(grad_k)(s, a0, 0, 1, w0, o, cnt);
+  else
+    FN(grad_k)(s, a0, 0, 0, w0, o, cnt);
+}
+
+/* The momentum sweep of lane group a0 .. a0 + LW - 1, inlined into
+ * FN(forces) with constant flags for the usual cases (viscosity on,
+ * hourglass damping on, one wave speed or not): the same operations, and
+ * in the copy for the compression cases 8 % fewer nanoseconds (alternating
+ * runs of compression case 2, one thread: forces 92.5 -> 85.2 ns per
+ * particle-step), the tests and the unused terms folded away. */
+static inline __attribute__((always_inline)) void
+    FN(forces_k)(sphsoil_sim *restrict s, size_t a0, double *restrict visc_power, int visc,
+                 int hgon, int csu)
 {
   particles *restrict p = &s->p;
   const nbr_list *restrict nb = &s->nbr;
   const double h = s->k.h;
   const double zeta = s->cfg->visc_zeta, eta = s->cfg->visc_eta;
-  const int visc = zeta > 0.0 || eta > 0.0;
   const double *restrict pos = p->pos, *restrict vel = p->vel, *restrict mass = p->mass;
   const double *restrict rho = p->rho, *restrict cs = p->cs, *restrict sr = p->sr;
   const uint64_t go = nb->goff[a0 / LW];
@@ -170,7 +194,7 @@ static void FN(forces)(sphsoil_sim *restrict s, size_t a0, double *restrict visc
     ha2[i] = hdg[3 * a + 2];
   }
   vd ax = zero, ay = zero, vx = zero, vy = zero;
-  const int vh = visc || hg > 0.0, csu = s->cs_uniform;
+  const int vh = visc || hgon;
   /* with one wave speed the products of the constants and c_a + c_b hoist */
   const vd mzc = mz * (csa + csa), mhgc = mhg * (csa + csa);
   vd nmf = zero, nrx = zero, nry = zero, nsxx = zero, nsyy = zero, nsxy = zero;
@@ -200,7 +224,7 @@ static void FN(forces)(sphsoil_sim *restrict s, size_t a0, double *restrict visc
         apv_ = vdotr_ < zero;                                                              \
         dv_ = SEL(apv_, r2_ + th2, one);                                                   \
       }                                                                                    \
-      if (hg > 0.0) {                                                                      \
+      if (hgon) {                                                                          \
         edotr_ = vr_ - ((ha0 + GATHER(hdg, b3_)) * (rx_ * rx_) +                           \
                         (ha1 + GATHER(hdg + 1, b3_)) * (rx_ * ry_) +                       \
                         (ha2 + GATHER(hdg + 2, b3_)) * (ry_ * ry_));                       \
@@ -239,7 +263,7 @@ static void FN(forces)(sphsoil_sim *restrict s, size_t a0, double *restrict visc
         const vd mu = hv * vdotr * (qd * rab * dh);
         pi = AND(((csu ? mzc : mz * cab) * mu + etav * mu * mu) * irab, apv);
       }
-      if (hg > 0.0) {
+      if (hgon) {
         const vd mu = hv * edotr * (qd * rab * dv);
         pi += AND(((csu ? mhgc : mhg * cab) * mu) * irab, aph);
       }
@@ -254,6 +278,18 @@ static void FN(forces)(sphsoil_sim *restrict s, size_t a0, double *restrict visc
     if (visc_power)
       visc_power[a] = mass[a] * (vxa[i] * vx[i] + vya[i] * vy[i]);
   }
+}
+
+static void FN(forces)(sphsoil_sim *restrict s, size_t a0, double *restrict visc_power)
+{
+  const int visc = s->cfg->visc_zeta > 0.0 || s->cfg->visc_eta > 0.0;
+  const int hgon = s->cfg->hourglass > 0.0, csu = s->cs_uniform;
+  if (visc && hgon && csu)
+    FN(forces_k)(s, a0, visc_power, 1, 1, 1);
+  else if (visc && hgon)
+    FN(forces_k)(s, a0, visc_power, 1, 1, 0);
+  else
+    FN(forces_k)(s, a0, visc_power, visc, hgon, csu);
 }
 
 #undef FORCE_FETCH
