@@ -20,6 +20,7 @@
  * dissipation is -dt sum m v^{n+1/2} . a_visc, which is >= 0 pair by pair.
  */
 #include <math.h>
+#include <omp.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -221,11 +222,12 @@ int integ_step(sphsoil_sim *s, double dt)
    * neighbour search (nbr_prepare; the same min / max as its own scan) */
   double bx0 = HUGE_VAL, by0 = HUGE_VAL, bx1 = -HUGE_VAL, by1 = -HUGE_VAL;
   int bbad = 0;
-#pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_light)
+#pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_light) \
+    reduction(min : bx0, by0) reduction(max : bx1, by1) reduction(| : bbad)
   {
-#pragma omp for schedule(static) reduction(min : bx0, by0) reduction(max : bx1, by1) \
-    reduction(| : bbad)
-    for (size_t a = 0; a < n; a++) {
+    size_t a0, a1; /* the static split of the sums that follow (sim_span) */
+    sim_span(n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(), &a0, &a1);
+    for (size_t a = a0; a < a1; a++) {
       double *v = p->vel + 2 * a;
       const double vx0 = v[0], vy0 = v[1];
       const double ax = p->acc[2 * a], ay = p->acc[2 * a + 1];
@@ -310,10 +312,12 @@ int integ_step(sphsoil_sim *s, double dt)
   const double *cb = s->cfg->bounds;
   double cvmax = 0.0;
   size_t cfirst = SIZE_MAX;
-#pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_light)
+#pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_light) \
+    reduction(max : cvmax) reduction(min : cfirst)
   {
-#pragma omp for schedule(static) reduction(max : cvmax) reduction(min : cfirst)
-    for (size_t a = 0; a < n; a++) {
+    size_t a0, a1;
+    sim_span(n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(), &a0, &a1);
+    for (size_t a = a0; a < a1; a++) {
       double *v = p->vel + 2 * a;
       const double vx0 = v[0], vy0 = v[1];
       const double m = p->mass[a];

@@ -342,15 +342,17 @@ int mech_gradient(sphsoil_sim *s, uint64_t *pairs)
   const size_t ngroups = (n + W - 1) / W;
   const size_t chunk = sim_chunk(s, ngroups, 4);
   uint64_t total = 0;
-#pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_heavy)
+#pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_heavy) reduction(+ : total)
   {
     if (chunk) {
-#pragma omp for schedule(dynamic, chunk) reduction(+ : total)
+#pragma omp for schedule(dynamic, chunk)
       for (size_t g = 0; g < ngroups; g++)
         total += grad_group(s, g, W, lv, mode, correct, summation, w0);
     } else {
-#pragma omp for schedule(static) reduction(+ : total)
-      for (size_t g = 0; g < ngroups; g++)
+      size_t a0, a1; /* the particles' static split (sim_span): whole groups */
+      sim_span(n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(), &a0, &a1);
+      const size_t g1 = a0 < a1 ? (a1 + W - 1) / W : 0;
+      for (size_t g = a0 / W; g < g1; g++)
         total += grad_group(s, g, W, lv, mode, correct, summation, w0);
     }
   }
@@ -529,13 +531,10 @@ int mech_stress_update(sphsoil_sim *s, double dt, double *stress_work, long *bad
         first_bad = b < first_bad ? b : first_bad;
       }
     } else {
-      /* the split of schedule(static) */
-      const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();
-      const size_t q = n / nt, r = n % nt;
-      const size_t a0 = t * q + (t < r ? t : r), a1 = a0 + q + (t < r ? 1 : 0);
+      size_t a0, a1; /* no barrier after: the sums take this span */
+      sim_span(n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(), &a0, &a1);
       const size_t b = stress_range(s, a0, a1, dt, work);
       first_bad = b < first_bad ? b : first_bad;
-#pragma omp barrier
     }
     sim_block_sums(wsum, 1, n, s->parts);
   }
@@ -686,8 +685,10 @@ void mech_forces(sphsoil_sim *s, double *visc_power)
       for (size_t g = 0; g < ngroups; g++)
         force_group(s, g, W, lv, visc_power);
     } else {
-#pragma omp for schedule(static)
-      for (size_t g = 0; g < ngroups; g++)
+      size_t a0, a1; /* no barrier after: the sums take this span */
+      sim_span(n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(), &a0, &a1);
+      const size_t g1 = a0 < a1 ? (a1 + W - 1) / W : 0;
+      for (size_t g = a0 / W; g < g1; g++)
         force_group(s, g, W, lv, visc_power);
     }
     if (visc_power)

@@ -5,6 +5,7 @@
  */
 #include <float.h>
 #include <math.h>
+#include <omp.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -85,10 +86,14 @@ static void block_sums_4(const double *restrict x, size_t n, size_t k0, size_t k
 
 void sim_block_sums(const double *const *v, int nv, size_t n, double *part)
 {
-  const size_t nb = sim_nblocks(n), ng = (nb + 3) / 4;
-#pragma omp for schedule(static)
-  for (size_t g = 0; g < ng; g++) {
-    const size_t k0 = 4 * g, k1 = k0 + 4 < nb ? k0 + 4 : nb;
+  const size_t nb = sim_nblocks(n);
+  size_t a0, a1;
+  sim_span(n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(), &a0, &a1);
+  if (a0 >= a1)
+    return;
+  const size_t kb0 = a0 / SIM_SUM_BLOCK, kb1 = sim_nblocks(a1);
+  for (size_t k0 = kb0; k0 < kb1; k0 += 4) {
+    const size_t k1 = k0 + 4 < kb1 ? k0 + 4 : kb1;
     for (int j = 0; j < nv; j++)
       block_sums_4(v[j], n, k0, k1, part + (size_t)j * nb);
   }

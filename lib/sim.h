@@ -280,17 +280,35 @@ static inline size_t sim_chunk(const struct sphsoil_sim *s, size_t items, size_t
 /* Fixed-order sum of n values (deterministic whatever the thread count):
  * blocks of SIM_SUM_BLOCK values summed in order, then the block sums in
  * order. */
-#define SIM_SUM_BLOCK 256
+#define SIM_SUM_BLOCK 16
 double sim_sum(const double *v, size_t n);
 static inline size_t sim_nblocks(size_t n)
 {
   return (n + SIM_SUM_BLOCK - 1) / SIM_SUM_BLOCK;
 }
+/* The particles a0 .. a1 - 1 of thread t of nt in the static split of the
+ * loops over particles: whole blocks of the sums (the split of
+ * schedule(static) over the blocks), so that a thread's block sums take
+ * the values it has just written itself (no barrier between, no lines to
+ * fetch from the other core), and whole lane groups (SIM_SUM_BLOCK is a
+ * multiple of every lane width).  Blocks of 16: the 1113 particles of
+ * compression case 2 split 560 / 553 (blocks of 256 made 4 + 1 blocks,
+ * one thread summing 1024 values, most of them written on the other
+ * core). */
+static inline void sim_span(size_t n, size_t nt, size_t t, size_t *a0, size_t *a1)
+{
+  const size_t nb = sim_nblocks(n), q = nb / nt, r = nb % nt;
+  const size_t k0 = t * q + (t < r ? t : r), k1 = k0 + q + (t < r ? 1 : 0);
+  *a0 = k0 * SIM_SUM_BLOCK < n ? k0 * SIM_SUM_BLOCK : n;
+  *a1 = k1 * SIM_SUM_BLOCK < n ? k1 * SIM_SUM_BLOCK : n;
+}
 /* The block sums of sim_sum for nv arrays v[i] of n values each, into
- * part[i * sim_nblocks(n) + k].  Inside a parallel region it is a
- * worksharing loop (an orphaned omp for, ending in a barrier), so the
- * threads share the O(n) work; outside one it runs serially.  Then
- * sim_sum_parts gives sim_sum's total, bit for bit. */
+ * part[i * sim_nblocks(n) + k].  Called by every thread of a parallel
+ * region, each sums the blocks of its sim_span (after a static loop over
+ * the span no barrier is needed before; after any other loop there must
+ * be one) and there is no barrier after: read part once the region has
+ * ended.  Outside a region it runs serially.  Then sim_sum_parts gives
+ * sim_sum's total, bit for bit. */
 void sim_block_sums(const double *const *v, int nv, size_t n, double *part);
 double sim_sum_parts(const double *part, size_t nblocks);
 

@@ -10,6 +10,7 @@
  */
 #include <check.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -253,6 +254,50 @@ START_TEST(slow_loading_small_skin)
 }
 END_TEST
 
+/* The static split of the particle loops and the block sums that follow
+ * them: every particle in exactly one span, spans of whole blocks, and the
+ * partial sums of 1 to 3 threads give sim_sum's bits. */
+START_TEST(span_block_sums)
+{
+  const size_t sizes[] = {0, 1, 15, 16, 17, 64, 1113, 5003};
+  double *v = malloc(2 * 5003 * sizeof *v);
+  double *part = malloc(2 * sim_nblocks(5003) * sizeof *part);
+  ck_assert_ptr_nonnull(v);
+  ck_assert_ptr_nonnull(part);
+  uint64_t x = 88172645463325252ull; /* xorshift: values of mixed sign and size */
+  for (size_t i = 0; i < 2 * 5003; i++) {
+    x ^= x << 13, x ^= x >> 7, x ^= x << 17;
+    v[i] = ((double)(x >> 11) / 9007199254740992.0 - 0.3) * (double)(1u << (x % 20));
+  }
+  for (size_t k = 0; k < sizeof sizes / sizeof *sizes; k++) {
+    const size_t n = sizes[k], nb = sim_nblocks(n);
+    for (size_t nt = 1; nt <= 3; nt++) {
+      size_t next = 0;
+      for (size_t t = 0; t < nt; t++) {
+        size_t a0, a1;
+        sim_span(n, nt, t, &a0, &a1);
+        ck_assert_uint_eq(a0, next);
+        ck_assert(a1 >= a0);
+        ck_assert(a1 == n || a1 % SIM_SUM_BLOCK == 0);
+        next = a1;
+      }
+      ck_assert_uint_eq(next, n);
+      const double *const arr[2] = {v, v + n};
+      for (size_t i = 0; i < 2 * nb; i++)
+        part[i] = NAN;
+#pragma omp parallel num_threads((int)nt)
+      sim_block_sums(arr, 2, n, part);
+      for (int j = 0; j < 2; j++) {
+        const double want = sim_sum(arr[j], n), got = sim_sum_parts(part + (size_t)j * nb, nb);
+        ck_assert_int_eq(memcmp(&want, &got, sizeof want), 0);
+      }
+    }
+  }
+  free(v);
+  free(part);
+}
+END_TEST
+
 int main(void)
 {
   Suite *s = suite_create("threads");
@@ -262,6 +307,7 @@ int main(void)
   tcase_add_test(tc, threads_periodic_continuity_wendland);
   tcase_add_test(tc, threads_continuity_uncorrected_block);
   tcase_add_test(tc, slow_loading_small_skin);
+  tcase_add_test(tc, span_block_sums);
   suite_add_tcase(s, tc);
   return tu_run_suite(s) ? EXIT_FAILURE : EXIT_SUCCESS;
 }
