@@ -217,6 +217,7 @@ int integ_step(sphsoil_sim *s, double dt)
   const double *const wsum[4] = {w_ext, w_bnd, w_dmp, s->work + 3 * n};
   double *const wk[3] = {w_ext, w_bnd, w_dmp};
 
+  sim_split_update(&s->split, n, s->nthreads);
   loads_kick_table(s, s->t, ts0, dt, 1);
   /* kick 1 and drift, and the bounding box of the new positions for the
    * neighbour search (nbr_prepare; the same min / max as its own scan) */
@@ -225,8 +226,9 @@ int integ_step(sphsoil_sim *s, double dt)
 #pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_light) \
     reduction(min : bx0, by0) reduction(max : bx1, by1) reduction(| : bbad)
   {
-    size_t a0, a1; /* the static split of the sums that follow (sim_span) */
-    sim_span(n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(), &a0, &a1);
+    size_t a0, a1; /* the split of the sums that follow */
+    sim_split_span(&s->split, n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(),
+                   &a0, &a1);
     for (size_t a = a0; a < a1; a++) {
       double *v = p->vel + 2 * a;
       const double vx0 = v[0], vy0 = v[1];
@@ -265,7 +267,7 @@ int integ_step(sphsoil_sim *s, double dt)
       by0 = yn < by0 ? yn : by0;
       by1 = yn > by1 ? yn : by1;
     }
-    sim_block_sums(wsum, 3, n, parts); /* the threads share the sums too */
+    sim_block_sums(wsum, 3, n, a0, a1, parts); /* the threads share the sums too */
   }
   if (n > 0) {
     const int ok = !bbad && isfinite(bx0) && isfinite(bx1) && isfinite(by0) && isfinite(by1);
@@ -316,7 +318,8 @@ int integ_step(sphsoil_sim *s, double dt)
     reduction(max : cvmax) reduction(min : cfirst)
   {
     size_t a0, a1;
-    sim_span(n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(), &a0, &a1);
+    sim_split_span(&s->split, n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(),
+                   &a0, &a1);
     for (size_t a = a0; a < a1; a++) {
       double *v = p->vel + 2 * a;
       const double vx0 = v[0], vy0 = v[1];
@@ -349,7 +352,7 @@ int integ_step(sphsoil_sim *s, double dt)
       else
         cvmax = check_v2(p, a) > cvmax ? check_v2(p, a) : cvmax;
     }
-    sim_block_sums(wsum, 4, n, parts);
+    sim_block_sums(wsum, 4, n, a0, a1, parts);
   }
   s->energy.external += sim_sum_parts(parts, nb);
   s->energy.boundary += sim_sum_parts(parts + nb, nb);

@@ -326,6 +326,14 @@ static inline uint64_t grad_group(sphsoil_sim *s, size_t g, size_t W, int lv, in
   return total;
 }
 
+/* Thread t's seconds in its span of a heavy loop since t0, for the
+ * measured split (sim_split_update). */
+static inline void split_time(sphsoil_sim *s, size_t nt, size_t t, double t0)
+{
+  if ((size_t)s->split.nt == nt)
+    s->split.sec[t] += timers_now() - t0;
+}
+
 int mech_gradient(sphsoil_sim *s, uint64_t *pairs)
 {
   const size_t n = s->p.n;
@@ -349,11 +357,14 @@ int mech_gradient(sphsoil_sim *s, uint64_t *pairs)
       for (size_t g = 0; g < ngroups; g++)
         total += grad_group(s, g, W, lv, mode, correct, summation, w0);
     } else {
-      size_t a0, a1; /* the particles' static split (sim_span): whole groups */
-      sim_span(n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(), &a0, &a1);
+      const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();
+      size_t a0, a1; /* the particles' static split: whole groups */
+      sim_split_span(&s->split, n, nt, t, &a0, &a1);
+      const double t0 = timers_now();
       const size_t g1 = a0 < a1 ? (a1 + W - 1) / W : 0;
       for (size_t g = a0 / W; g < g1; g++)
         total += grad_group(s, g, W, lv, mode, correct, summation, w0);
+      split_time(s, nt, t, t0);
     }
   }
   *pairs = total;
@@ -522,21 +533,24 @@ int mech_stress_update(sphsoil_sim *s, double dt, double *stress_work, long *bad
 #pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_heavy) \
     reduction(min : first_bad)
   {
+    const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();
+    size_t a0, a1;
+    sim_split_span(&s->split, n, nt, t, &a0, &a1);
     if (chunk) {
       const size_t nchunks = (n + chunk - 1) / chunk;
 #pragma omp for schedule(dynamic, 1)
       for (size_t c = 0; c < nchunks; c++) {
-        const size_t a0 = c * chunk, a1 = a0 + chunk < n ? a0 + chunk : n;
-        const size_t b = stress_range(s, a0, a1, dt, work);
+        const size_t c0 = c * chunk, c1 = c0 + chunk < n ? c0 + chunk : n;
+        const size_t b = stress_range(s, c0, c1, dt, work);
         first_bad = b < first_bad ? b : first_bad;
       }
     } else {
-      size_t a0, a1; /* no barrier after: the sums take this span */
-      sim_span(n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(), &a0, &a1);
+      const double t0 = timers_now(); /* no barrier after: the sums take this span */
       const size_t b = stress_range(s, a0, a1, dt, work);
       first_bad = b < first_bad ? b : first_bad;
+      split_time(s, nt, t, t0);
     }
-    sim_block_sums(wsum, 1, n, s->parts);
+    sim_block_sums(wsum, 1, n, a0, a1, s->parts);
   }
   *stress_work = sim_sum_parts(s->parts, sim_nblocks(n));
   *bad = first_bad == SIZE_MAX ? -1 : (long)first_bad;
@@ -680,19 +694,22 @@ void mech_forces(sphsoil_sim *s, double *visc_power)
   const size_t chunk = sim_chunk(s, ngroups, 4);
 #pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_heavy)
   {
+    const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();
+    size_t a0, a1;
+    sim_split_span(&s->split, n, nt, t, &a0, &a1);
     if (chunk) {
 #pragma omp for schedule(dynamic, chunk)
       for (size_t g = 0; g < ngroups; g++)
         force_group(s, g, W, lv, visc_power);
     } else {
-      size_t a0, a1; /* no barrier after: the sums take this span */
-      sim_span(n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(), &a0, &a1);
+      const double t0 = timers_now(); /* no barrier after: the sums take this span */
       const size_t g1 = a0 < a1 ? (a1 + W - 1) / W : 0;
       for (size_t g = a0 / W; g < g1; g++)
         force_group(s, g, W, lv, visc_power);
+      split_time(s, nt, t, t0);
     }
     if (visc_power)
-      sim_block_sums(wsum, 1, n, s->parts);
+      sim_block_sums(wsum, 1, n, a0, a1, s->parts);
   }
   s->visc_sum = visc_power ? sim_sum_parts(s->parts, sim_nblocks(n)) : 0.0;
 }

@@ -5,7 +5,6 @@
  */
 #include <float.h>
 #include <math.h>
-#include <omp.h>
 #include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
@@ -84,11 +83,10 @@ static void block_sums_4(const double *restrict x, size_t n, size_t k0, size_t k
   }
 }
 
-void sim_block_sums(const double *const *v, int nv, size_t n, double *part)
+void sim_block_sums(const double *const *v, int nv, size_t n, size_t a0, size_t a1,
+                    double *part)
 {
   const size_t nb = sim_nblocks(n);
-  size_t a0, a1;
-  sim_span(n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(), &a0, &a1);
   if (a0 >= a1)
     return;
   const size_t kb0 = a0 / SIM_SUM_BLOCK, kb1 = sim_nblocks(a1);
@@ -97,6 +95,71 @@ void sim_block_sums(const double *const *v, int nv, size_t n, double *part)
     for (int j = 0; j < nv; j++)
       block_sums_4(v[j], n, k0, k1, part + (size_t)j * nb);
   }
+}
+
+void sim_split_cuts(sim_split *sp, size_t n, int nt)
+{
+  const size_t B = SIM_SUM_BLOCK, nb = sim_nblocks(n);
+  double cum = 0.0;
+  sp->cut[0] = 0;
+  for (int t = 1; t < nt; t++) {
+    cum += sp->share[t - 1];
+    size_t k = (size_t)(cum * (double)nb + 0.5);
+    k = k > nb ? nb : k;
+    size_t c = k * B < n ? k * B : n;
+    sp->cut[t] = c < sp->cut[t - 1] ? sp->cut[t - 1] : c;
+  }
+  sp->cut[nt] = n;
+}
+
+void sim_split_update(sim_split *sp, size_t n, int nt)
+{
+  if (nt < 2 || nt > SIM_SPLIT_MAX) {
+    sp->nt = 0;
+    return;
+  }
+  if (sp->nt != nt || sp->n != n) {
+    sp->nt = nt;
+    sp->n = n;
+    for (int t = 0; t < nt; t++) {
+      sp->share[t] = 1.0 / nt;
+      sp->sec[t] = 0.0;
+    }
+    sp->steps = 0;
+    for (int t = 0; t <= nt; t++) { /* sim_span's even split */
+      size_t a0, a1;
+      sim_span(n, (size_t)nt, (size_t)(t < nt ? t : nt - 1), &a0, &a1);
+      sp->cut[t] = t < nt ? a0 : a1;
+    }
+    return;
+  }
+  if (++sp->steps < SIM_SPLIT_EVERY)
+    return;
+  sp->steps = 0;
+  double speed[SIM_SPLIT_MAX], total = 0.0;
+  int ok = 1;
+  for (int t = 0; t < nt; t++) {
+    const size_t items = sp->cut[t + 1] - sp->cut[t];
+    ok &= items > 0 && sp->sec[t] > 0.0;
+    speed[t] = ok ? (double)items / sp->sec[t] : 0.0;
+    total += speed[t];
+  }
+  for (int t = 0; t < nt; t++)
+    sp->sec[t] = 0.0;
+  if (!ok || !(total > 0.0))
+    return; /* a thread measured nothing: keep the split */
+  double sum = 0.0;
+  for (int t = 0; t < nt; t++) {
+    /* half-way to the measured share, and no thread below a quarter of
+     * the even share (a thread held up for a whole period comes back) */
+    double sh = 0.5 * sp->share[t] + 0.5 * speed[t] / total;
+    const double lo = 0.25 / nt;
+    sp->share[t] = sh < lo ? lo : sh;
+    sum += sp->share[t];
+  }
+  for (int t = 0; t < nt; t++)
+    sp->share[t] /= sum;
+  sim_split_cuts(sp, n, nt);
 }
 
 double sim_sum_parts(const double *part, size_t nblocks)

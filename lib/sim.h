@@ -132,6 +132,25 @@ typedef struct loads_vel {
   double x, y;
 } loads_vel;
 
+/* The static split of the particle loops over the threads, balanced by
+ * measurement (sim_split_update): on the virtual machine measured one
+ * core now and then runs 20-70 % slower than the other for seconds on end
+ * (compression case 2, 2 threads: the two threads' force passes took
+ * 0.59 and 1.04 s of one run), and a fixed even split then waits for the
+ * slow one at every barrier.  Each thread's share moves towards its
+ * measured speed in the heavy loops; the spans stay whole blocks of the
+ * sums.  Which thread forms a particle's values changes no bit of them. */
+#define SIM_SPLIT_MAX 64 /* more threads: the even split */
+#define SIM_SPLIT_EVERY 8 /* steps between updates */
+typedef struct sim_split {
+  int nt;                        /* threads it is for (0: not yet made) */
+  size_t n;                      /* particles it is for */
+  int steps;                     /* steps measured since the last update */
+  size_t cut[SIM_SPLIT_MAX + 1]; /* thread t: particles cut[t] .. cut[t + 1] - 1 */
+  double share[SIM_SPLIT_MAX];   /* smoothed share of the particles */
+  double sec[SIM_SPLIT_MAX];     /* s in the heavy loops' spans since the update */
+} sim_split;
+
 struct sphsoil_sim {
   cfg_case *cfg;
   char errmsg[SIM_ERRMSG_MAX];
@@ -178,6 +197,7 @@ struct sphsoil_sim {
   double *work;           /* 4n doubles of scratch for fixed-order sums */
   double *parts;          /* 4 x sim_nblocks(n) block partials of those sums */
   double visc_sum;        /* sum of the viscous power of the last mech_forces */
+  sim_split split;        /* the particle loops' static split (sim_split_span) */
   uint32_t *inv_id;       /* case-order index -> solver index */
   long reorder_every;     /* steps between locality reorderings (0 = never) */
   double c_max;           /* largest P-wave speed, m/s */
@@ -302,14 +322,36 @@ static inline void sim_span(size_t n, size_t nt, size_t t, size_t *a0, size_t *a
   *a0 = k0 * SIM_SUM_BLOCK < n ? k0 * SIM_SUM_BLOCK : n;
   *a1 = k1 * SIM_SUM_BLOCK < n ? k1 * SIM_SUM_BLOCK : n;
 }
+/* The span of thread t in a team of nt over the n particles: the
+ * measured split when it is for this team and n, else sim_span. */
+static inline void sim_split_span(const sim_split *sp, size_t n, size_t nt, size_t t,
+                                  size_t *a0, size_t *a1)
+{
+  if (sp->nt > 1 && (size_t)sp->nt == nt && sp->n == n) {
+    *a0 = sp->cut[t];
+    *a1 = sp->cut[t + 1];
+  } else {
+    sim_span(n, nt, t, a0, a1);
+  }
+}
+/* Before a step: a new split when the threads or n changed, else every
+ * SIM_SPLIT_EVERY steps shares moved half-way towards the threads'
+ * measured speeds (particles per second in sec).  No measurements (the
+ * dynamic schedules, one thread): the even split stays. */
+void sim_split_update(sim_split *sp, size_t n, int nt);
+/* The split for nt threads and n particles from shares (summing to 1):
+ * cuts at the nearest whole block, in order, the last at n. */
+void sim_split_cuts(sim_split *sp, size_t n, int nt);
+
 /* The block sums of sim_sum for nv arrays v[i] of n values each, into
- * part[i * sim_nblocks(n) + k].  Called by every thread of a parallel
- * region, each sums the blocks of its sim_span (after a static loop over
- * the span no barrier is needed before; after any other loop there must
- * be one) and there is no barrier after: read part once the region has
- * ended.  Outside a region it runs serially.  Then sim_sum_parts gives
+ * part[i * sim_nblocks(n) + k], for the blocks of particles a0 .. a1 - 1
+ * (a span: whole blocks).  Every thread of a parallel region calls it with
+ * its span (after a loop over that same span no barrier is needed before;
+ * after any other loop there must be one) and there is no barrier after:
+ * read part once the region has ended.  Then sim_sum_parts gives
  * sim_sum's total, bit for bit. */
-void sim_block_sums(const double *const *v, int nv, size_t n, double *part);
+void sim_block_sums(const double *const *v, int nv, size_t n, size_t a0, size_t a1,
+                    double *part);
 double sim_sum_parts(const double *part, size_t nblocks);
 
 #endif

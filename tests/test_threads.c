@@ -10,6 +10,7 @@
  */
 #include <check.h>
 #include <math.h>
+#include <omp.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -254,9 +255,20 @@ START_TEST(slow_loading_small_skin)
 }
 END_TEST
 
-/* The static split of the particle loops and the block sums that follow
- * them: every particle in exactly one span, spans of whole blocks, and the
- * partial sums of 1 to 3 threads give sim_sum's bits. */
+/* Every particle in exactly one span of cut, spans of whole blocks. */
+static void check_cuts(const size_t *cut, size_t n, size_t nt)
+{
+  ck_assert_uint_eq(cut[0], 0);
+  ck_assert_uint_eq(cut[nt], n);
+  for (size_t t = 0; t < nt; t++) {
+    ck_assert(cut[t + 1] >= cut[t]);
+    ck_assert(cut[t] == n || cut[t] % SIM_SUM_BLOCK == 0);
+  }
+}
+
+/* The static split of the particle loops (even, and measured with uneven
+ * shares) and the block sums that follow them: the partial sums of 1 to
+ * 3 threads over their spans give sim_sum's bits. */
 START_TEST(span_block_sums)
 {
   const size_t sizes[] = {0, 1, 15, 16, 17, 64, 1113, 5003};
@@ -272,29 +284,86 @@ START_TEST(span_block_sums)
   for (size_t k = 0; k < sizeof sizes / sizeof *sizes; k++) {
     const size_t n = sizes[k], nb = sim_nblocks(n);
     for (size_t nt = 1; nt <= 3; nt++) {
-      size_t next = 0;
-      for (size_t t = 0; t < nt; t++) {
-        size_t a0, a1;
-        sim_span(n, nt, t, &a0, &a1);
-        ck_assert_uint_eq(a0, next);
-        ck_assert(a1 >= a0);
-        ck_assert(a1 == n || a1 % SIM_SUM_BLOCK == 0);
-        next = a1;
-      }
-      ck_assert_uint_eq(next, n);
-      const double *const arr[2] = {v, v + n};
-      for (size_t i = 0; i < 2 * nb; i++)
-        part[i] = NAN;
+      for (int uneven = 0; uneven < 2; uneven++) {
+        sim_split sp;
+        memset(&sp, 0, sizeof sp);
+        sim_split_update(&sp, n, (int)nt); /* the even split (none for one thread) */
+        size_t cut[4];
+        cut[0] = 0;
+        for (size_t t = 0; t < nt; t++) {
+          size_t a0, a1;
+          sim_span(n, nt, t, &a0, &a1);
+          ck_assert_uint_eq(a0, cut[t]);
+          cut[t + 1] = a1;
+          if (nt > 1) {
+            ck_assert_uint_eq(sp.cut[t], a0);
+            ck_assert_uint_eq(sp.cut[t + 1], a1);
+          }
+        }
+        check_cuts(cut, n, nt);
+        if (uneven && nt > 1) {
+          const double sh[3] = {0.61, 0.1, 0.29};
+          double sum = 0.0;
+          for (size_t t = 0; t < nt; t++)
+            sum += sh[t];
+          for (size_t t = 0; t < nt; t++)
+            sp.share[t] = sh[t] / sum;
+          sim_split_cuts(&sp, n, (int)nt);
+          check_cuts(sp.cut, n, nt);
+        }
+        const double *const arr[2] = {v, v + n};
+        for (size_t i = 0; i < 2 * nb; i++)
+          part[i] = NAN;
 #pragma omp parallel num_threads((int)nt)
-      sim_block_sums(arr, 2, n, part);
-      for (int j = 0; j < 2; j++) {
-        const double want = sim_sum(arr[j], n), got = sim_sum_parts(part + (size_t)j * nb, nb);
-        ck_assert_int_eq(memcmp(&want, &got, sizeof want), 0);
+        {
+          size_t a0, a1;
+          sim_split_span(&sp, n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(),
+                         &a0, &a1);
+          sim_block_sums(arr, 2, n, a0, a1, part);
+        }
+        for (int j = 0; j < 2; j++) {
+          const double want = sim_sum(arr[j], n);
+          const double got = sim_sum_parts(part + (size_t)j * nb, nb);
+          ck_assert_int_eq(memcmp(&want, &got, sizeof want), 0);
+        }
       }
     }
   }
   free(v);
   free(part);
+}
+END_TEST
+
+/* The measured split follows the threads' speeds: thread 0 twice as fast
+ * as thread 1 ends with about two thirds of the particles; a period
+ * without measurements keeps the split. */
+START_TEST(split_follows_speed)
+{
+  sim_split sp;
+  memset(&sp, 0, sizeof sp);
+  const size_t n = 1113;
+  sim_split_update(&sp, n, 2);
+  ck_assert_uint_eq(sp.cut[1], 560);
+  for (int period = 0; period < 12; period++) {
+    for (int k = 0; k < SIM_SPLIT_EVERY; k++) {
+      /* seconds per particle: 1 ns on thread 0, 2 ns on thread 1 */
+      sp.sec[0] += 1e-9 * (double)(sp.cut[1] - sp.cut[0]);
+      sp.sec[1] += 2e-9 * (double)(sp.cut[2] - sp.cut[1]);
+      sim_split_update(&sp, n, 2);
+    }
+    check_cuts(sp.cut, n, 2);
+  }
+  printf("measured split: thread 0 twice as fast takes %zu of %zu particles (share %.4f)\n",
+         sp.cut[1], n, sp.share[0]);
+  ck_assert_double_eq_tol(sp.share[0], 2.0 / 3.0, 0.01);
+  ck_assert(sp.cut[1] >= 720 && sp.cut[1] <= 768);
+  const size_t kept = sp.cut[1];
+  for (int k = 0; k < SIM_SPLIT_EVERY; k++)
+    sim_split_update(&sp, n, 2); /* no seconds measured */
+  ck_assert_uint_eq(sp.cut[1], kept);
+  sim_split_update(&sp, 997, 2); /* a new n: the even split again (63 blocks: 32 + 31) */
+  ck_assert_uint_eq(sp.cut[1], 512);
+  ck_assert_uint_eq(sp.cut[2], 997);
 }
 END_TEST
 
@@ -308,6 +377,7 @@ int main(void)
   tcase_add_test(tc, threads_continuity_uncorrected_block);
   tcase_add_test(tc, slow_loading_small_skin);
   tcase_add_test(tc, span_block_sums);
+  tcase_add_test(tc, split_follows_speed);
   suite_add_tcase(s, tc);
   return tu_run_suite(s) ? EXIT_FAILURE : EXIT_SUCCESS;
 }
