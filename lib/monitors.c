@@ -126,11 +126,8 @@ void sim_split_update(sim_split *sp, size_t n, int nt)
       sp->sec[t] = 0.0;
     }
     sp->steps = 0;
-    for (int t = 0; t <= nt; t++) { /* sim_span's even split */
-      size_t a0, a1;
-      sim_span(n, (size_t)nt, (size_t)(t < nt ? t : nt - 1), &a0, &a1);
-      sp->cut[t] = t < nt ? a0 : a1;
-    }
+    for (int t = 0; t < nt; t++) /* sim_span's even split */
+      sim_span(n, (size_t)nt, (size_t)t, &sp->cut[t], &sp->cut[t + 1]);
     return;
   }
   if (++sp->steps < SIM_SPLIT_EVERY)
