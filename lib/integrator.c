@@ -116,31 +116,43 @@ int integ_rates(sphsoil_sim *s, double dt, double *stress_work, long *bad)
   }
   timers_lap(tm, PH_SEARCH, &t0);
   uint64_t pairs = 0;
-  if (mech_gradient(s, &pairs)) {
+  mech_fused_stress fs = {dt, s->cfg->density == DENSITY_CONTINUITY, 0, 0.0, -1, 0.0, 0.0};
+  if (mech_gradient(s, &pairs, dt > 0.0 ? &fs : NULL)) {
     sim_set_error(s, "out of memory laying out the neighbour list of %zu particles", s->p.n);
     return SPHSOIL_ERR_NOMEM;
   }
   tm->pairs += pairs;
   tm->list_pairs += s->nbr.start[s->p.n];
-  if (s->cfg->density == DENSITY_CONTINUITY && dt > 0.0) {
-    particles *p = &s->p;
-    const size_t n = p->n;
-#pragma omp parallel for num_threads(s->nthreads) schedule(static) if (n > s->omp_min_light)
-    for (size_t a = 0; a < n; a++)
-      p->rho[a] += dt * p->drho[a];
-  }
-  timers_lap(tm, PH_GRADIENT, &t0);
   *stress_work = 0.0;
   *bad = -1;
-  if (dt > 0.0) {
-    if (mech_stress_update(s, dt, stress_work, bad))
-      return SPHSOIL_ERR_NOMEM;
-  } else if (s->cfg->art_stress > 0.0) {
-    mech_stress_update(s, 0.0, stress_work, bad);
+  if (fs.done) {
+    /* one region did both: its wall time split as thread 0's */
+    const double t = timers_now(), wall = t - t0, both = fs.t_grad + fs.t_stress;
+    const double tg = both > 0.0 ? wall * (fs.t_grad / both) : wall;
+    tm->sec[PH_GRADIENT] += tg;
+    tm->sec[PH_STRESS] += wall - tg;
+    t0 = t;
+    *stress_work = fs.stress_work;
+    *bad = fs.bad;
   } else {
-    mech_stress_ratio(s);
+    if (s->cfg->density == DENSITY_CONTINUITY && dt > 0.0) {
+      particles *p = &s->p;
+      const size_t n = p->n;
+#pragma omp parallel for num_threads(s->nthreads) schedule(static) if (n > s->omp_min_light)
+      for (size_t a = 0; a < n; a++)
+        p->rho[a] += dt * p->drho[a];
+    }
+    timers_lap(tm, PH_GRADIENT, &t0);
+    if (dt > 0.0) {
+      if (mech_stress_update(s, dt, stress_work, bad))
+        return SPHSOIL_ERR_NOMEM;
+    } else if (s->cfg->art_stress > 0.0) {
+      mech_stress_update(s, 0.0, stress_work, bad);
+    } else {
+      mech_stress_ratio(s);
+    }
+    timers_lap(tm, PH_STRESS, &t0);
   }
-  timers_lap(tm, PH_STRESS, &t0);
   mech_forces(s, s->work + s->p.n);
   timers_lap(tm, PH_FORCES, &t0);
   return SPHSOIL_OK;
@@ -178,23 +190,77 @@ static void apply_constraint(const particles *p, size_t a, double *vx, double *v
  * what the kick changed beyond its acceleration (ax, ay) explains (the
  * damping); an imposed one, the work of its internal force at the mean
  * velocity (boundary work): into w[0][a] (external), w[1][a] (boundary)
- * and w[2][a] (damping). */
+ * and w[2][a] (damping).  w[0] only when ext (g is not zero: else every
+ * particle's external work is exactly 0), w[2] only when dmp (the stage
+ * damps or some particle is constrained); without damping an
+ * unconstrained particle's kick is v0 + hdt a and its damping work is
+ * exactly 0 (not the rounding left between the two forms of its change
+ * of kinetic energy). */
 static inline void kick_work(const particles *p, size_t a, double hdt, const double g[2],
                              double ax, double ay, double vx0, double vy0, double vx, double vy,
-                             double *const w[3])
+                             int ext, int dmp, int damped, double *const w[3])
 {
   const double m = p->mass[a];
   if (p->kind[a] == KIND_SOIL) {
     const double mx = 0.5 * (vx0 + vx), my = 0.5 * (vy0 + vy);
-    w[0][a] = m * hdt * (g[0] * mx + g[1] * my);
-    const double dke = m * ((vx - vx0) * mx + (vy - vy0) * my);
-    w[2][a] = -(dke - m * hdt * (ax * mx + ay * my));
+    if (ext)
+      w[0][a] = m * hdt * (g[0] * mx + g[1] * my);
+    if (dmp) {
+      if (damped || p->constraint[a] != CONSTRAINT_NONE) {
+        const double dke = m * ((vx - vx0) * mx + (vy - vy0) * my);
+        w[2][a] = -(dke - m * hdt * (ax * mx + ay * my));
+      } else {
+        w[2][a] = 0.0;
+      }
+    }
     w[1][a] = 0.0;
   } else {
     w[1][a] = -m * hdt *
               (p->acc_int[2 * a] * 0.5 * (vx0 + vx) + p->acc_int[2 * a + 1] * 0.5 * (vy0 + vy));
-    w[0][a] = w[2][a] = 0.0;
+    if (ext)
+      w[0][a] = 0.0;
+    if (dmp)
+      w[2][a] = 0.0;
   }
+}
+
+/* The per-particle arrays a kick sums (sim_block_sums): those kick_work
+ * forms, and after kick 2 the kinetic energy; slot -1: not formed. */
+typedef struct {
+  const double *v[4];
+  int n, ext, bnd, dmp, ke;
+} kick_sums;
+
+static kick_sums kick_sums_of(double *const wk[3], int ext, int dmp, const double *ke)
+{
+  kick_sums k;
+  k.n = 0;
+  k.ext = k.dmp = k.ke = -1;
+  if (ext) {
+    k.ext = k.n;
+    k.v[k.n++] = wk[0];
+  }
+  k.bnd = k.n;
+  k.v[k.n++] = wk[1];
+  if (dmp) {
+    k.dmp = k.n;
+    k.v[k.n++] = wk[2];
+  }
+  if (ke) {
+    k.ke = k.n;
+    k.v[k.n++] = ke;
+  }
+  return k;
+}
+
+/* Book the kick's sums (parts of nb blocks per array) to the energies. */
+static void kick_book(sphsoil_sim *s, const kick_sums *k, const double *parts, size_t nb)
+{
+  if (k->ext >= 0)
+    s->energy.external += sim_sum_parts(parts + (size_t)k->ext * nb, nb);
+  s->energy.boundary += sim_sum_parts(parts + (size_t)k->bnd * nb, nb);
+  if (k->dmp >= 0)
+    s->energy.damping += sim_sum_parts(parts + (size_t)k->dmp * nb, nb);
 }
 
 int integ_step(sphsoil_sim *s, double dt)
@@ -214,8 +280,10 @@ int integ_step(sphsoil_sim *s, double dt)
 
   const size_t nb = sim_nblocks(n);
   double *parts = s->parts;
-  const double *const wsum[4] = {w_ext, w_bnd, w_dmp, s->work + 3 * n};
   double *const wk[3] = {w_ext, w_bnd, w_dmp};
+  const int damped = alpha != 0.0, dmp = damped || s->any_constraint;
+  const int ext1 = g0[0] != 0.0 || g0[1] != 0.0, ext2 = g1[0] != 0.0 || g1[1] != 0.0;
+  const kick_sums ks1 = kick_sums_of(wk, ext1, dmp, NULL);
 
   sim_split_update(&s->split, n, s->nthreads);
   loads_kick_table(s, s->t, ts0, dt, 1);
@@ -245,7 +313,7 @@ int integ_step(sphsoil_sim *s, double dt)
         vx = vi.x;
         vy = vi.y;
       }
-      kick_work(p, a, hdt, g0, ax, ay, vx0, vy0, vx, vy, wk);
+      kick_work(p, a, hdt, g0, ax, ay, vx0, vy0, vx, vy, ext1, dmp, damped, wk);
       v[0] = vx;
       v[1] = vy;
       double *x = p->pos + 2 * a;
@@ -267,7 +335,7 @@ int integ_step(sphsoil_sim *s, double dt)
       by0 = yn < by0 ? yn : by0;
       by1 = yn > by1 ? yn : by1;
     }
-    sim_block_sums(wsum, 3, n, a0, a1, parts); /* the threads share the sums too */
+    sim_block_sums(ks1.v, ks1.n, n, a0, a1, parts); /* the threads share the sums too */
   }
   if (n > 0) {
     const int ok = !bbad && isfinite(bx0) && isfinite(bx1) && isfinite(by0) && isfinite(by1);
@@ -277,9 +345,7 @@ int integ_step(sphsoil_sim *s, double dt)
     s->nbr.bb[3] = by1;
     s->nbr.bb_given = ok ? 1 : -1;
   }
-  s->energy.external += sim_sum_parts(parts, nb);
-  s->energy.boundary += sim_sum_parts(parts + nb, nb);
-  s->energy.damping += sim_sum_parts(parts + 2 * nb, nb);
+  kick_book(s, &ks1, parts, nb);
 
   s->t += dt;
   s->step++;
@@ -309,6 +375,7 @@ int integ_step(sphsoil_sim *s, double dt)
   /* kick 2, and the blow-up checks of integ_check on the new state (its
    * largest speed and lowest failing index: the same reductions) */
   double *ke = s->work + 3 * n;
+  const kick_sums ks2 = kick_sums_of(wk, ext2, dmp, ke);
   const double vlim = s->cfg->max_speed_factor * s->c_max;
   const int cbounds = s->cfg->has_bounds;
   const double *cb = s->cfg->bounds;
@@ -344,7 +411,7 @@ int integ_step(sphsoil_sim *s, double dt)
         vy = vi.y;
         ke[a] = 0.0;
       }
-      kick_work(p, a, hdt, g1, ax, ay, vx0, vy0, vx, vy, wk);
+      kick_work(p, a, hdt, g1, ax, ay, vx0, vy0, vx, vy, ext2, dmp, damped, wk);
       v[0] = vx;
       v[1] = vy;
       if (check_bad(p, a, vlim, cbounds, cb))
@@ -352,12 +419,10 @@ int integ_step(sphsoil_sim *s, double dt)
       else
         cvmax = check_v2(p, a) > cvmax ? check_v2(p, a) : cvmax;
     }
-    sim_block_sums(wsum, 4, n, a0, a1, parts);
+    sim_block_sums(ks2.v, ks2.n, n, a0, a1, parts);
   }
-  s->energy.external += sim_sum_parts(parts, nb);
-  s->energy.boundary += sim_sum_parts(parts + nb, nb);
-  s->energy.damping += sim_sum_parts(parts + 2 * nb, nb);
-  const double kin = sim_sum_parts(parts + 3 * nb, nb);
+  kick_book(s, &ks2, parts, nb);
+  const double kin = sim_sum_parts(parts + (size_t)ks2.ke * nb, nb);
   if (st->damping == DAMPING_KINETIC && kin < s->prev_ke) {
     /* kinetic energy passed a peak: remove it all (Cundall 1987) */
     for (size_t a = 0; a < n; a++)

@@ -334,7 +334,10 @@ static inline void split_time(sphsoil_sim *s, size_t nt, size_t t, double t0)
     s->split.sec[t] += timers_now() - t0;
 }
 
-int mech_gradient(sphsoil_sim *s, uint64_t *pairs)
+static size_t stress_range(sphsoil_sim *restrict s, size_t a0, size_t a1, double dt,
+                           double *restrict work);
+
+int mech_gradient(sphsoil_sim *s, uint64_t *pairs, mech_fused_stress *fs)
 {
   const size_t n = s->p.n;
   const int periodic = s->per.on, cubic = s->k.type == KERNEL_CUBIC_SPLINE;
@@ -349,8 +352,13 @@ int mech_gradient(sphsoil_sim *s, uint64_t *pairs)
     return -1;
   const size_t ngroups = (n + W - 1) / W;
   const size_t chunk = sim_chunk(s, ngroups, 4);
+  if (fs)
+    fs->done = 0;
   uint64_t total = 0;
-#pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_heavy) reduction(+ : total)
+  size_t first_bad = SIZE_MAX; /* the fused stress update's, as mech_stress_update's */
+  double tg = 0.0, ts = 0.0;   /* thread 0's seconds in the two parts */
+#pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_heavy) reduction(+ : total) \
+    reduction(min : first_bad)
   {
     if (chunk) {
 #pragma omp for schedule(dynamic, chunk)
@@ -364,10 +372,37 @@ int mech_gradient(sphsoil_sim *s, uint64_t *pairs)
       const size_t g1 = a0 < a1 ? (a1 + W - 1) / W : 0;
       for (size_t g = a0 / W; g < g1; g++)
         total += grad_group(s, g, W, lv, mode, correct, summation, w0);
-      split_time(s, nt, t, t0);
+      if (fs) {
+        /* the stress update of the same span, no barrier: it reads only
+         * the particle's own L, rho and stress, which no other thread's
+         * gradient reads (they read positions, velocities, masses) */
+        const double t1 = timers_now();
+        particles *p = &s->p;
+        if (fs->continuity)
+          for (size_t a = a0; a < a1; a++)
+            p->rho[a] += fs->dt * p->drho[a];
+        const size_t b = stress_range(s, a0, a1, fs->dt, s->work);
+        first_bad = b < first_bad ? b : first_bad;
+        const double *const wsum[1] = {s->work};
+        sim_block_sums(wsum, 1, n, a0, a1, s->parts);
+        split_time(s, nt, t, t0);
+        if (t == 0) {
+          tg = t1 - t0;
+          ts = timers_now() - t1;
+        }
+      } else {
+        split_time(s, nt, t, t0);
+      }
     }
   }
   *pairs = total;
+  if (fs && !chunk) {
+    fs->done = 1;
+    fs->stress_work = sim_sum_parts(s->parts, sim_nblocks(n));
+    fs->bad = first_bad == SIZE_MAX ? -1 : (long)first_bad;
+    fs->t_grad = tg;
+    fs->t_stress = ts;
+  }
   return 0;
 }
 

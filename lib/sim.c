@@ -259,6 +259,9 @@ sphsoil_status sphsoil_sim_create(const sphsoil_case *c, sphsoil_sim **out, char
   s->cs_uniform = 1;
   for (size_t a = 1; a < n; a++)
     s->cs_uniform &= p->cs[a] == p->cs[0];
+  s->any_constraint = 0;
+  for (size_t a = 0; a < n; a++)
+    s->any_constraint |= p->constraint[a] != CONSTRAINT_NONE;
   double *bb = s->bbox0;
   bb[0] = bb[1] = HUGE_VAL;
   bb[2] = bb[3] = -HUGE_VAL;

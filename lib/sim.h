@@ -161,6 +161,7 @@ struct sphsoil_sim {
   int lanes;        /* SIMD level of the pair passes (mech_lanes.h); 0: scalar */
   int cs_uniform;   /* every particle has the same wave speed p.cs (one material, or
                        several with the same E, nu, rho0): the forces need not gather it */
+  int any_constraint; /* some particle has a velocity constraint (p.constraint) */
   long state_serial; /* bumped when fields are set from outside the step */
   long check_step, check_serial; /* state of the last passed blow-up check ... */
   double check_vmax;             /* ... and its largest speed (integ_check) */
@@ -233,7 +234,23 @@ void particles_free(particles *p);
 int particles_permute(particles *p, const uint32_t *perm);
 
 /* mechanics.c -- the physics passes, each a gather over neighbour rows. */
-int mech_gradient(sphsoil_sim *s, uint64_t *pairs); /* 0, or -1 out of memory */
+/* The stress update over dt > 0 fused into pass 1 (mech_gradient): with
+ * the static split (sim_chunk 0) each thread updates the stress of its own
+ * particles right after their gradient, one parallel region instead of
+ * two (as mech_stress_update, continuity density first when asked); done
+ * 0 when the split was dynamic: the caller then runs mech_stress_update.
+ * t_grad / t_stress: thread 0's seconds in each part, for the phase
+ * timers. */
+typedef struct mech_fused_stress {
+  double dt;
+  int continuity;
+  int done;
+  double stress_work;
+  long bad;
+  double t_grad, t_stress;
+} mech_fused_stress;
+/* Pass 1; fs NULL: no stress update.  0, or -1 out of memory. */
+int mech_gradient(sphsoil_sim *s, uint64_t *pairs, mech_fused_stress *fs);
 int mech_stress_update(sphsoil_sim *s, double dt, double *stress_work, long *bad);
 void mech_stress_ratio(sphsoil_sim *s);
 /* Accelerations; visc_power (may be NULL) gets m v . a_visc per particle
