@@ -108,12 +108,18 @@ START_TEST(energy_conserved_without_viscosity)
     size_t n;
     double *ke = tu_series(s, "kinetic_energy", &n);
     double *ee = tu_series(s, "energy_error", &n);
+    /* no stage damping and no constraint: no damping work at all, not the
+     * rounding left between the two forms of a kick's energy change */
+    double *dd = tu_series(s, "damping_dissipation", &n);
     double mx = 0;
-    for (size_t i = 0; i < n; i++)
+    for (size_t i = 0; i < n; i++) {
       mx = fmax(mx, fabs(ee[i]));
+      ck_assert_msg(dd[i] == 0.0, "damping work %g at row %zu without damping", dd[i], i);
+    }
     err[r] = mx / ke[0];
     free(ke);
     free(ee);
+    free(dd);
     sphsoil_sim_destroy(s);
   }
   ck_assert_msg(err[0] < 1e-2, "relative energy error %g at cfl 0.2", err[0]);
