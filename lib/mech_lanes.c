@@ -18,7 +18,7 @@
 #if defined(__GNUC__) && defined(__x86_64__)
 
 #pragma GCC push_options
-#pragma GCC target("avx2")
+#pragma GCC target("avx2,fma")
 typedef double vd4 __attribute__((vector_size(32)));
 typedef long long vl4 __attribute__((vector_size(32)));
 #define LW 4
@@ -34,6 +34,8 @@ static inline vd4 gather4(const double *b, vl4 i)
 #define LOAD_D(p) ((vd4)_mm256_loadu_pd(p))
 #define STORE_D(p, v) _mm256_storeu_pd((p), (__m256d)(v))
 #define VSQRT(x) ((vd4)_mm256_sqrt_pd((__m256d)(x)))
+#define FMADD(a, b, c) ((vd4)_mm256_fmadd_pd((__m256d)(a), (__m256d)(b), (__m256d)(c)))
+#define FNMADD(a, b, c) ((vd4)_mm256_fnmadd_pd((__m256d)(a), (__m256d)(b), (__m256d)(c)))
 #define FN(name) lanes4_##name
 #include "mech_lanes_body.h"
 #pragma GCC pop_options
@@ -51,6 +53,8 @@ typedef long long vl8 __attribute__((vector_size(64)));
 #define LOAD_D(p) ((vd8)_mm512_loadu_pd(p))
 #define STORE_D(p, v) _mm512_storeu_pd((p), (__m512d)(v))
 #define VSQRT(x) ((vd8)_mm512_sqrt_pd((__m512d)(x)))
+#define FMADD(a, b, c) ((vd8)_mm512_fmadd_pd((__m512d)(a), (__m512d)(b), (__m512d)(c)))
+#define FNMADD(a, b, c) ((vd8)_mm512_fnmadd_pd((__m512d)(a), (__m512d)(b), (__m512d)(c)))
 #define FN(name) lanes8_##name
 #include "mech_lanes_body.h"
 #pragma GCC pop_options
@@ -58,6 +62,8 @@ typedef long long vl8 __attribute__((vector_size(64)));
 int mech_lanes_level(void)
 {
   __builtin_cpu_init();
+  if (!__builtin_cpu_supports("fma")) /* the lanes use fused multiply-adds */
+    return 0;
   if (__builtin_cpu_supports("avx512f"))
     return 2;
   if (__builtin_cpu_supports("avx2"))

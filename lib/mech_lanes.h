@@ -3,10 +3,11 @@
  * particles at once, one particle per SIMD lane (internal).
  *
  * Each lane walks its own particle's row in row order with the same IEEE
- * operations as the scalar code, so the results are bitwise those of
- * lib/mechanics.c (tests/test_threads.c compares the two); only the
- * particles are processed side by side.  Compiled for AVX2 (W = 4) and
- * AVX-512 (W = 8) with GCC target attributes and chosen at run time
+ * operations as the scalar code, fused multiply-adds where the scalar
+ * rows call fma, so the results are bitwise those of lib/mechanics.c
+ * (tests/test_threads.c compares the two); only the particles are
+ * processed side by side.  Compiled for AVX2 + FMA (W = 4) and AVX-512
+ * (W = 8) with GCC target attributes and chosen at run time
  * (mech_lanes_level), so the library still runs on x86-64-v2.  The lane
  * versions cover the common configuration: no periodicity, cubic spline,
  * no artificial stress; the rest takes the scalar path.
@@ -24,8 +25,8 @@ typedef struct grad_out {
   double rs, lxx, lxy, lyx, lyy, dr, mxx, mxy, myx, myy;
 } grad_out;
 
-/* 0: scalar only; 1: AVX2 (4 lanes); 2: AVX-512 (8 lanes), as this CPU
- * supports. */
+/* 0: scalar only; 1: AVX2 and FMA (4 lanes); 2: AVX-512 (8 lanes), as
+ * this CPU supports (no FMA: 0). */
 int mech_lanes_level(void);
 
 /* Lanes of each level (1 for level 0). */

@@ -8,7 +8,8 @@
  * anywhere else.
  *
  * Every expression is written exactly as in lib/mechanics.c (same
- * operations in the same order, no contraction: -std=c99 implies
+ * operations in the same order, the fused multiply-adds FMADD / FNMADD
+ * where the scalar rows call fma, no other contraction: -std=c99 implies
  * -ffp-contract=off), so each lane produces the scalar bits.
  */
 
@@ -42,7 +43,7 @@ static inline __attribute__((always_inline)) FN(grad_entry)
   e.vxb = GATHER(vel, b2);
   e.vyb = GATHER(vel + 1, b2);
   e.mb = GATHER(mass, b);
-  e.r2 = e.rx * e.rx + e.ry * e.ry;
+  e.r2 = FMADD(e.rx, e.rx, e.ry * e.ry);
   e.r = VSQRT(e.r2);
   return e;
 }
@@ -94,8 +95,8 @@ static inline __attribute__((always_inline)) void
     const vl in = (r2 < s2v) & act;
     /* kernel_wf_select, cubic spline */
     const vd qh = r * ih;
-    const vd w1 = alpha + qh * qh * (cw1 + cw2 * qh);
-    const vd f1 = cf1 + cf2 * qh;
+    const vd w1 = FMADD(qh * qh, FMADD(cw2, qh, cw1), alpha);
+    const vd f1 = FMADD(cf2, qh, cf1);
     const vd t = SPLAT(2.0) - qh, t2 = t * t;
     const vd rsafe = SEL(r > zero, r, one);
     const vd w2 = cw3 * t2 * t;
@@ -105,22 +106,22 @@ static inline __attribute__((always_inline)) void
     const vd f = AND(SEL(inner, f1, f2), in);
     cv -= in; /* in is -1 where the pair interacts */
     if (summation) /* rho = sum m W, else the continuity rate (only one is used) */
-      rs += mb * w;
+      rs = FMADD(mb, w, rs);
     const vd mf = mb * f;
     STORE_D(gf + q * LW, mf); /* m_b F for the forces; 0 in the padding */
     const vd gx = mf * rx, gy = mf * ry; /* m_b grad_a W_ab */
     const vd dvx = vxb - vxa, dvy = vyb - vya;
-    lxx += dvx * gx;
-    lxy += dvx * gy;
-    lyx += dvy * gx;
-    lyy += dvy * gy;
+    lxx = FMADD(dvx, gx, lxx);
+    lxy = FMADD(dvx, gy, lxy);
+    lyx = FMADD(dvy, gx, lyx);
+    lyy = FMADD(dvy, gy, lyy);
     if (!summation)
       dr -= dvx * gx + dvy * gy;
     if (correct) {
-      mxx -= rx * gx;
-      mxy -= rx * gy;
-      myx -= ry * gx;
-      myy -= ry * gy;
+      mxx = FNMADD(rx, gx, mxx);
+      mxy = FNMADD(rx, gy, mxy);
+      myx = FNMADD(ry, gx, myx);
+      myy = FNMADD(ry, gy, myy);
     }
   }
   for (int i = 0; i < LW; i++) {
@@ -213,10 +214,10 @@ static inline __attribute__((always_inline)) void
     nsxy = GATHER(sr + 2, b3_);                                                             \
     if (vh) { /* as force_row in mechanics.c */                                             \
       const vd vxab_ = vxa - GATHER(vel, b2_), vyab_ = vya - GATHER(vel + 1, b2_);          \
-      const vd r2_ = rx_ * rx_ + ry_ * ry_;                                                 \
+      const vd r2_ = FMADD(rx_, rx_, ry_ * ry_);                                            \
       const vd rab_ = half * (rhoa + GATHER(rho, b_));                                      \
       ncab = csa + (csu ? csa : GATHER(cs, b_)); /* the same sum when c_b = c_a */       \
-      const vd vr_ = vxab_ * rx_ + vyab_ * ry_;                                           \
+      const vd vr_ = FMADD(vxab_, rx_, vyab_ * ry_);                                      \
       vd vdotr_ = zero, edotr_ = zero, dv_ = one, dh_ = one;                                \
       vl apv_ = (vl){0}, aph_ = (vl){0};                                                    \
       if (visc) {                                                                          \
@@ -225,9 +226,9 @@ static inline __attribute__((always_inline)) void
         dv_ = SEL(apv_, r2_ + th2, one);                                                   \
       }                                                                                    \
       if (hgon) {                                                                          \
-        edotr_ = vr_ - ((ha0 + GATHER(hdg, b3_)) * (rx_ * rx_) +                           \
-                        (ha1 + GATHER(hdg + 1, b3_)) * (rx_ * ry_) +                       \
-                        (ha2 + GATHER(hdg + 2, b3_)) * (ry_ * ry_));                       \
+        edotr_ = vr_ - FMADD(ha0 + GATHER(hdg, b3_), rx_ * rx_,                            \
+                             FMADD(ha1 + GATHER(hdg + 1, b3_), rx_ * ry_,                  \
+                                   (ha2 + GATHER(hdg + 2, b3_)) * (ry_ * ry_)));           \
         aph_ = edotr_ < zero;                                                              \
         dh_ = SEL(aph_, r2_ + hth2, one);                                                  \
       }                                                                                    \
@@ -254,21 +255,21 @@ static inline __attribute__((always_inline)) void
     const vd tyy = ayy + syy;
     const vd txy = axy + sxy;
     const vd gx = mf * rx, gy = mf * ry;
-    ax += txx * gx + txy * gy;
-    ay += txy * gx + tyy * gy;
+    ax = FMADD(txx, gx, FMADD(txy, gy, ax));
+    ay = FMADD(txy, gx, FMADD(tyy, gy, ay));
     if (vh) {
       const vd irab = qd * dv * dh;
       vd pi = zero;
       if (visc) {
         const vd mu = hv * vdotr * (qd * rab * dh);
-        pi = AND(((csu ? mzc : mz * cab) * mu + etav * mu * mu) * irab, apv);
+        pi = AND(FMADD(etav * mu, mu, (csu ? mzc : mz * cab) * mu) * irab, apv);
       }
       if (hgon) {
         const vd mu = hv * edotr * (qd * rab * dv);
         pi += AND(((csu ? mhgc : mhg * cab) * mu) * irab, aph);
       }
-      vx -= pi * gx;
-      vy -= pi * gy;
+      vx = FNMADD(pi, gx, vx);
+      vy = FNMADD(pi, gy, vy);
     }
   }
   for (int i = 0; i < LW; i++) {
@@ -304,5 +305,7 @@ static void FN(forces)(sphsoil_sim *restrict s, size_t a0, double *restrict visc
 #undef LOAD_J
 #undef LOAD_D
 #undef STORE_D
+#undef FMADD
+#undef FNMADD
 #undef VSQRT
 #undef FN

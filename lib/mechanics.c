@@ -58,6 +58,16 @@
  * bitwise those over the interacting pairs alone.
  */
 
+/* The fused multiply-adds of the pair rows, a b + c with one rounding:
+ * the SIMD lanes (mech_lanes_body.h) fuse the same operations, so rows and
+ * lanes keep the same bits.  The rows run in target clones (grad_rows,
+ * force_rows): hardware FMA where the CPU has it, else the C library's
+ * fma, correctly rounded, so every CPU gets the same bits. */
+static inline double fma1(double a, double b, double c)
+{
+  return __builtin_fma(a, b, c);
+}
+
 /* Cubic spline or Wendland C2 W and F of kernel.h for r < support, as
  * selects rather than branches; the same expressions, so the same bits.
  * Outside the support the values are finite and meaningless. */
@@ -66,8 +76,8 @@ static inline void kernel_wf_select(const kernel *restrict k, int cubic, double 
 {
   const double q = r * k->inv_h;
   if (cubic) {
-    const double w1 = k->alpha + q * q * (k->cw1 + k->cw2 * q);
-    const double f1 = k->cf1 + k->cf2 * q;
+    const double w1 = fma1(q * q, fma1(k->cw2, q, k->cw1), k->alpha);
+    const double f1 = fma1(k->cf2, q, k->cf1);
     const double t = 2.0 - q, t2 = t * t;
     const double rs = r > 0.0 ? r : 1.0; /* q <= 1 there: the select drops f2 */
     const double w2 = k->cw3 * t2 * t;
@@ -107,6 +117,12 @@ static inline v2d v2_sel(v2d m, v2d a, v2d b)
   return _mm_or_pd(_mm_and_pd(m, a), _mm_andnot_pd(m, b));
 }
 
+/* fma1 of each lane */
+static inline v2d v2_fma(v2d a, v2d b, v2d c)
+{
+  return (v2d){fma1(a[0], b[0], c[0]), fma1(a[1], b[1], c[1])};
+}
+
 /* kernel_wf_select for two distances at once (sqrt and division, the
  * divider-bound part, take the same time for two as for one). */
 static inline void kernel_wf_select2(const kernel *restrict k, int cubic, v2d r, v2d *w, v2d *f)
@@ -115,8 +131,8 @@ static inline void kernel_wf_select2(const kernel *restrict k, int cubic, v2d r,
   const v2d one = v2_set1(1.0);
   const v2d q = r * ih;
   if (cubic) {
-    const v2d w1 = alpha + q * q * (v2_set1(k->cw1) + v2_set1(k->cw2) * q);
-    const v2d f1 = v2_set1(k->cf1) + v2_set1(k->cf2) * q;
+    const v2d w1 = v2_fma(q * q, v2_fma(v2_set1(k->cw2), q, v2_set1(k->cw1)), alpha);
+    const v2d f1 = v2_fma(v2_set1(k->cf2), q, v2_set1(k->cf1));
     const v2d t = v2_set1(2.0) - q, t2 = t * t;
     const v2d rs = v2_sel(_mm_cmpgt_pd(r, _mm_setzero_pd()), r, one);
     const v2d w2 = v2_set1(k->cw3) * t2 * t;
@@ -136,18 +152,18 @@ static inline void kernel_wf_select2(const kernel *restrict k, int cubic, v2d r,
 #define GRAD_TERM(B, R, W, F)                                                               \
   do {                                                                                     \
     if (summation) /* rho = sum m W, else the continuity rate (only one is used) */        \
-      rs += mass[B] * (W);                                                                 \
+      rs = fma1(mass[B], (W), rs);                                                         \
     const double mf_ = mass[B] * (F);                                                      \
     const v2d g_ = v2_set1(mf_) * (R); /* m_b grad_a W_ab */                               \
     const v2d dv_ = v2_load(vel + 2 * (size_t)(B)) - va;                                   \
-    lx += v2_set1(dv_[0]) * g_;                                                            \
-    ly += v2_set1(dv_[1]) * g_;                                                            \
+    lx = v2_fma(v2_set1(dv_[0]), g_, lx);                                                  \
+    ly = v2_fma(v2_set1(dv_[1]), g_, ly);                                                  \
     const v2d dg_ = dv_ * g_;                                                              \
     if (!summation)                                                                        \
       dr -= dg_[0] + dg_[1]; /* sum m_b (v_a - v_b).grad W */                              \
     if (correct) {                                                                         \
-      mx -= v2_set1((R)[0]) * g_; /* (x_b - x_a) = -r */                                   \
-      my -= v2_set1((R)[1]) * g_;                                                          \
+      mx = v2_fma(-v2_set1((R)[0]), g_, mx); /* (x_b - x_a) = -r */                        \
+      my = v2_fma(-v2_set1((R)[1]), g_, my);                                               \
     }                                                                                      \
   } while (0)
 
@@ -179,7 +195,7 @@ grad_row(const sphsoil_sim *restrict s, size_t a, int periodic, int cubic, int c
       r0[0] = nbr_dx(&per, xa[0], pos[2 * (size_t)b0]);
       r1[0] = nbr_dx(&per, xa[0], pos[2 * (size_t)b1]);
     }
-    const v2d r2 = {r0[0] * r0[0] + r0[1] * r0[1], r1[0] * r1[0] + r1[1] * r1[1]};
+    const v2d r2 = {fma1(r0[0], r0[0], r0[1] * r0[1]), fma1(r1[0], r1[0], r1[1] * r1[1])};
     const v2d in = _mm_cmplt_pd(r2, s2v);
     v2d w, f;
     kernel_wf_select2(k, cubic, _mm_sqrt_pd(r2), &w, &f);
@@ -200,7 +216,7 @@ grad_row(const sphsoil_sim *restrict s, size_t a, int periodic, int cubic, int c
     v2d r = xa - v2_load(pos + 2 * (size_t)b);
     if (periodic)
       r[0] = nbr_dx(&per, xa[0], pos[2 * (size_t)b]);
-    const double r2 = r[0] * r[0] + r[1] * r[1];
+    const double r2 = fma1(r[0], r[0], r[1] * r[1]);
     const int in = r2 < s2;
     double w, f;
     kernel_wf_select(k, cubic, sqrt(r2), &w, &f);
@@ -288,11 +304,39 @@ static inline double *row_f(const nbr_list *nb, size_t a, size_t *st)
 /* Pass 1 for lane group g (particles g W .. g W + W - 1): rows in order,
  * the lane copy current, sums, density and gradient.  Returns the
  * interacting pairs. */
+/* The scalar rows run in target clones: with hardware FMA where the CPU
+ * has it (fma1 then is one instruction), else with the library's fma. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define ROWS_CLONES __attribute__((target_clones("fma", "default"), noinline))
+#else
+#define ROWS_CLONES __attribute__((noinline))
+#endif
+
+/* Pass 1 for the rows of particles a0 .. a1 - 1 one by one (the last
+ * partial lane group, or every particle without lanes). */
+ROWS_CLONES static void grad_rows(const sphsoil_sim *s, size_t a0, size_t a1, int mode,
+                                  int correct, int summation, double w0, size_t *m,
+                                  grad_out *o)
+{
+  const int periodic = s->per.on, cubic = s->k.type == KERNEL_CUBIC_SPLINE;
+  const nbr_list *nb = &s->nbr;
+  for (size_t a = a0; a < a1; a++) {
+    size_t st;
+    double *afr = row_f(nb, a, &st);
+    if (mode == 1)
+      grad_row(s, a, 0, 1, 1, summation, w0, afr, st, &m[a - a0], &o[a - a0]);
+    else if (mode == 2)
+      grad_row(s, a, 0, 1, 0, summation, w0, afr, st, &m[a - a0], &o[a - a0]);
+    else
+      grad_row(s, a, periodic, cubic, correct, summation, w0, afr, st, &m[a - a0],
+               &o[a - a0]);
+  }
+}
+
 static inline uint64_t grad_group(sphsoil_sim *s, size_t g, size_t W, int lv, int mode,
                                   int correct, int summation, double w0)
 {
   const size_t n = s->p.n;
-  const int periodic = s->per.on, cubic = s->k.type == KERNEL_CUBIC_SPLINE;
   nbr_list *nb = &s->nbr;
   const size_t a0 = g * W, a1 = a0 + W < n ? a0 + W : n;
   int moved = 0;
@@ -302,21 +346,10 @@ static inline uint64_t grad_group(sphsoil_sim *s, size_t g, size_t W, int lv, in
     nbr_lanes_copy(nb, g);
   grad_out o[8];
   size_t m[8];
-  if (lv && a1 - a0 == W) {
+  if (lv && a1 - a0 == W)
     mech_lanes_grad(lv, s, a0, correct, summation, w0, o, m);
-  } else {
-    for (size_t a = a0; a < a1; a++) {
-      size_t st;
-      double *afr = row_f(nb, a, &st);
-      if (mode == 1)
-        grad_row(s, a, 0, 1, 1, summation, w0, afr, st, &m[a - a0], &o[a - a0]);
-      else if (mode == 2)
-        grad_row(s, a, 0, 1, 0, summation, w0, afr, st, &m[a - a0], &o[a - a0]);
-      else
-        grad_row(s, a, periodic, cubic, correct, summation, w0, afr, st, &m[a - a0],
-                 &o[a - a0]);
-    }
-  }
+  else
+    grad_rows(s, a0, a1, mode, correct, summation, w0, m, o);
   uint64_t total = 0;
   for (size_t a = a0; a < a1; a++) {
     nb->cnt[a] = (uint32_t)m[a - a0];
@@ -656,8 +689,8 @@ static inline void force_row(sphsoil_sim *restrict s, size_t a, double *restrict
     }
     const double mf = afr[(q - c0) * st]; /* m_b F (grad_row) */
     const double gx = mf * rx, gy = mf * ry;
-    ax += txx * gx + txy * gy;
-    ay += txy * gx + tyy * gy;
+    ax = fma1(txx, gx, fma1(txy, gy, ax));
+    ay = fma1(txy, gx, fma1(tyy, gy, ay));
     if (visc || hg > 0.0) {
       /* Monaghan's viscosity on the pair's relative velocity and the
        * hourglass damping on the part of it that the mean velocity gradient
@@ -666,9 +699,9 @@ static inline void force_row(sphsoil_sim *restrict s, size_t a, double *restrict
        * pair adds an exact zero.  The three quotients (by the two
        * denominators and by the mean density) come from one division. */
       const double vxab = vxa - vel[2 * b], vyab = vya - vel[2 * b + 1];
-      const double r2 = rx * rx + ry * ry;
+      const double r2 = fma1(rx, rx, ry * ry);
       const double rab = 0.5 * (rho[a] + rho[b]), cab = cs[a] + cs[b];
-      const double vr = vxab * rx + vyab * ry;
+      const double vr = fma1(vxab, rx, vyab * ry);
       double vdotr = 0.0, edotr = 0.0, dv = 1.0, dh = 1.0;
       int apv = 0, aph = 0;
       if (visc) {
@@ -679,8 +712,8 @@ static inline void force_row(sphsoil_sim *restrict s, size_t a, double *restrict
       if (hg > 0.0) {
         /* e_ab . x_ab = v_ab . x_ab - x_ab . (L_a + L_b) x_ab / 2 */
         const double *ha = p->hd + 3 * a, *hb = p->hd + 3 * b;
-        edotr = vr - ((ha[0] + hb[0]) * (rx * rx) + (ha[1] + hb[1]) * (rx * ry) +
-                      (ha[2] + hb[2]) * (ry * ry));
+        edotr = vr - fma1(ha[0] + hb[0], rx * rx,
+                          fma1(ha[1] + hb[1], rx * ry, (ha[2] + hb[2]) * (ry * ry)));
         aph = edotr < 0.0;
         dh = aph ? r2 + hth2 : 1.0;
       }
@@ -689,7 +722,7 @@ static inline void force_row(sphsoil_sim *restrict s, size_t a, double *restrict
       double pi = 0.0;
       if (visc) {
         const double mu = h * vdotr * (qd * rab * dh);
-        const double pv = (mz * cab * mu + eta * mu * mu) * irab;
+        const double pv = fma1(eta * mu, mu, mz * cab * mu) * irab;
         pi = apv ? pv : 0.0;
       }
       if (hg > 0.0) {
@@ -697,14 +730,21 @@ static inline void force_row(sphsoil_sim *restrict s, size_t a, double *restrict
         const double ph = (mhg * cab * mu) * irab;
         pi += aph ? ph : 0.0;
       }
-      vx -= pi * gx;
-      vy -= pi * gy;
+      vx = fma1(-pi, gx, vx);
+      vy = fma1(-pi, gy, vy);
     }
   }
   p->acc_int[2 * a] = ax + vx;
   p->acc_int[2 * a + 1] = ay + vy;
   if (visc_power)
     visc_power[a] = mass[a] * (vxa * vx + vya * vy);
+}
+
+/* Pass 2 for the rows of particles a0 .. a1 - 1 one by one (as grad_rows). */
+ROWS_CLONES static void force_rows(sphsoil_sim *s, size_t a0, size_t a1, double *visc_power)
+{
+  for (size_t a = a0; a < a1; a++)
+    force_row(s, a, visc_power);
 }
 
 /* Pass 2 for lane group g. */
@@ -714,8 +754,7 @@ static inline void force_group(sphsoil_sim *s, size_t g, size_t W, int lv, doubl
   if (lv && a1 - a0 == W)
     mech_lanes_forces(lv, s, a0, visc_power);
   else
-    for (size_t a = a0; a < a1; a++)
-      force_row(s, a, visc_power);
+    force_rows(s, a0, a1, visc_power);
 }
 
 /* Pair pass 2 (needs p->sr of this step). */
