@@ -301,9 +301,6 @@ static inline double *row_f(const nbr_list *nb, size_t a, size_t *st)
   return nb->gf + nb->goff[g] + (a - g * w);
 }
 
-/* Pass 1 for lane group g (particles g W .. g W + W - 1): rows in order,
- * the lane copy current, sums, density and gradient.  Returns the
- * interacting pairs. */
 /* The scalar rows run in target clones: with hardware FMA where the CPU
  * has it (fma1 then is one instruction), else with the library's fma. */
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
@@ -333,6 +330,9 @@ ROWS_CLONES static void grad_rows(const sphsoil_sim *s, size_t a0, size_t a1, in
   }
 }
 
+/* Pass 1 for lane group g (particles g W .. g W + W - 1): rows in order,
+ * the lane copy current, sums, density and gradient.  Returns the
+ * interacting pairs. */
 static inline uint64_t grad_group(sphsoil_sim *s, size_t g, size_t W, int lv, int mode,
                                   int correct, int summation, double w0)
 {
