@@ -116,7 +116,7 @@ int integ_rates(sphsoil_sim *s, double dt, double *stress_work, long *bad)
   }
   timers_lap(tm, PH_SEARCH, &t0);
   uint64_t pairs = 0;
-  mech_fused_stress fs = {dt, s->cfg->density == DENSITY_CONTINUITY, 0, 0.0, -1, 0.0, 0.0};
+  mech_fused_stress fs = {dt, 0, 0.0, -1, 0.0, 0.0};
   if (mech_gradient(s, &pairs, dt > 0.0 ? &fs : NULL)) {
     sim_set_error(s, "out of memory laying out the neighbour list of %zu particles", s->p.n);
     return SPHSOIL_ERR_NOMEM;
@@ -135,13 +135,6 @@ int integ_rates(sphsoil_sim *s, double dt, double *stress_work, long *bad)
     *stress_work = fs.stress_work;
     *bad = fs.bad;
   } else {
-    if (s->cfg->density == DENSITY_CONTINUITY && dt > 0.0) {
-      particles *p = &s->p;
-      const size_t n = p->n;
-#pragma omp parallel for num_threads(s->nthreads) schedule(static) if (n > s->omp_min_light)
-      for (size_t a = 0; a < n; a++)
-        p->rho[a] += dt * p->drho[a];
-    }
     timers_lap(tm, PH_GRADIENT, &t0);
     if (dt > 0.0) {
       if (mech_stress_update(s, dt, stress_work, bad))

@@ -367,8 +367,7 @@ static inline void split_time(sphsoil_sim *s, size_t nt, size_t t, double t0)
     s->split.sec[t] += timers_now() - t0;
 }
 
-static size_t stress_range(sphsoil_sim *restrict s, size_t a0, size_t a1, double dt,
-                           double *restrict work);
+static size_t stress_span(sphsoil_sim *s, size_t a0, size_t a1, double dt);
 
 int mech_gradient(sphsoil_sim *s, uint64_t *pairs, mech_fused_stress *fs)
 {
@@ -410,11 +409,7 @@ int mech_gradient(sphsoil_sim *s, uint64_t *pairs, mech_fused_stress *fs)
          * the particle's own L, rho and stress, which no other thread's
          * gradient reads (they read positions, velocities, masses) */
         const double t1 = timers_now();
-        particles *p = &s->p;
-        if (fs->continuity)
-          for (size_t a = a0; a < a1; a++)
-            p->rho[a] += fs->dt * p->drho[a];
-        const size_t b = stress_range(s, a0, a1, fs->dt, s->work);
+        const size_t b = stress_span(s, a0, a1, fs->dt);
         first_bad = b < first_bad ? b : first_bad;
         const double *const wsum[1] = {s->work};
         sim_block_sums(wsum, 1, n, a0, a1, s->parts);
@@ -589,6 +584,20 @@ static size_t stress_range(sphsoil_sim *restrict s, size_t a0, size_t a1, double
   return bad;
 }
 
+/* The stress update of particles a0 .. a1 - 1 over dt, the continuity
+ * density advanced first (its rate from pass 1; dt > 0), the stress power
+ * into s->work: what every span or chunk of mech_stress_update and of the
+ * update fused into pass 1 runs.  Returns stress_range's index. */
+static size_t stress_span(sphsoil_sim *s, size_t a0, size_t a1, double dt)
+{
+  if (dt > 0.0 && s->cfg->density == DENSITY_CONTINUITY) {
+    particles *p = &s->p;
+    for (size_t a = a0; a < a1; a++)
+      p->rho[a] += dt * p->drho[a];
+  }
+  return stress_range(s, a0, a1, dt, s->work);
+}
+
 int mech_stress_update(sphsoil_sim *s, double dt, double *stress_work, long *bad)
 {
   const size_t n = s->p.n;
@@ -609,12 +618,12 @@ int mech_stress_update(sphsoil_sim *s, double dt, double *stress_work, long *bad
 #pragma omp for schedule(dynamic, 1)
       for (size_t c = 0; c < nchunks; c++) {
         const size_t c0 = c * chunk, c1 = c0 + chunk < n ? c0 + chunk : n;
-        const size_t b = stress_range(s, c0, c1, dt, work);
+        const size_t b = stress_span(s, c0, c1, dt);
         first_bad = b < first_bad ? b : first_bad;
       }
     } else {
       const double t0 = timers_now(); /* no barrier after: the sums take this span */
-      const size_t b = stress_range(s, a0, a1, dt, work);
+      const size_t b = stress_span(s, a0, a1, dt);
       first_bad = b < first_bad ? b : first_bad;
       split_time(s, nt, t, t0);
     }
