@@ -42,8 +42,8 @@
 #include "sim.h"
 #include "sphsoil.h"
 
-static const char *const phase_names[PH_COUNT] = {"search", "gradient", "stress", "forces",
-                                                  "integrate", "output", "reorder"};
+static const char *const phase_names[PH_COUNT] = {"search",    "gradient", "stress", "forces",
+                                                  "integrate", "output",   "reorder"};
 
 static char *block_case(long n_target, double speed)
 {
@@ -68,10 +68,12 @@ static char *block_case(long n_target, double speed)
       "    \"shape\": {\"type\": \"rectangle\", \"min\": [%.10g, %.10g], \"max\": [%.10g, %.10g]}},"
       "   {\"name\": \"base\", \"material\": \"soil\", \"kind\": \"prescribed\","
       "    \"motion\": {\"type\": \"constant\", \"velocity\": [%g, 0]},"
-      "    \"shape\": {\"type\": \"rectangle\", \"min\": [%.10g, %.10g], \"max\": [%.10g, %.10g]}}],"
+      "    \"shape\": {\"type\": \"rectangle\", \"min\": [%.10g, %.10g], \"max\": [%.10g, "
+      "%.10g]}}],"
       " \"stages\": [{\"name\": \"slump\", \"duration\": 1000, \"gravity\": [0, -9.81],"
       "   \"output\": {\"frame_interval\": 1000, \"series_interval\": 0.0035}}],"
-      " \"monitors\": [{\"name\": \"volume_change\", \"type\": \"volume_change\", \"body\": \"block\"},"
+      " \"monitors\": [{\"name\": \"volume_change\", \"type\": \"volume_change\", \"body\": "
+      "\"block\"},"
       "   {\"name\": \"settlement\", \"type\": \"displacement\", \"body\": \"block\","
       "    \"component\": \"y\", \"scale\": -1}]}";
   char *buf = malloc(4096);
@@ -103,8 +105,8 @@ static void set_omp(sphsoil_sim *s)
     s->lanes = (int)lanes;
 }
 
-static int run_row(long n_target, int threads, long steps, long warmup, double speed,
-                   long reorder, double skin)
+static int run_row(long n_target, int threads, long steps, long warmup, double speed, long reorder,
+                   double skin)
 {
   char *json = block_case(n_target, speed);
   if (!json)
@@ -295,9 +297,10 @@ int main(int argc, char **argv)
     else if (!strcmp(argv[i], "--lanes") && i + 1 < argc)
       lanes = atol(argv[++i]);
     else {
-      fprintf(stderr, "usage: %s [--sizes 1e3,1e4,1e5,1e6] [--threads 1,2] [--steps S] "
-                      "[--budget PS] [--speed V] [--reorder K] [--skin S] [--omp-min H,L] "
-                      "[--lanes 0|1|2]\n",
+      fprintf(stderr,
+              "usage: %s [--sizes 1e3,1e4,1e5,1e6] [--threads 1,2] [--steps S] "
+              "[--budget PS] [--speed V] [--reorder K] [--skin S] [--omp-min H,L] "
+              "[--lanes 0|1|2]\n",
               argv[0]);
       return 1;
     }
@@ -313,9 +316,9 @@ int main(int argc, char **argv)
   int nrows = 0;
   printf("%9s %7s %6s %9s %12s %14s %7s %9s %7s   ns per particle-step: %s %s %s %s %s %s "
          "%s other\n",
-         "particles", "threads", "steps", "wall s", "p-steps/s", "interactions/s", "nbrs",
-         "B/part", "rebuild", phase_names[0], phase_names[1], phase_names[2], phase_names[3],
-         phase_names[4], phase_names[5], phase_names[6]);
+         "particles", "threads", "steps", "wall s", "p-steps/s", "interactions/s", "nbrs", "B/part",
+         "rebuild", phase_names[0], phase_names[1], phase_names[2], phase_names[3], phase_names[4],
+         phase_names[5], phase_names[6]);
   for (int i = 0; i < nsizes; i++) {
     for (int k = 0; k < nthreads; k++) {
       long steps = steps_fixed;
@@ -338,11 +341,11 @@ int main(int argc, char **argv)
           continue;
         rows[nrows++] = strdup(line + 4);
         got = 1;
-        printf("%9.0f %7.0f %6.0f %9.3f %12.4g %14.4g %7.2f %9.0f %7.0f  ", json_num(line, "particles"),
-               json_num(line, "threads"), json_num(line, "steps"), json_num(line, "wall_s"),
-               json_num(line, "particle_steps_per_s"), json_num(line, "interactions_per_s"),
-               json_num(line, "mean_neighbours"), json_num(line, "bytes_per_particle"),
-               json_num(line, "rebuilds"));
+        printf("%9.0f %7.0f %6.0f %9.3f %12.4g %14.4g %7.2f %9.0f %7.0f  ",
+               json_num(line, "particles"), json_num(line, "threads"), json_num(line, "steps"),
+               json_num(line, "wall_s"), json_num(line, "particle_steps_per_s"),
+               json_num(line, "interactions_per_s"), json_num(line, "mean_neighbours"),
+               json_num(line, "bytes_per_particle"), json_num(line, "rebuilds"));
         for (int ph = 0; ph < PH_COUNT; ph++) {
           char key[32];
           snprintf(key, sizeof key, "ns_%s", phase_names[ph]);

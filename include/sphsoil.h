@@ -44,7 +44,7 @@ extern "C" {
 #define SPHSOIL_VERSION_MINOR 1
 #define SPHSOIL_VERSION_PATCH 0
 /** MAJOR * 10000 + MINOR * 100 + PATCH */
-#define SPHSOIL_VERSION_NUMBER \
+#define SPHSOIL_VERSION_NUMBER                                                                     \
   (SPHSOIL_VERSION_MAJOR * 10000 + SPHSOIL_VERSION_MINOR * 100 + SPHSOIL_VERSION_PATCH)
 #define SPHSOIL_VERSION_STRING "0.1.0"
 
@@ -53,18 +53,18 @@ extern "C" {
 
 typedef enum sphsoil_status {
   SPHSOIL_OK = 0,
-  SPHSOIL_ERR_NOMEM = 1,    /**< out of memory */
-  SPHSOIL_ERR_ARG = 2,      /**< invalid argument (NULL handle, bad name) */
-  SPHSOIL_ERR_CASE = 3,     /**< the case failed validation */
-  SPHSOIL_ERR_IO = 4,       /**< file could not be read or written */
-  SPHSOIL_ERR_HDF5 = 5,     /**< the HDF5 library reported an error */
-  SPHSOIL_ERR_UNSTABLE = 6, /**< NaN, blow-up, particles leaving the domain */
-  SPHSOIL_STOPPED = 7,      /**< sphsoil_sim_request_stop was honoured */
-  SPHSOIL_ERR_STATE = 8,    /**< the call is not valid in this state */
-  SPHSOIL_ERR_RANGE = 9,    /**< index or buffer size out of range */
-  SPHSOIL_ERR_NOTFOUND = 10,/**< no field, series or frame of that name */
-  SPHSOIL_ERR_MATERIAL = 11,/**< the constitutive update failed */
-  SPHSOIL_ERR_INTERNAL = 12 /**< a bug: please report it */
+  SPHSOIL_ERR_NOMEM = 1,     /**< out of memory */
+  SPHSOIL_ERR_ARG = 2,       /**< invalid argument (NULL handle, bad name) */
+  SPHSOIL_ERR_CASE = 3,      /**< the case failed validation */
+  SPHSOIL_ERR_IO = 4,        /**< file could not be read or written */
+  SPHSOIL_ERR_HDF5 = 5,      /**< the HDF5 library reported an error */
+  SPHSOIL_ERR_UNSTABLE = 6,  /**< NaN, blow-up, particles leaving the domain */
+  SPHSOIL_STOPPED = 7,       /**< sphsoil_sim_request_stop was honoured */
+  SPHSOIL_ERR_STATE = 8,     /**< the call is not valid in this state */
+  SPHSOIL_ERR_RANGE = 9,     /**< index or buffer size out of range */
+  SPHSOIL_ERR_NOTFOUND = 10, /**< no field, series or frame of that name */
+  SPHSOIL_ERR_MATERIAL = 11, /**< the constitutive update failed */
+  SPHSOIL_ERR_INTERNAL = 12  /**< a bug: please report it */
 } sphsoil_status;
 
 /** Static text for a status code ("ok", "out of memory", ...). */
@@ -96,8 +96,7 @@ typedef struct sphsoil_case sphsoil_case;
  * records) are resolved against; NULL means the current directory.
  */
 SPHSOIL_API sphsoil_status sphsoil_case_from_json(const char *json, size_t len,
-                                                  const char *base_dir,
-                                                  sphsoil_case **out);
+                                                  const char *base_dir, sphsoil_case **out);
 /** Like sphsoil_case_from_json, reading the file at path (base_dir = its
  *  directory).  An unreadable file gives SPHSOIL_ERR_IO with a handle. */
 SPHSOIL_API sphsoil_status sphsoil_case_from_file(const char *path, sphsoil_case **out);
@@ -112,7 +111,8 @@ SPHSOIL_API void sphsoil_case_destroy(sphsoil_case *c);
  * sphsoil_case_validate.  Returns SPHSOIL_ERR_ARG for a malformed path.
  */
 SPHSOIL_API sphsoil_status sphsoil_case_set_number(sphsoil_case *c, const char *path, double value);
-SPHSOIL_API sphsoil_status sphsoil_case_set_string(sphsoil_case *c, const char *path, const char *value);
+SPHSOIL_API sphsoil_status sphsoil_case_set_string(sphsoil_case *c, const char *path,
+                                                   const char *value);
 SPHSOIL_API sphsoil_status sphsoil_case_set_bool(sphsoil_case *c, const char *path, int value);
 /** Set an array of n numbers (e.g. a point [x, y] or a flattened polygon
  *  is not allowed: use n = 2 per point with ".../points[i]"). */
@@ -129,8 +129,8 @@ SPHSOIL_API size_t sphsoil_case_error_count(const sphsoil_case *c);
  * Error i: *path gets the JSON path ("materials[1].poisson", "" for the
  * document) and *message the rule that was broken.  Either may be NULL.
  */
-SPHSOIL_API sphsoil_status sphsoil_case_error(const sphsoil_case *c, size_t i,
-                                              const char **path, const char **message);
+SPHSOIL_API sphsoil_status sphsoil_case_error(const sphsoil_case *c, size_t i, const char **path,
+                                              const char **message);
 /** All errors as "path: message" lines, or "" when valid. */
 SPHSOIL_API const char *sphsoil_case_errmsg(const sphsoil_case *c);
 /** The case as it will run, every default filled in, as JSON text. */
@@ -202,12 +202,12 @@ SPHSOIL_API int sphsoil_sim_finished(const sphsoil_sim *sim);
 SPHSOIL_API void sphsoil_sim_request_stop(sphsoil_sim *sim);
 
 typedef struct sphsoil_progress {
-  double time;      /**< simulated time, s */
-  double end_time;  /**< end of the last stage, s */
-  double fraction;  /**< 0..1, by simulated time (stages ending early count as done) */
-  double dt;        /**< current time step, s */
-  long step;        /**< steps taken */
-  int stage;        /**< current stage index */
+  double time;     /**< simulated time, s */
+  double end_time; /**< end of the last stage, s */
+  double fraction; /**< 0..1, by simulated time (stages ending early count as done) */
+  double dt;       /**< current time step, s */
+  long step;       /**< steps taken */
+  int stage;       /**< current stage index */
   int nstages;
   double kinetic_energy; /**< J per m, soil particles */
   double wall_seconds;   /**< wall time spent in advance */
@@ -223,8 +223,8 @@ SPHSOIL_API sphsoil_status sphsoil_sim_progress(const sphsoil_sim *sim, sphsoil_
  */
 typedef int (*sphsoil_progress_fn)(const sphsoil_progress *p, void *user);
 SPHSOIL_API sphsoil_status sphsoil_sim_set_progress_callback(sphsoil_sim *sim,
-                                                             sphsoil_progress_fn fn,
-                                                             void *user, double interval_s);
+                                                             sphsoil_progress_fn fn, void *user,
+                                                             double interval_s);
 
 SPHSOIL_API double sphsoil_sim_time(const sphsoil_sim *sim);
 SPHSOIL_API long sphsoil_sim_step(const sphsoil_sim *sim);
@@ -275,9 +275,8 @@ SPHSOIL_API size_t sphsoil_sim_stage_count(const sphsoil_sim *sim);
  * after 1.23 s"; "" while running).  Any pointer may be NULL.  The result
  * file holds the same as the JSON attribute "stages".
  */
-SPHSOIL_API sphsoil_status sphsoil_sim_stage_info(const sphsoil_sim *sim, size_t i,
-                                                  double *t_start, double *t_end,
-                                                  const char **end_reason);
+SPHSOIL_API sphsoil_status sphsoil_sim_stage_info(const sphsoil_sim *sim, size_t i, double *t_start,
+                                                  double *t_end, const char **end_reason);
 /** Why the run stopped ("finished", "stopped", "unstable: ..."), "" while
  *  it can still go on. */
 SPHSOIL_API const char *sphsoil_sim_stop_reason(const sphsoil_sim *sim);
@@ -288,8 +287,8 @@ SPHSOIL_API const char *sphsoil_sim_stop_reason(const sphsoil_sim *sim);
 
 typedef struct sphsoil_result sphsoil_result;
 
-SPHSOIL_API sphsoil_status sphsoil_result_open(const char *path, sphsoil_result **out,
-                                               char *errbuf, size_t errbuf_size);
+SPHSOIL_API sphsoil_status sphsoil_result_open(const char *path, sphsoil_result **out, char *errbuf,
+                                               size_t errbuf_size);
 SPHSOIL_API void sphsoil_result_close(sphsoil_result *r);
 SPHSOIL_API const char *sphsoil_result_errmsg(const sphsoil_result *r);
 /** The effective case JSON stored in the file. */
@@ -347,8 +346,7 @@ SPHSOIL_API double sphsoil_point_yield(const sphsoil_point *p);
  */
 SPHSOIL_API sphsoil_status sphsoil_point_step(sphsoil_point *p, const double deps[4],
                                               const int stress_controlled[4],
-                                              const double target_sigma[4],
-                                              double sigma_out[4]);
+                                              const double target_sigma[4], double sigma_out[4]);
 
 #ifdef __cplusplus
 }

@@ -49,7 +49,8 @@ typedef struct sbuf {
 #ifdef __GNUC__
 __attribute__((format(printf, 2, 3)))
 #endif
-static void sb_printf(sbuf *b, const char *fmt, ...)
+static void
+sb_printf(sbuf *b, const char *fmt, ...)
 {
   va_list ap;
   int r;
@@ -106,7 +107,8 @@ static void copy_name(char dst[CFG_NAME_MAX], const char *src)
 #ifdef __GNUC__
 __attribute__((format(printf, 2, 3)))
 #endif
-static void pathf(char *out, const char *fmt, ...)
+static void
+pathf(char *out, const char *fmt, ...)
 {
   va_list ap;
   va_start(ap, fmt);
@@ -178,7 +180,7 @@ typedef struct vctx {
   sphsoil_case *c;
   int nomem;
   const char *base_dir;
-  int material_only; /* case_material_from_json: the name is optional */
+  int material_only;       /* case_material_from_json: the name is optional */
   cJSON *stack[MAX_DEPTH]; /* effective objects from the root down */
 } vctx;
 
@@ -218,7 +220,8 @@ static void add_error_str(vctx *v, const char *path, const char *msg)
 #ifdef __GNUC__
 __attribute__((format(printf, 3, 4)))
 #endif
-static void add_error(vctx *v, const char *path, const char *fmt, ...)
+static void
+add_error(vctx *v, const char *path, const char *fmt, ...)
 {
   char msg[MSG_LEN];
   va_list ap;
@@ -287,8 +290,7 @@ static void not_used_message(char *msg, size_t len, const char *when, const cJSO
     const cJSON *sib;
     snprintf(key, sizeof key, "%.*s", (int)(eq - when), when);
     sib = cJSON_GetObjectItemCaseSensitive(eff, key);
-    snprintf(msg, len, "not used by %s '%s'", key,
-             cJSON_IsString(sib) ? sib->valuestring : "?");
+    snprintf(msg, len, "not used by %s '%s'", key, cJSON_IsString(sib) ? sib->valuestring : "?");
   }
 }
 
@@ -369,8 +371,8 @@ static int check_numbers(vctx *v, const cJSON *a, size_t n, const char *path, in
   return ok;
 }
 
-static void walk_object(vctx *v, const cJSON *user, cJSON *eff, const char *pat,
-                        const char *path, int depth, long index);
+static void walk_object(vctx *v, const cJSON *user, cJSON *eff, const char *pat, const char *path,
+                        int depth, long index);
 
 static const cJSON *resolve_ref(vctx *v, const cJSON *eff, const char *ref, int depth)
 {
@@ -392,8 +394,8 @@ static const cJSON *resolve_ref(vctx *v, const cJSON *eff, const char *ref, int 
   return cJSON_GetObjectItemCaseSensitive(eff, ref);
 }
 
-static void fill_default(vctx *v, const schema_key *k, cJSON *eff, const char *key,
-                         const char *pat, const char *path, int depth, long index)
+static void fill_default(vctx *v, const schema_key *k, cJSON *eff, const char *key, const char *pat,
+                         const char *path, int depth, long index)
 {
   if (k->presence == SCHEMA_DEFAULT) {
     if (k->type == SCHEMA_OBJECT) {
@@ -429,16 +431,16 @@ static void fill_default(vctx *v, const schema_key *k, cJSON *eff, const char *k
 }
 
 /* Validate the user's value uv of key k; add what is valid to eff. */
-static void check_value(vctx *v, const schema_key *k, const cJSON *uv, cJSON *eff,
-                        const char *key, const char *pat, const char *path, int depth)
+static void check_value(vctx *v, const schema_key *k, const cJSON *uv, cJSON *eff, const char *key,
+                        const char *pat, const char *path, int depth)
 {
   char msg[MSG_LEN];
   switch (k->type) {
   case SCHEMA_NUMBER:
   case SCHEMA_INTEGER:
     if (!cJSON_IsNumber(uv)) {
-      add_error(v, path, "must be %s, got %s", k->type == SCHEMA_INTEGER ? "an integer" : "a number",
-                json_type_name(uv));
+      add_error(v, path, "must be %s, got %s",
+                k->type == SCHEMA_INTEGER ? "an integer" : "a number", json_type_name(uv));
       return;
     }
     if (!isfinite(uv->valuedouble)) {
@@ -637,8 +639,8 @@ static void report_unknown(vctx *v, const char *pat, const char *key, const char
     add_error(v, path, "unknown key '%.80s'", key);
 }
 
-static void walk_object(vctx *v, const cJSON *user, cJSON *eff, const char *pat,
-                        const char *path, int depth, long index)
+static void walk_object(vctx *v, const cJSON *user, cJSON *eff, const char *pat, const char *path,
+                        int depth, long index)
 {
   size_t n, i, lp = strlen(pat);
   const schema_key *keys = schema_keys(&n);
@@ -826,8 +828,7 @@ static void compile_material(vctx *v, const cJSON *m, const char *path, cfg_mate
   out->softening_strain = num(m, "softening_strain", 0.0);
   out->softening_reference_dx = num(m, "softening_reference_dx", 0.0);
   out->tensile_strength = num(m, "tensile_strength", -1.0);
-  out->integration =
-      (cfg_integration)enum_of(m, "integration", "materials[].integration", 0);
+  out->integration = (cfg_integration)enum_of(m, "integration", "materials[].integration", 0);
 
   if (has_num(m, "dilatancy_angle") && has_num(m, "friction_angle") &&
       out->dilatancy_angle > out->friction_angle) {
@@ -950,8 +951,9 @@ static void check_polygon(vctx *v, const double *vt, size_t n, const char *path)
         if (orient(shared, u, w) == 0.0 &&
             (u[0] - shared[0]) * (w[0] - shared[0]) + (u[1] - shared[1]) * (w[1] - shared[1]) >
                 0.0) {
-          add_error(v, path, "edges vertices[%zu]-vertices[%zu] and vertices[%zu]-vertices[%zu] "
-                             "overlap: the polygon must be simple",
+          add_error(v, path,
+                    "edges vertices[%zu]-vertices[%zu] and vertices[%zu]-vertices[%zu] "
+                    "overlap: the polygon must be simple",
                     i, (i + 1) % n, j, (j + 1) % n);
           return;
         }
@@ -1074,8 +1076,8 @@ static void compile_body(vctx *v, const cJSON *root, const cJSON *b, size_t ib, 
     xmin = lo[0];
     if (*shape_ok && !(hi[0] > lo[0] && hi[1] > lo[1])) {
       pathf(p, "%s.shape.max", path);
-      add_error(v, p, "must be > min in x and y: got max [%.10g, %.10g], min [%.10g, %.10g]",
-                hi[0], hi[1], lo[0], lo[1]);
+      add_error(v, p, "must be > min in x and y: got max [%.10g, %.10g], min [%.10g, %.10g]", hi[0],
+                hi[1], lo[0], lo[1]);
       *shape_ok = 0;
     }
     break;
@@ -1240,10 +1242,18 @@ static void compile_stage(vctx *v, const cJSON *s, size_t is, cfg_stage *out)
   }
 }
 
-static const char *const builtin_series[] = {
-    "time", "step", "dt", "stage", "kinetic_energy", "strain_energy", "external_work",
-    "boundary_work", "viscous_dissipation", "plastic_dissipation", "damping_dissipation",
-    "energy_error"};
+static const char *const builtin_series[] = {"time",
+                                             "step",
+                                             "dt",
+                                             "stage",
+                                             "kinetic_energy",
+                                             "strain_energy",
+                                             "external_work",
+                                             "boundary_work",
+                                             "viscous_dissipation",
+                                             "plastic_dissipation",
+                                             "damping_dissipation",
+                                             "energy_error"};
 
 static void compile_monitor(vctx *v, const cJSON *root, const cJSON *m, size_t imon,
                             cfg_monitor *out)
@@ -1325,8 +1335,8 @@ static void check_geometry(vctx *v, const cfg_case *cfg, const int *shape_ok, si
     n = geom_count_body(cfg, ib);
     pathf(p, "bodies[%zu].shape", ib);
     if (n == SIZE_MAX) {
-      add_error(v, p, "body '%s' needs more than %d lattice nodes at dx = %.10g m", cfg->bodies[ib].name,
-                GEOM_MAX_NODES, cfg->dx);
+      add_error(v, p, "body '%s' needs more than %d lattice nodes at dx = %.10g m",
+                cfg->bodies[ib].name, GEOM_MAX_NODES, cfg->dx);
       all_ok = 0;
     } else if (n == 0) {
       add_error(v, p,
@@ -1355,8 +1365,7 @@ static void check_geometry(vctx *v, const cfg_case *cfg, const int *shape_ok, si
         add_error(v, p,
                   "body '%s': particle at (%.10g, %.10g) lies outside the periodic domain "
                   "[%.10g, %.10g)",
-                  cfg->bodies[g.body[k]].name, x, g.pos[2 * k + 1], cfg->period[0],
-                  cfg->period[1]);
+                  cfg->bodies[g.body[k]].name, x, g.pos[2 * k + 1], cfg->period[0], cfg->period[1]);
       }
     }
   }
@@ -1365,8 +1374,7 @@ static void check_geometry(vctx *v, const cfg_case *cfg, const int *shape_ok, si
     int reported_body = -1;
     for (k = 0; k < g.n; k++) {
       double x = g.pos[2 * k], y = g.pos[2 * k + 1];
-      if ((x < cfg->bounds[0] || x > cfg->bounds[2] || y < cfg->bounds[1] ||
-           y > cfg->bounds[3]) &&
+      if ((x < cfg->bounds[0] || x > cfg->bounds[2] || y < cfg->bounds[1] || y > cfg->bounds[3]) &&
           g.body[k] != reported_body) {
         reported_body = g.body[k];
         pathf(p, "bodies[%d]", g.body[k]);
@@ -1547,8 +1555,7 @@ static char *make_summary(const cfg_case *cfg, size_t nparticles, double est_ste
     const cfg_body *bd = &cfg->bodies[i];
     sb_printf(&b, "  body %s: %s, material %s, %zu particles\n", bd->name,
               enum_name("bodies[].kind", bd->kind, e1, sizeof e1),
-              bd->material >= 0 ? cfg->materials[bd->material].name : "?",
-              geom_count_body(cfg, i));
+              bd->material >= 0 ? cfg->materials[bd->material].name : "?", geom_count_body(cfg, i));
   }
   for (i = 0; i < cfg->nmaterials; i++) {
     const cfg_material *m = &cfg->materials[i];
@@ -1557,8 +1564,8 @@ static char *make_summary(const cfg_case *cfg, size_t nparticles, double est_ste
               enum_name("materials[].model", m->model, e1, sizeof e1), m->young, m->poisson,
               m->density);
     if (m->model != MODEL_ELASTIC)
-      sb_printf(&b, ", c = %.6g Pa, phi = %.6g deg, psi = %.6g deg", m->cohesion,
-                m->friction_angle, m->dilatancy_angle);
+      sb_printf(&b, ", c = %.6g Pa, phi = %.6g deg, psi = %.6g deg", m->cohesion, m->friction_angle,
+                m->dilatancy_angle);
     sb_printf(&b, ", P-wave speed %.6g m/s\n", cfg_wave_speed(m));
   }
   sb_printf(&b, "  h = %.6g m (%.6g dx, dx = %.6g m), kernel %s, density %s\n",
@@ -1711,7 +1718,8 @@ static void near_text(const char *text, size_t len, size_t off, char *out, size_
   size_t i, k = 0;
   for (i = off; i < len && k + 1 < outlen && k < 24; i++) {
     char ch = text[i];
-    out[k++] = (ch == '\n' || ch == '\r' || ch == '\t') ? ' ' : (isprint((unsigned char)ch) ? ch : '?');
+    out[k++] =
+        (ch == '\n' || ch == '\r' || ch == '\t') ? ' ' : (isprint((unsigned char)ch) ? ch : '?');
   }
   out[k] = '\0';
 }
@@ -1741,11 +1749,11 @@ static sphsoil_status parse_into(sphsoil_case *c, const char *json, size_t len)
     near_text(json, len, off, near, sizeof near);
     if (!near[0])
       snprintf(msg, sizeof msg,
-               "malformed JSON at byte %zu (line %zu, column %zu): unexpected end of the text",
-               off, line, col);
+               "malformed JSON at byte %zu (line %zu, column %zu): unexpected end of the text", off,
+               line, col);
     else
-      snprintf(msg, sizeof msg, "malformed JSON at byte %zu (line %zu, column %zu), near '%s'",
-               off, line, col, near);
+      snprintf(msg, sizeof msg, "malformed JSON at byte %zu (line %zu, column %zu), near '%s'", off,
+               line, col, near);
     return set_single_error(c, msg);
   }
   {
@@ -2268,8 +2276,7 @@ int case_material_from_json(const char *json, cfg_material *m, char *err, size_t
       if (!doc) {
         size_t off = end ? (size_t)(end - json) : 0, line, col;
         offset_position(json, off, &line, &col);
-        snprintf(err, errlen, "malformed JSON at byte %zu (line %zu, column %zu)", off, line,
-                 col);
+        snprintf(err, errlen, "malformed JSON at byte %zu (line %zu, column %zu)", off, line, col);
       } else {
         snprintf(err, errlen, "the material must be a JSON object, got %s", json_type_name(doc));
       }

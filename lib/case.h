@@ -16,14 +16,14 @@
 
 /* The public case handle. */
 struct sphsoil_case {
-  void *doc;          /* cJSON document as given / as set */
-  char *base_dir;     /* for relative file names */
+  void *doc;      /* cJSON document as given / as set */
+  char *base_dir; /* for relative file names */
   int valid;
   size_t nerrors, caperrors;
   char **err_path, **err_msg;
-  char *errmsg_all;   /* joined lines */
+  char *errmsg_all; /* joined lines */
   char *summary;
-  cfg_case *cfg;      /* compiled when valid */
+  cfg_case *cfg; /* compiled when valid */
   size_t nparticles;
   double est_steps;
   char name[CFG_NAME_MAX]; /* the case name as far as it could be read */

@@ -91,11 +91,11 @@ typedef struct cfg_body {
   cfg_kind kind;
   cfg_constraint constraint; /* soil particles only */
   cfg_shape_type shape;
-  double rect[4];  /* xmin, ymin, xmax, ymax (rectangle) */
-  size_t nvert;    /* polygon vertices */
-  double *vert;    /* 2 * nvert */
-  size_t npoints;  /* explicit particles */
-  double *points;  /* 2 * npoints */
+  double rect[4];         /* xmin, ymin, xmax, ymax (rectangle) */
+  size_t nvert;           /* polygon vertices */
+  double *vert;           /* 2 * nvert */
+  size_t npoints;         /* explicit particles */
+  double *points;         /* 2 * npoints */
   double particle_volume; /* m^2 per particle (points); lattice bodies use dx^2 */
   double initial_velocity[2];
   /* kind == KIND_PRESCRIBED */
@@ -113,28 +113,28 @@ typedef struct cfg_body {
 
 typedef struct cfg_stage {
   char name[CFG_NAME_MAX];
-  double duration;        /* s, maximum duration */
-  double gravity[2];      /* m/s^2 */
-  cfg_accel body_accel;   /* horizontal acceleration on every particle */
-  cfg_accel base_accel;   /* horizontal base motion of the fixed particles */
+  double duration;      /* s, maximum duration */
+  double gravity[2];    /* m/s^2 */
+  cfg_accel body_accel; /* horizontal acceleration on every particle */
+  cfg_accel base_accel; /* horizontal base motion of the fixed particles */
   cfg_damping damping;
   double damping_coefficient; /* 1/s, viscous damping */
-  double ke_tolerance;    /* > 0: the stage ends when KE < tol * peak KE */
-  double min_duration;    /* s, the KE criterion is not tested before this */
-  int reset_displacement; /* zero displacements and strains at stage start */
-  double output_interval; /* s between frames */
-  double series_interval; /* s between series records */
-  double ramp;            /* s over which gravity and body_accel grow from 0 */
+  double ke_tolerance;        /* > 0: the stage ends when KE < tol * peak KE */
+  double min_duration;        /* s, the KE criterion is not tested before this */
+  int reset_displacement;     /* zero displacements and strains at stage start */
+  double output_interval;     /* s between frames */
+  double series_interval;     /* s between series records */
+  double ramp;                /* s over which gravity and body_accel grow from 0 */
 } cfg_stage;
 
 typedef struct cfg_monitor {
   char name[CFG_NAME_MAX];
   cfg_monitor_type type;
-  int body;       /* index, -1 = all particles */
-  int component;  /* 0 x, 1 y */
+  int body;      /* index, -1 = all particles */
+  int component; /* 0 x, 1 y */
   double point[2];
-  double scale;   /* multiplies the value (e.g. -1 for "positive down") */
-  double width;   /* m, reaction divided by it (1 = force per m) */
+  double scale; /* multiplies the value (e.g. -1 for "positive down") */
+  double width; /* m, reaction divided by it (1 = force per m) */
 } cfg_monitor;
 
 typedef struct cfg_case {
@@ -143,27 +143,27 @@ typedef struct cfg_case {
   char *description;
 
   /* lattice and kernel */
-  double dx;          /* m */
-  double offset[2];   /* a lattice node; particles sit at offset + (i, j) dx */
+  double dx;        /* m */
+  double offset[2]; /* a lattice node; particles sit at offset + (i, j) dx */
   double h_over_dx;
   cfg_kernel kernel;
 
   /* numerics */
   cfg_density density;
   double visc_zeta, visc_eta, visc_theta; /* Monaghan viscosity, paper eq. (29)-(32) */
-  double art_stress;     /* Gray-Monaghan-Swift epsilon; 0 = off */
-  double art_stress_n;   /* exponent n of f = W(r)/W(dx) */
-  int gradient_correction; /* Bonet-Lok corrected velocity gradient */
-  double hourglass;        /* coefficient of the zero-energy-mode damping; 0 = off */
-  double cfl;            /* dt = cfl h / max(c + |v|) */
-  double dt;             /* s; 0 = from the CFL condition */
-  double max_speed_factor; /* blow-up when |v| > factor * c_max */
+  double art_stress;                      /* Gray-Monaghan-Swift epsilon; 0 = off */
+  double art_stress_n;                    /* exponent n of f = W(r)/W(dx) */
+  int gradient_correction;                /* Bonet-Lok corrected velocity gradient */
+  double hourglass;                       /* coefficient of the zero-energy-mode damping; 0 = off */
+  double cfl;                             /* dt = cfl h / max(c + |v|) */
+  double dt;                              /* s; 0 = from the CFL condition */
+  double max_speed_factor;                /* blow-up when |v| > factor * c_max */
 
   /* domain */
   int periodic_x;
-  double period[2];  /* xmin, xmax of the periodic domain */
+  double period[2]; /* xmin, xmax of the periodic domain */
   int has_bounds;
-  double bounds[4];  /* xmin ymin xmax ymax; particles leaving it stop the run */
+  double bounds[4]; /* xmin ymin xmax ymax; particles leaving it stop the run */
 
   cfg_initial_stress initial_stress;
   double initial_stress_gravity[2]; /* gravity used for K0 stresses (m/s^2) */
@@ -174,7 +174,7 @@ typedef struct cfg_case {
   cfg_stage *stages;
   cfg_monitor *monitors;
 
-  int frames_float32; /* store frames as float32 */
+  int frames_float32;   /* store frames as float32 */
   char *effective_json; /* the case with defaults filled in */
 } cfg_case;
 

@@ -23,7 +23,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define GEOM_TOL 1e-9 /* boundary tolerance, in units of dx */
+#define GEOM_TOL 1e-9                  /* boundary tolerance, in units of dx */
 #define GEOM_SLOPE 0.31830988618379067 /* 1 / pi: y shift / x shift */
 
 int geom_point_in_polygon(const double *vert, size_t nvert, double x, double y, double tol)

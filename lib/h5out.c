@@ -38,11 +38,12 @@
 
 #include <hdf5.h>
 
-#define SERIES_BLOCK 1024     /* rows buffered before an extend + write */
-#define SERIES_CHUNK 4096     /* chunk size of series datasets, elements */
-#define CASE_ATTR_MAX 60000   /* longer case JSON goes to /case_json */
-#define MAX_FRAMES 1000000    /* six-digit frame names */
-#define SPHSOIL_UNITS "SI: m, s, kg, Pa (N/m^2); plane strain, per metre thickness; tension positive"
+#define SERIES_BLOCK 1024   /* rows buffered before an extend + write */
+#define SERIES_CHUNK 4096   /* chunk size of series datasets, elements */
+#define CASE_ATTR_MAX 60000 /* longer case JSON goes to /case_json */
+#define MAX_FRAMES 1000000  /* six-digit frame names */
+#define SPHSOIL_UNITS                                                                              \
+  "SI: m, s, kg, Pa (N/m^2); plane strain, per metre thickness; tension positive"
 
 struct h5out {
   hid_t file;
@@ -88,8 +89,7 @@ static char *dup_str(const char *s)
   return d;
 }
 
-static int write_scalar_attr(hid_t obj, const char *name, hid_t ftype, hid_t mtype,
-                             const void *v)
+static int write_scalar_attr(hid_t obj, const char *name, hid_t ftype, hid_t mtype, const void *v)
 {
   hid_t space = H5Screate(H5S_SCALAR), a;
   int rc = -1;
@@ -209,8 +209,7 @@ static int write_root(h5out *h, const char *version, const char *case_json, char
     what = "sphsoil_version";
   else if (h5util_write_string_attr(h->file, "stop_reason", "running") < 0)
     what = "stop_reason";
-  else if (write_scalar_attr(h->file, "schema_version", H5T_STD_I32LE, H5T_NATIVE_INT,
-                             &schema) < 0)
+  else if (write_scalar_attr(h->file, "schema_version", H5T_STD_I32LE, H5T_NATIVE_INT, &schema) < 0)
     what = "schema_version";
   else if (write_scalar_attr(h->file, "particles", H5T_STD_U64LE, H5T_NATIVE_ULLONG, &np) < 0)
     what = "particles";
@@ -262,9 +261,8 @@ static int write_connectivity(h5out *h)
     free(buf);
     return -1;
   }
-  d = H5Dcreate2(h->file, H5UTIL_CONNECTIVITY,
-                 h->n <= 2147483647u ? H5T_STD_I32LE : H5T_STD_I64LE, space, H5P_DEFAULT,
-                 H5P_DEFAULT, H5P_DEFAULT);
+  d = H5Dcreate2(h->file, H5UTIL_CONNECTIVITY, h->n <= 2147483647u ? H5T_STD_I32LE : H5T_STD_I64LE,
+                 space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   if (d < 0)
     rc = -1;
   for (i = 0; rc == 0 && i < h->n; i += BLOCK) {
@@ -279,8 +277,8 @@ static int write_connectivity(h5out *h)
     if (ms >= 0)
       H5Sclose(ms);
   }
-  if (rc == 0 && h5util_write_string_attr(d, "description",
-                                          "0 .. N-1, the XDMF Polyvertex connectivity") < 0)
+  if (rc == 0 &&
+      h5util_write_string_attr(d, "description", "0 .. N-1, the XDMF Polyvertex connectivity") < 0)
     rc = -1;
   if (d >= 0 && H5Dclose(d) < 0)
     rc = -1;
@@ -316,8 +314,10 @@ int h5out_open(h5out **out, const char *path, const char *version, const char *c
   }
   for (i = 0; i < nseries; i++) {
     if (!valid_series_name(series_names[i])) {
-      set_err(err, errlen, "%s: invalid series name \"%s\" (series %zu): names are 1 to 255 "
-              "characters without '/'", path, series_names[i] ? series_names[i] : "(null)", i);
+      set_err(err, errlen,
+              "%s: invalid series name \"%s\" (series %zu): names are 1 to 255 "
+              "characters without '/'",
+              path, series_names[i] ? series_names[i] : "(null)", i);
       return -1;
     }
     for (j = 0; j < i; j++)
@@ -365,8 +365,7 @@ int h5out_open(h5out **out, const char *path, const char *version, const char *c
     char detail[512];
     h5util_error_detail(detail, sizeof detail);
     /* errno from the failed open(2) names the usual causes plainly. */
-    set_err(err, errlen, "cannot create result file %s%s%s", path, detail[0] ? ": " : "",
-            detail);
+    set_err(err, errlen, "cannot create result file %s%s%s", path, detail[0] ? ": " : "", detail);
     goto fail;
   }
   created = 1;
@@ -378,8 +377,7 @@ int h5out_open(h5out **out, const char *path, const char *version, const char *c
   gcpl = H5Pcreate(H5P_GROUP_CREATE);
   if (gcpl >= 0)
     H5Pset_link_creation_order(gcpl, H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED);
-  grp = H5Gcreate2(h->file, "/series", H5P_DEFAULT, gcpl >= 0 ? gcpl : H5P_DEFAULT,
-                   H5P_DEFAULT);
+  grp = H5Gcreate2(h->file, "/series", H5P_DEFAULT, gcpl >= 0 ? gcpl : H5P_DEFAULT, H5P_DEFAULT);
   if (gcpl >= 0)
     H5Pclose(gcpl);
   if (grp < 0) {
@@ -443,8 +441,8 @@ static int flush_series(h5out *h, char *err, size_t errlen)
     if (H5Dset_extent(h->dsets[i], newlen) >= 0 && (fs = H5Dget_space(h->dsets[i])) >= 0 &&
         H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, NULL, count, NULL) >= 0 &&
         (ms = H5Screate_simple(1, count, NULL)) >= 0 &&
-        H5Dwrite(h->dsets[i], H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT,
-                 h->buf + i * SERIES_BLOCK) >= 0)
+        H5Dwrite(h->dsets[i], H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT, h->buf + i * SERIES_BLOCK) >=
+            0)
       ok = 1;
     if (ms >= 0)
       H5Sclose(ms);
@@ -546,8 +544,8 @@ int h5out_write_frame(h5out *h, const h5out_frame *f, char *err, size_t errlen)
     return -1;
   }
   if (f->n != h->n) {
-    set_err(err, errlen, "%s: frame %zu has %zu particles, the file was opened for %zu",
-            h->path, h->nframes, f->n, h->n);
+    set_err(err, errlen, "%s: frame %zu has %zu particles, the file was opened for %zu", h->path,
+            h->nframes, f->n, h->n);
     return -1;
   }
   data[0] = f->position;
@@ -755,11 +753,26 @@ static char *xml_escape(const char *s)
     return NULL;
   for (p = s, q = out; *p; p++) {
     switch (*p) {
-    case '&': memcpy(q, "&amp;", 5); q += 5; break;
-    case '<': memcpy(q, "&lt;", 4); q += 4; break;
-    case '>': memcpy(q, "&gt;", 4); q += 4; break;
-    case '"': memcpy(q, "&quot;", 6); q += 6; break;
-    case '\'': memcpy(q, "&apos;", 6); q += 6; break;
+    case '&':
+      memcpy(q, "&amp;", 5);
+      q += 5;
+      break;
+    case '<':
+      memcpy(q, "&lt;", 4);
+      q += 4;
+      break;
+    case '>':
+      memcpy(q, "&gt;", 4);
+      q += 4;
+      break;
+    case '"':
+      memcpy(q, "&quot;", 6);
+      q += 6;
+      break;
+    case '\'':
+      memcpy(q, "&apos;", 6);
+      q += 6;
+      break;
     default: *q++ = *p;
     }
   }
@@ -835,8 +848,8 @@ static void xdmf_heavy(FILE *fp, const char *indent, const xdmf_item *it, const 
 
 /* A scalar attribute: column col of an N x ncol dataset (a HyperSlab), or
  * the whole 1-D dataset when col < 0. */
-static void xdmf_scalar(FILE *fp, const char *aname, const xdmf_item *it, int col,
-                        const char *file, const char *frame, const char *dname)
+static void xdmf_scalar(FILE *fp, const char *aname, const xdmf_item *it, int col, const char *file,
+                        const char *frame, const char *dname)
 {
   fprintf(fp, "      <Attribute Name=\"%s\" AttributeType=\"Scalar\" Center=\"Node\">\n", aname);
   if (col < 0) {
@@ -892,15 +905,20 @@ static int xdmf_frame(FILE *fp, hid_t file, const char *fname, const char *frame
   fprintf(fp, "    <Grid Name=\"frame_%s\" GridType=\"Uniform\">\n", frame);
   fprintf(fp, "      <Time Value=\"%.17g\"/>\n", time);
   if (conn && conn->present) {
-    fprintf(fp, "      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"%llu\" "
-                "NodesPerElement=\"1\">\n", n);
-    fprintf(fp, "        <DataItem Dimensions=\"%llu\" NumberType=\"%s\" Precision=\"%d\" "
-                "Format=\"HDF\">%s:%s</DataItem>\n", conn->dims[0], conn->number_type,
-            conn->precision, fname, H5UTIL_CONNECTIVITY);
+    fprintf(fp,
+            "      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"%llu\" "
+            "NodesPerElement=\"1\">\n",
+            n);
+    fprintf(fp,
+            "        <DataItem Dimensions=\"%llu\" NumberType=\"%s\" Precision=\"%d\" "
+            "Format=\"HDF\">%s:%s</DataItem>\n",
+            conn->dims[0], conn->number_type, conn->precision, fname, H5UTIL_CONNECTIVITY);
     fprintf(fp, "      </Topology>\n");
   } else {
-    fprintf(fp, "      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"%llu\" "
-                "NodesPerElement=\"1\"/>\n", n);
+    fprintf(fp,
+            "      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"%llu\" "
+            "NodesPerElement=\"1\"/>\n",
+            n);
   }
   fprintf(fp, "      <Geometry GeometryType=\"XY\">\n");
   xdmf_heavy(fp, "        ", &items[0], fname, frame, "position");
@@ -954,8 +972,8 @@ int h5out_write_xdmf(const char *h5path, char *err, size_t errlen)
   h5util_quiet_begin(&q);
   file = h5util_open_read(h5path, &unlocked, detail, sizeof detail);
   if (file < 0) {
-    set_err(err, errlen, "cannot open %s for the XDMF sidecar%s%s", h5path,
-            detail[0] ? ": " : "", detail);
+    set_err(err, errlen, "cannot open %s for the XDMF sidecar%s%s", h5path, detail[0] ? ": " : "",
+            detail);
     goto done;
   }
   if (h5util_read_llong_attr(file, "particles", &np) < 0 || np < 0) {
@@ -964,17 +982,10 @@ int h5out_write_xdmf(const char *h5path, char *err, size_t errlen)
     goto done;
   }
   switch (h5util_list_group(file, "/frames", 0, &frames, &nframes)) {
-  case 0:
-    break;
-  case 1:
-    set_err(err, errlen, "%s: not a libsphsoil result (no group /frames)", h5path);
-    goto done;
-  case -2:
-    set_err(err, errlen, "%s: out of memory", h5path);
-    goto done;
-  default:
-    set_h5err(err, errlen, "cannot list group", h5path, "/frames");
-    goto done;
+  case 0: break;
+  case 1: set_err(err, errlen, "%s: not a libsphsoil result (no group /frames)", h5path); goto done;
+  case -2: set_err(err, errlen, "%s: out of memory", h5path); goto done;
+  default: set_h5err(err, errlen, "cannot list group", h5path, "/frames"); goto done;
   }
   nframes = h5util_keep_frame_names(frames, nframes);
   /* Results written before the connectivity existed get none (Xdmf2 copes). */
@@ -1011,19 +1022,20 @@ int h5out_write_xdmf(const char *h5path, char *err, size_t errlen)
     set_err(err, errlen, "cannot write XDMF sidecar %s: %s", tmp, strerror(errno));
     goto done;
   }
-  fprintf(fp, "<?xml version=\"1.0\" ?>\n"
-              "<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
-              "<!-- libsphsoil result %s: particles with fields, one grid per frame.\n"
-              "     velocity and displacement: 2-component vectors; stress: 4 components\n"
-              "     (xx yy zz xy, Pa), and as the scalars stress_xx ... stress_xy, which\n"
-              "     ParaView's \"XDMF Reader\" reads (the Xdmf3 readers skip them). -->\n"
-              "<Xdmf Version=\"2.0\">\n"
-              "  <Domain>\n"
-              "  <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n",
+  fprintf(fp,
+          "<?xml version=\"1.0\" ?>\n"
+          "<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
+          "<!-- libsphsoil result %s: particles with fields, one grid per frame.\n"
+          "     velocity and displacement: 2-component vectors; stress: 4 components\n"
+          "     (xx yy zz xy, Pa), and as the scalars stress_xx ... stress_xy, which\n"
+          "     ParaView's \"XDMF Reader\" reads (the Xdmf3 readers skip them). -->\n"
+          "<Xdmf Version=\"2.0\">\n"
+          "  <Domain>\n"
+          "  <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n",
           fname);
   for (i = 0; i < nframes; i++) {
-    int w = xdmf_frame(fp, file, fname, frames[i], (unsigned long long)np, &conn, err, errlen,
-                       h5path);
+    int w =
+        xdmf_frame(fp, file, fname, frames[i], (unsigned long long)np, &conn, err, errlen, h5path);
     if (w < 0)
       goto done;
     written += (size_t)w;

@@ -10,7 +10,8 @@
 const h5util_field h5util_fields[H5UTIL_NFIELDS] = {
     {"position", 2, 0, "m", "x y"},
     {"velocity", 2, 0, "m/s", "x y"},
-    {"displacement", 2, 0, "m", "x y, from the start of the run or of the last stage that reset it"},
+    {"displacement", 2, 0, "m",
+     "x y, from the start of the run or of the last stage that reset it"},
     {"stress", 4, 0, "Pa", "xx yy zz xy, tension positive"},
     {"density", 1, 0, "kg/m^3", "mass density"},
     {"plastic_strain", 1, 0, "1", "accumulated plastic shear strain kappa"},
@@ -233,8 +234,7 @@ static int read_string(hid_t obj, int is_attr, char **out)
     mt = H5Tcopy(H5T_C_S1);
     if (mt < 0 || H5Tset_size(mt, H5T_VARIABLE) < 0 || H5Tset_cset(mt, H5Tget_cset(t)) < 0)
       goto done;
-    if ((is_attr ? H5Aread(obj, mt, &p) : H5Dread(obj, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, &p)) <
-        0)
+    if ((is_attr ? H5Aread(obj, mt, &p) : H5Dread(obj, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, &p)) < 0)
       goto done;
     if (!p) {
       *out = calloc(1, 1);
@@ -258,8 +258,7 @@ static int read_string(hid_t obj, int is_attr, char **out)
     }
     mt = H5Tcopy(t);
     if (mt < 0 || H5Tset_strpad(mt, H5T_STR_NULLPAD) < 0 ||
-        (is_attr ? H5Aread(obj, mt, s) : H5Dread(obj, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, s)) <
-            0) {
+        (is_attr ? H5Aread(obj, mt, s) : H5Dread(obj, mt, H5S_ALL, H5S_ALL, H5P_DEFAULT, s)) < 0) {
       free(s);
       goto done;
     }
@@ -432,8 +431,7 @@ size_t h5util_keep_frame_names(char **names, size_t n)
   return k;
 }
 
-int h5util_list_group(hid_t loc, const char *name, int creation_order, char ***names,
-                      size_t *n)
+int h5util_list_group(hid_t loc, const char *name, int creation_order, char ***names, size_t *n)
 {
   hid_t g;
   list_data d;

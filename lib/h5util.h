@@ -88,8 +88,7 @@ int h5util_write_string_attr(hid_t obj, const char *name, const char *value);
  * strings), in creation order when asked and the group tracks it, else in
  * increasing name order.  Returns 0; 1 when the group is missing (*n = 0,
  * *names = NULL); -1 on HDF5 failure; -2 out of memory. */
-int h5util_list_group(hid_t loc, const char *name, int creation_order, char ***names,
-                      size_t *n);
+int h5util_list_group(hid_t loc, const char *name, int creation_order, char ***names, size_t *n);
 void h5util_free_names(char **names, size_t n);
 /* Drop the names that are not frame names (all digits, 6 or more), keeping
  * the order; returns the new count. */

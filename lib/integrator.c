@@ -26,7 +26,6 @@
 
 #include "sim.h"
 
-
 /* External (body) acceleration of soil particles at stage-local time. */
 static void ext_accel(const sphsoil_sim *s, double t_stage, double g[2])
 {
@@ -74,12 +73,11 @@ int integ_rates(sphsoil_sim *s, double dt, double *stress_work, long *bad)
 {
   sim_timers *tm = &s->timers;
   double t0 = timers_now();
-  int rc = nbr_prepare(&s->nbr, s->p.pos, s->p.n, s->k.support, &s->per, s->max_cells,
-                       s->nthreads);
+  int rc = nbr_prepare(&s->nbr, s->p.pos, s->p.n, s->k.support, &s->per, s->max_cells, s->nthreads);
   if (rc == 1) {
     tm->rebuilds++;
-    rc = nbr_build(&s->nbr, s->p.pos, s->p.n, s->k.support, list_skin(s, dt), &s->per,
-                   s->max_cells, s->nthreads);
+    rc = nbr_build(&s->nbr, s->p.pos, s->p.n, s->k.support, list_skin(s, dt), &s->per, s->max_cells,
+                   s->nthreads);
   }
   if (rc == -1) {
     sim_set_error(s, "out of memory building the neighbour list of %zu particles", s->p.n);
@@ -111,7 +109,8 @@ int integ_rates(sphsoil_sim *s, double dt, double *stress_work, long *bad)
     return SPHSOIL_ERR_UNSTABLE;
   }
   if (rc == -3) {
-    sim_set_error(s, "domain.periodic_x: the period holds fewer than 3 cells of the support radius");
+    sim_set_error(s,
+                  "domain.periodic_x: the period holds fewer than 3 cells of the support radius");
     return SPHSOIL_ERR_CASE;
   }
   timers_lap(tm, PH_SEARCH, &t0);
@@ -189,9 +188,9 @@ static void apply_constraint(const particles *p, size_t a, double *vx, double *v
  * unconstrained particle's kick is v0 + hdt a and its damping work is
  * exactly 0 (not the rounding left between the two forms of its change
  * of kinetic energy). */
-static inline void kick_work(const particles *p, size_t a, double hdt, const double g[2],
-                             double ax, double ay, double vx0, double vy0, double vx, double vy,
-                             int ext, int dmp, int damped, double *const w[3])
+static inline void kick_work(const particles *p, size_t a, double hdt, const double g[2], double ax,
+                             double ay, double vx0, double vy0, double vx, double vy, int ext,
+                             int dmp, int damped, double *const w[3])
 {
   const double m = p->mass[a];
   if (p->kind[a] == KIND_SOIL) {
@@ -284,12 +283,15 @@ int integ_step(sphsoil_sim *s, double dt)
    * neighbour search (nbr_prepare; the same min / max as its own scan) */
   double bx0 = HUGE_VAL, by0 = HUGE_VAL, bx1 = -HUGE_VAL, by1 = -HUGE_VAL;
   int bbad = 0;
-#pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_light) \
-    reduction(min : bx0, by0) reduction(max : bx1, by1) reduction(| : bbad)
+#pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_light) reduction(min              \
+                                                                                  : bx0, by0)      \
+    reduction(max                                                                                  \
+              : bx1, by1) reduction(|                                                              \
+                                    : bbad)
   {
     size_t a0, a1; /* the split of the sums that follow */
-    sim_split_span(&s->split, n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(),
-                   &a0, &a1);
+    sim_split_span(&s->split, n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(), &a0,
+                   &a1);
     for (size_t a = a0; a < a1; a++) {
       double *v = p->vel + 2 * a;
       const double vx0 = v[0], vy0 = v[1];
@@ -301,8 +303,8 @@ int integ_step(sphsoil_sim *s, double dt)
         apply_constraint(p, a, &vx, &vy);
       } else {
         const int j = p->body[a];
-        const loads_vel vi = s->body_uniform[j] ? s->body_vel[j]
-                                                : loads_imposed_drift(s, s->t, ts0, a, dt);
+        const loads_vel vi =
+            s->body_uniform[j] ? s->body_vel[j] : loads_imposed_drift(s, s->t, ts0, a, dt);
         vx = vi.x;
         vy = vi.y;
       }
@@ -374,12 +376,14 @@ int integ_step(sphsoil_sim *s, double dt)
   const double *cb = s->cfg->bounds;
   double cvmax = 0.0;
   size_t cfirst = SIZE_MAX;
-#pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_light) \
-    reduction(max : cvmax) reduction(min : cfirst)
+#pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_light) reduction(max              \
+                                                                                  : cvmax)         \
+    reduction(min                                                                                  \
+              : cfirst)
   {
     size_t a0, a1;
-    sim_split_span(&s->split, n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(),
-                   &a0, &a1);
+    sim_split_span(&s->split, n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(), &a0,
+                   &a1);
     for (size_t a = a0; a < a1; a++) {
       double *v = p->vel + 2 * a;
       const double vx0 = v[0], vy0 = v[1];
@@ -398,8 +402,8 @@ int integ_step(sphsoil_sim *s, double dt)
         ke[a] = 0.5 * m * (vx * vx + vy * vy);
       } else {
         const int j = p->body[a];
-        const loads_vel vi = s->body_uniform[j] ? s->body_vel[j]
-                                                : loads_imposed_velocity(s, s->t, ts1, a);
+        const loads_vel vi =
+            s->body_uniform[j] ? s->body_vel[j] : loads_imposed_velocity(s, s->t, ts1, a);
         vx = vi.x;
         vy = vi.y;
         ke[a] = 0.0;
@@ -480,8 +484,10 @@ int integ_check(sphsoil_sim *s, double *vmax_out)
   size_t first = SIZE_MAX;
   /* a reduction: the largest speed, and the lowest index that fails (the
    * one a serial scan would name); kick 2 of integ_step does the same */
-#pragma omp parallel for num_threads(s->nthreads) schedule(static) if (n > s->omp_min_light) \
-    reduction(max : vmax) reduction(min : first)
+#pragma omp parallel for num_threads(s->nthreads) schedule(static) if (n > s->omp_min_light)       \
+    reduction(max                                                                                  \
+              : vmax) reduction(min                                                                \
+                                : first)
   for (size_t a = 0; a < n; a++) {
     if (check_bad(p, a, vlim, bounds, bb))
       first = a < first ? a : first;

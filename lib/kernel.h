@@ -17,7 +17,7 @@
 
 typedef struct kernel {
   cfg_kernel type;
-  double h;       /* smoothing length, m */
+  double h; /* smoothing length, m */
   double inv_h;
   double support; /* 2h, m */
   double alpha;   /* normalisation, 1/m^2 */

@@ -41,14 +41,11 @@ double loads_accel(const cfg_accel *a, double t_stage)
   if (a->type == ACCEL_NONE || t < 0.0)
     return 0.0;
   switch (a->type) {
-  case ACCEL_CONSTANT:
-    return a->scale * a->value;
+  case ACCEL_CONSTANT: return a->scale * a->value;
   case ACCEL_SINUSOID:
     return a->scale * a->amplitude * sin(2.0 * M_PI * a->frequency * t + a->phase);
-  case ACCEL_RECORD:
-    return a->scale * record_interp(&a->record, t);
-  default:
-    return 0.0;
+  case ACCEL_RECORD: return a->scale * record_interp(&a->record, t);
+  default: return 0.0;
   }
 }
 
@@ -183,8 +180,7 @@ void loads_kick_table(sphsoil_sim *s, double t, double t_stage, double dt, int d
   }
 }
 
-loads_vel loads_imposed_drift(const sphsoil_sim *s, double t, double t_stage, size_t a,
-                              double dt)
+loads_vel loads_imposed_drift(const sphsoil_sim *s, double t, double t_stage, size_t a, double dt)
 {
   const particles *p = &s->p;
   if (p->kind[a] == KIND_PRESCRIBED && s->cfg->bodies[p->body[a]].motion == MOTION_ROTATION) {

@@ -29,9 +29,9 @@
 
 /* Indexed by cfg_model. */
 static const mat_model mat_models[MODEL_COUNT] = {
-  [MODEL_ELASTIC] = {"elastic", elastic_update, elastic_yield},
-  [MODEL_MOHR_COULOMB] = {"mohr_coulomb", mc_update, mc_yield},
-  [MODEL_DRUCKER_PRAGER] = {"drucker_prager", dp_update, dp_yield},
+    [MODEL_ELASTIC] = {"elastic", elastic_update, elastic_yield},
+    [MODEL_MOHR_COULOMB] = {"mohr_coulomb", mc_update, mc_yield},
+    [MODEL_DRUCKER_PRAGER] = {"drucker_prager", dp_update, dp_yield},
 };
 
 const mat_model *mat_model_get(cfg_model model)

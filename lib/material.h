@@ -37,24 +37,24 @@ typedef struct mat_mc_system {
 } mat_mc_system;
 
 typedef struct mat_mc_cache {
-  double a[6][3], db[6][3]; /* F1..F3, then the cut-offs R1..R3 */
-  double lam, mu2, lam_c;   /* D = lam 11^T + mu2 I; D^-1 = (I - lam_c 11^T) / mu2 */
+  double a[6][3], db[6][3];             /* F1..F3, then the cut-offs R1..R3 */
+  double lam, mu2, lam_c;               /* D = lam 11^T + mu2 I; D^-1 = (I - lam_c 11^T) / mu2 */
   mat_mc_system sys_mc[4], sys_cut[12]; /* as mc_cand_mc, mc_cand_cut */
 } mat_mc_cache;
 
 typedef struct mat_params {
   cfg_model model;
   cfg_integration integration;
-  double rho0;       /* kg/m^3 */
+  double rho0; /* kg/m^3 */
   double young, poisson;
-  double lambda, mu; /* Lame constants, Pa */
-  double bulk;       /* Pa */
+  double lambda, mu;      /* Lame constants, Pa */
+  double bulk;            /* Pa */
   double inv2mu, lam_vol; /* 1 / (2 mu), lambda / (2 mu (3 lambda + 2 mu)): the
                              compliance of mat_elastic_strain, formed once */
-  double wave_speed; /* P-wave speed, m/s */
-  double c_peak, c_res; /* cohesion, Pa */
-  double kappa_r;    /* softening plastic strain; 0 = sudden drop on failure */
-  double phi, psi;   /* friction and dilatancy angles, rad */
+  double wave_speed;      /* P-wave speed, m/s */
+  double c_peak, c_res;   /* cohesion, Pa */
+  double kappa_r;         /* softening plastic strain; 0 = sudden drop on failure */
+  double phi, psi;        /* friction and dilatancy angles, rad */
   double sin_phi, cos_phi, sin_psi, cos_psi;
   double tensile_strength; /* Pa, < 0 = no cut-off */
   double k0;

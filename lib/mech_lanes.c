@@ -48,7 +48,7 @@ typedef long long vl8 __attribute__((vector_size(64)));
 #define vd vd8
 #define vl vl8
 #define GATHER(base, idx) ((vd8)_mm512_i64gather_pd((__m512i)(idx), (base), 8))
-#define LOAD_J(p)                                                                            \
+#define LOAD_J(p)                                                                                  \
   ((vl8)_mm512_cvtepu32_epi64(_mm256_loadu_si256((const __m256i *)(const void *)(p))))
 #define LOAD_D(p) ((vd8)_mm512_loadu_pd(p))
 #define STORE_D(p, v) _mm512_storeu_pd((p), (__m512d)(v))

@@ -36,8 +36,8 @@ int mech_lanes_width(int level);
  * the group's lane-major copy current): fills gf (m_b F), o[i] and cnt[i]
  * as the scalar row does; o[i].rs only with summation, o[i].dr only
  * without (the continuity rate). */
-void mech_lanes_grad(int level, const struct sphsoil_sim *s, size_t a0, int correct,
-                     int summation, double w0, grad_out *o, size_t *cnt);
+void mech_lanes_grad(int level, const struct sphsoil_sim *s, size_t a0, int correct, int summation,
+                     double w0, grad_out *o, size_t *cnt);
 
 /* Pass 2 for particles a0 .. a0 + W - 1: acc_int and visc_power (may be
  * NULL), as the scalar loop does.  Needs sim->p.sr. */

@@ -51,9 +51,10 @@ static inline __attribute__((always_inline)) FN(grad_entry)
 /* The gradient sweep of lane group a0 .. a0 + LW - 1; inlined into
  * FN(grad) once per combination of the flags, so that each copy has its
  * tests folded away and its registers for the terms it keeps. */
-static inline __attribute__((always_inline)) void
-    FN(grad_k)(const sphsoil_sim *restrict s, size_t a0, int correct, int summation, double w0,
-               grad_out *restrict o, size_t *restrict cnt)
+static inline __attribute__((always_inline)) void FN(grad_k)(const sphsoil_sim *restrict s,
+                                                             size_t a0, int correct, int summation,
+                                                             double w0, grad_out *restrict o,
+                                                             size_t *restrict cnt)
 {
   const particles *restrict p = &s->p;
   const nbr_list *restrict nb = &s->nbr;
@@ -104,11 +105,11 @@ static inline __attribute__((always_inline)) void
     const vl inner = qh <= one;
     const vd w = AND(SEL(inner, w1, w2), in);
     const vd f = AND(SEL(inner, f1, f2), in);
-    cv -= in; /* in is -1 where the pair interacts */
+    cv -= in;      /* in is -1 where the pair interacts */
     if (summation) /* rho = sum m W, else the continuity rate (only one is used) */
       rs = FMADD(mb, w, rs);
     const vd mf = mb * f;
-    STORE_D(gf + q * LW, mf); /* m_b F for the forces; 0 in the padding */
+    STORE_D(gf + q * LW, mf);            /* m_b F for the forces; 0 in the padding */
     const vd gx = mf * rx, gy = mf * ry; /* m_b grad_a W_ab */
     const vd dvx = vxb - vxa, dvy = vyb - vya;
     lxx = FMADD(dvx, gx, lxx);
@@ -158,9 +159,9 @@ static void FN(grad)(const sphsoil_sim *restrict s, size_t a0, int correct, int 
  * in the copy for the compression cases 8 % fewer nanoseconds (alternating
  * runs of compression case 2, one thread: forces 92.5 -> 85.2 ns per
  * particle-step), the tests and the unused terms folded away. */
-static inline __attribute__((always_inline)) void
-    FN(forces_k)(sphsoil_sim *restrict s, size_t a0, double *restrict visc_power, int visc,
-                 int hgon, int csu)
+static inline __attribute__((always_inline)) void FN(forces_k)(sphsoil_sim *restrict s, size_t a0,
+                                                               double *restrict visc_power,
+                                                               int visc, int hgon, int csu)
 {
   particles *restrict p = &s->p;
   const nbr_list *restrict nb = &s->nbr;
@@ -201,46 +202,46 @@ static inline __attribute__((always_inline)) void
   vd nmf = zero, nrx = zero, nry = zero, nsxx = zero, nsyy = zero, nsxy = zero;
   vd nrab = zero, ncab = zero, nvdotr = zero, nedotr = zero, ndv = one, ndh = one, nqd = zero;
   vl napv = (vl){0}, naph = (vl){0};
-#define FORCE_FETCH(Q)                                                                      \
-  do {                                                                                      \
-    const vl b_ = LOAD_J(gj + (Q) * LW); /* the padding: b = a ... */                       \
-    nmf = LOAD_D(gf + (Q) * LW);         /* ... and m_b F = 0 */                            \
-    const vl b2_ = b_ + b_, b3_ = b2_ + b_;                                                 \
-    const vd rx_ = xa - GATHER(pos, b2_), ry_ = ya - GATHER(pos + 1, b2_);                  \
-    nrx = rx_;                                                                              \
-    nry = ry_;                                                                              \
-    nsxx = GATHER(sr, b3_);                                                                 \
-    nsyy = GATHER(sr + 1, b3_);                                                             \
-    nsxy = GATHER(sr + 2, b3_);                                                             \
-    if (vh) { /* as force_row in mechanics.c */                                             \
-      const vd vxab_ = vxa - GATHER(vel, b2_), vyab_ = vya - GATHER(vel + 1, b2_);          \
-      const vd r2_ = FMADD(rx_, rx_, ry_ * ry_);                                            \
-      const vd rab_ = half * (rhoa + GATHER(rho, b_));                                      \
-      ncab = csa + (csu ? csa : GATHER(cs, b_)); /* the same sum when c_b = c_a */       \
-      const vd vr_ = FMADD(vxab_, rx_, vyab_ * ry_);                                      \
-      vd vdotr_ = zero, edotr_ = zero, dv_ = one, dh_ = one;                                \
-      vl apv_ = (vl){0}, aph_ = (vl){0};                                                    \
-      if (visc) {                                                                          \
-        vdotr_ = vr_;                                                                      \
-        apv_ = vdotr_ < zero;                                                              \
-        dv_ = SEL(apv_, r2_ + th2, one);                                                   \
-      }                                                                                    \
-      if (hgon) {                                                                          \
-        edotr_ = vr_ - FMADD(ha0 + GATHER(hdg, b3_), rx_ * rx_,                            \
-                             FMADD(ha1 + GATHER(hdg + 1, b3_), rx_ * ry_,                  \
-                                   (ha2 + GATHER(hdg + 2, b3_)) * (ry_ * ry_)));           \
-        aph_ = edotr_ < zero;                                                              \
-        dh_ = SEL(aph_, r2_ + hth2, one);                                                  \
-      }                                                                                    \
-      nrab = rab_;                                                                          \
-      nvdotr = vdotr_;                                                                      \
-      nedotr = edotr_;                                                                      \
-      ndv = dv_;                                                                            \
-      ndh = dh_;                                                                            \
-      napv = apv_;                                                                          \
-      naph = aph_;                                                                          \
-      nqd = one / (rab_ * dv_ * dh_);                                                       \
-    }                                                                                       \
+#define FORCE_FETCH(Q)                                                                             \
+  do {                                                                                             \
+    const vl b_ = LOAD_J(gj + (Q)*LW); /* the padding: b = a ... */                                \
+    nmf = LOAD_D(gf + (Q)*LW);         /* ... and m_b F = 0 */                                     \
+    const vl b2_ = b_ + b_, b3_ = b2_ + b_;                                                        \
+    const vd rx_ = xa - GATHER(pos, b2_), ry_ = ya - GATHER(pos + 1, b2_);                         \
+    nrx = rx_;                                                                                     \
+    nry = ry_;                                                                                     \
+    nsxx = GATHER(sr, b3_);                                                                        \
+    nsyy = GATHER(sr + 1, b3_);                                                                    \
+    nsxy = GATHER(sr + 2, b3_);                                                                    \
+    if (vh) { /* as force_row in mechanics.c */                                                    \
+      const vd vxab_ = vxa - GATHER(vel, b2_), vyab_ = vya - GATHER(vel + 1, b2_);                 \
+      const vd r2_ = FMADD(rx_, rx_, ry_ * ry_);                                                   \
+      const vd rab_ = half * (rhoa + GATHER(rho, b_));                                             \
+      ncab = csa + (csu ? csa : GATHER(cs, b_)); /* the same sum when c_b = c_a */                 \
+      const vd vr_ = FMADD(vxab_, rx_, vyab_ * ry_);                                               \
+      vd vdotr_ = zero, edotr_ = zero, dv_ = one, dh_ = one;                                       \
+      vl apv_ = (vl){0}, aph_ = (vl){0};                                                           \
+      if (visc) {                                                                                  \
+        vdotr_ = vr_;                                                                              \
+        apv_ = vdotr_ < zero;                                                                      \
+        dv_ = SEL(apv_, r2_ + th2, one);                                                           \
+      }                                                                                            \
+      if (hgon) {                                                                                  \
+        edotr_ = vr_ - FMADD(ha0 + GATHER(hdg, b3_), rx_ * rx_,                                    \
+                             FMADD(ha1 + GATHER(hdg + 1, b3_), rx_ * ry_,                          \
+                                   (ha2 + GATHER(hdg + 2, b3_)) * (ry_ * ry_)));                   \
+        aph_ = edotr_ < zero;                                                                      \
+        dh_ = SEL(aph_, r2_ + hth2, one);                                                          \
+      }                                                                                            \
+      nrab = rab_;                                                                                 \
+      nvdotr = vdotr_;                                                                             \
+      nedotr = edotr_;                                                                             \
+      ndv = dv_;                                                                                   \
+      ndh = dh_;                                                                                   \
+      napv = apv_;                                                                                 \
+      naph = aph_;                                                                                 \
+      nqd = one / (rab_ * dv_ * dh_);                                                              \
+    }                                                                                              \
   } while (0)
   if (glen > 0)
     FORCE_FETCH(0);

@@ -42,7 +42,6 @@
 #include "mech_lanes.h"
 #include "sim.h"
 
-
 /*
  * Pair pass 1: select the interacting pairs of the Verlet rows with their
  * kernel values (once per pair and step; the forces pass reuses F), and in
@@ -149,22 +148,22 @@ static inline void kernel_wf_select2(const kernel *restrict k, int cubic, v2d r,
 }
 
 /* The sums of one entry (its kernel values w, f: zero outside the support). */
-#define GRAD_TERM(B, R, W, F)                                                               \
-  do {                                                                                     \
-    if (summation) /* rho = sum m W, else the continuity rate (only one is used) */        \
-      rs = fma1(mass[B], (W), rs);                                                         \
-    const double mf_ = mass[B] * (F);                                                      \
-    const v2d g_ = v2_set1(mf_) * (R); /* m_b grad_a W_ab */                               \
-    const v2d dv_ = v2_load(vel + 2 * (size_t)(B)) - va;                                   \
-    lx = v2_fma(v2_set1(dv_[0]), g_, lx);                                                  \
-    ly = v2_fma(v2_set1(dv_[1]), g_, ly);                                                  \
-    const v2d dg_ = dv_ * g_;                                                              \
-    if (!summation)                                                                        \
-      dr -= dg_[0] + dg_[1]; /* sum m_b (v_a - v_b).grad W */                              \
-    if (correct) {                                                                         \
-      mx = v2_fma(-v2_set1((R)[0]), g_, mx); /* (x_b - x_a) = -r */                        \
-      my = v2_fma(-v2_set1((R)[1]), g_, my);                                               \
-    }                                                                                      \
+#define GRAD_TERM(B, R, W, F)                                                                      \
+  do {                                                                                             \
+    if (summation) /* rho = sum m W, else the continuity rate (only one is used) */                \
+      rs = fma1(mass[B], (W), rs);                                                                 \
+    const double mf_ = mass[B] * (F);                                                              \
+    const v2d g_ = v2_set1(mf_) * (R); /* m_b grad_a W_ab */                                       \
+    const v2d dv_ = v2_load(vel + 2 * (size_t)(B)) - va;                                           \
+    lx = v2_fma(v2_set1(dv_[0]), g_, lx);                                                          \
+    ly = v2_fma(v2_set1(dv_[1]), g_, ly);                                                          \
+    const v2d dg_ = dv_ * g_;                                                                      \
+    if (!summation)                                                                                \
+      dr -= dg_[0] + dg_[1]; /* sum m_b (v_a - v_b).grad W */                                      \
+    if (correct) {                                                                                 \
+      mx = v2_fma(-v2_set1((R)[0]), g_, mx); /* (x_b - x_a) = -r */                                \
+      my = v2_fma(-v2_set1((R)[1]), g_, my);                                                       \
+    }                                                                                              \
   } while (0)
 
 /* One row, in the order of the list row; entries two at a time for the
@@ -311,9 +310,8 @@ static inline double *row_f(const nbr_list *nb, size_t a, size_t *st)
 
 /* Pass 1 for the rows of particles a0 .. a1 - 1 one by one (the last
  * partial lane group, or every particle without lanes). */
-ROWS_CLONES static void grad_rows(const sphsoil_sim *s, size_t a0, size_t a1, int mode,
-                                  int correct, int summation, double w0, size_t *m,
-                                  grad_out *o)
+ROWS_CLONES static void grad_rows(const sphsoil_sim *s, size_t a0, size_t a1, int mode, int correct,
+                                  int summation, double w0, size_t *m, grad_out *o)
 {
   const int periodic = s->per.on, cubic = s->k.type == KERNEL_CUBIC_SPLINE;
   const nbr_list *nb = &s->nbr;
@@ -325,16 +323,15 @@ ROWS_CLONES static void grad_rows(const sphsoil_sim *s, size_t a0, size_t a1, in
     else if (mode == 2)
       grad_row(s, a, 0, 1, 0, summation, w0, afr, st, &m[a - a0], &o[a - a0]);
     else
-      grad_row(s, a, periodic, cubic, correct, summation, w0, afr, st, &m[a - a0],
-               &o[a - a0]);
+      grad_row(s, a, periodic, cubic, correct, summation, w0, afr, st, &m[a - a0], &o[a - a0]);
   }
 }
 
 /* Pass 1 for lane group g (particles g W .. g W + W - 1): rows in order,
  * the lane copy current, sums, density and gradient.  Returns the
  * interacting pairs. */
-static inline uint64_t grad_group(sphsoil_sim *s, size_t g, size_t W, int lv, int mode,
-                                  int correct, int summation, double w0)
+static inline uint64_t grad_group(sphsoil_sim *s, size_t g, size_t W, int lv, int mode, int correct,
+                                  int summation, double w0)
 {
   const size_t n = s->p.n;
   nbr_list *nb = &s->nbr;
@@ -556,8 +553,7 @@ static inline int stress_constitutive(sphsoil_sim *restrict s, size_t a, const s
     p->sr[3 * a + 1] = sg[1] * ir2;
     p->sr[3 * a + 2] = sg[3] * ir2;
   }
-  return rc != 0 || !isfinite(sg[0]) || !isfinite(sg[1]) || !isfinite(sg[2]) ||
-         !isfinite(sg[3]);
+  return rc != 0 || !isfinite(sg[0]) || !isfinite(sg[1]) || !isfinite(sg[2]) || !isfinite(sg[3]);
 }
 
 /* The stress update of particles a0 .. a1 - 1, software pipelined: the
@@ -607,8 +603,7 @@ int mech_stress_update(sphsoil_sim *s, double dt, double *stress_work, long *bad
   size_t first_bad = SIZE_MAX; /* the lowest index, whatever the threads */
   const double *const wsum[1] = {work};
   const size_t chunk = sim_chunk(s, n, 32);
-#pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_heavy) \
-    reduction(min : first_bad)
+#pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_heavy) reduction(min : first_bad)
   {
     const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();
     size_t a0, a1;

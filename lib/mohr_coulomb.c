@@ -82,8 +82,8 @@
 #include <string.h>
 
 #define MC_SQRT3 1.7320508075688772
-#define MC_FTOL_REL 1e-13   /* drift/crossing tolerance on f, relative to c + |sigma| */
-#define MC_TAN_DF 0.05      /* substep size: trial overshoot per substep / (c cos phi + |s| sin phi) */
+#define MC_FTOL_REL 1e-13 /* drift/crossing tolerance on f, relative to c + |sigma| */
+#define MC_TAN_DF 0.05 /* substep size: trial overshoot per substep / (c cos phi + |s| sin phi) */
 #define MC_TAN_MAXSUB 100
 #define MC_MASK_TENSION 0x38u /* R1..R3 */
 #define MC_MASK_FALLBACK 0x40u
@@ -94,8 +94,8 @@
  * --------------------------------------------------------------------- */
 
 typedef struct mc_inv {
-  double p;     /* I1 / 3 */
-  double s[4];  /* deviator */
+  double p;          /* I1 / 3 */
+  double s[4];       /* deviator */
   double j2, j3, sq; /* sq = sqrt(J2) */
   double sin3t, cos3t, t;
 } mc_inv;
@@ -284,8 +284,8 @@ static double mc_energy(const mc_surfaces *S, const double sb[3], const double s
 /* Candidate active sets: count, then surface indices (0 F1, 1 F2, 2 F3, 3..5 R1..R3). */
 static const signed char mc_cand_mc[][4] = {{1, 0}, {2, 0, 2}, {2, 0, 1}, {3, 0, 1, 2}};
 static const signed char mc_cand_cut[][4] = {
-  {1, 0},       {1, 3},       {2, 0, 2},    {2, 0, 1},    {2, 0, 3},    {2, 3, 4},
-  {3, 0, 2, 3}, {3, 0, 1, 3}, {3, 0, 1, 4}, {3, 0, 3, 4}, {3, 1, 3, 4}, {3, 3, 4, 5}};
+    {1, 0},       {1, 3},       {2, 0, 2},    {2, 0, 1},    {2, 0, 3},    {2, 3, 4},
+    {3, 0, 2, 3}, {3, 0, 1, 3}, {3, 0, 1, 4}, {3, 0, 3, 4}, {3, 1, 3, 4}, {3, 3, 4, 5}};
 
 /* The matrix of active set `set` (n surfaces), its first-row cofactors,
  * determinant and whether it can be solved. */
@@ -402,8 +402,8 @@ static unsigned mc_return_sorted(const mat_params *p, double c, const double sb[
   unsigned mbest = 0;
 
   mc_surfaces_init(p, c, &S);
-  tol = 1e-12 * (fabs(c) + fmax(fabs(sb[0]), fabs(sb[2])) +
-                 (S.n == 6 ? fabs(p->tensile_strength) : 0.0));
+  tol = 1e-12 *
+        (fabs(c) + fmax(fabs(sb[0]), fabs(sb[2])) + (S.n == 6 ? fabs(p->tensile_strength) : 0.0));
   if (mc_admissible(&S, sb, 0.0)) {
     memcpy(sc, sb, 3 * sizeof *sc);
     return 0;
@@ -479,7 +479,8 @@ static double mc_dkappa(void *ctx, double c)
   for (i = 0; i < 3; i++)
     e[i] = (d[i] - lam_c * tr) / (2.0 * p->mu);
   m = (e[0] + e[1] + e[2]) / 3.0;
-  return sqrt(2.0 / 3.0 * ((e[0] - m) * (e[0] - m) + (e[1] - m) * (e[1] - m) + (e[2] - m) * (e[2] - m)));
+  return sqrt(2.0 / 3.0 *
+              ((e[0] - m) * (e[0] - m) + (e[1] - m) * (e[1] - m) + (e[2] - m) * (e[2] - m)));
 }
 
 /*

@@ -11,11 +11,18 @@
 
 #include "sim.h"
 
-static const char *const builtin_names[SER_NBUILTIN] = {
-    "time",         "step",          "dt",
-    "stage",        "kinetic_energy", "strain_energy",
-    "external_work", "boundary_work", "viscous_dissipation",
-    "plastic_dissipation", "damping_dissipation", "energy_error"};
+static const char *const builtin_names[SER_NBUILTIN] = {"time",
+                                                        "step",
+                                                        "dt",
+                                                        "stage",
+                                                        "kinetic_energy",
+                                                        "strain_energy",
+                                                        "external_work",
+                                                        "boundary_work",
+                                                        "viscous_dissipation",
+                                                        "plastic_dissipation",
+                                                        "damping_dissipation",
+                                                        "energy_error"};
 
 /* Blocked sum with a fixed block size: deterministic and accurate. */
 double sim_sum(const double *v, size_t n)
@@ -83,8 +90,7 @@ static void block_sums_4(const double *restrict x, size_t n, size_t k0, size_t k
   }
 }
 
-void sim_block_sums(const double *const *v, int nv, size_t n, size_t a0, size_t a1,
-                    double *part)
+void sim_block_sums(const double *const *v, int nv, size_t n, size_t a0, size_t a1, double *part)
 {
   const size_t nb = sim_nblocks(n);
   if (a0 >= a1)
@@ -183,8 +189,7 @@ double sim_strain_energy(const sphsoil_sim *s)
   const particles *p = &s->p;
   double *w = s->work;
   for (size_t a = 0; a < p->n; a++)
-    w[a] = mat_strain_energy_density(&s->mats[p->mat[a]], p->sig + 4 * a) * p->mass[a] /
-           p->rho[a];
+    w[a] = mat_strain_energy_density(&s->mats[p->mat[a]], p->sig + 4 * a) * p->mass[a] / p->rho[a];
   return sim_sum(w, p->n);
 }
 
@@ -274,8 +279,7 @@ static double monitor_value(sphsoil_sim *s, size_t m)
     for (size_t a = 0; a < p->n; a++)
       w[a] = p->body[a] == mo->body ? p->mass[a] * p->acc_int[2 * a + k] : 0.0;
     return mo->scale * sim_sum(w, p->n) / mo->width;
-  case MONITOR_VOLUME_CHANGE:
-    return mo->scale * (s->monitor_v0[m] - body_volume(s, mo->body));
+  case MONITOR_VOLUME_CHANGE: return mo->scale * (s->monitor_v0[m] - body_volume(s, mo->body));
   case MONITOR_FAILED_COUNT: {
     size_t cnt = 0;
     for (size_t a = 0; a < p->n; a++)

@@ -26,7 +26,6 @@
 
 #include "kernel.h"
 
-
 void nbr_init(nbr_list *l)
 {
   memset(l, 0, sizeof *l);
@@ -75,8 +74,11 @@ static int bounds(const double *pos, size_t n, double bb[4], int nthreads, size_
 {
   double x0 = pos[0], y0 = pos[1], x1 = pos[0], y1 = pos[1];
   int bad = 0;
-#pragma omp parallel for num_threads(nthreads) schedule(static) if (n > omp_min) \
-    reduction(min : x0, y0) reduction(max : x1, y1) reduction(| : bad)
+#pragma omp parallel for num_threads(nthreads) schedule(static) if (n > omp_min)                   \
+    reduction(min                                                                                  \
+              : x0, y0) reduction(max                                                              \
+                                  : x1, y1) reduction(|                                            \
+                                                      : bad)
   for (size_t a = 0; a < n; a++) {
     const double x = pos[2 * a], y = pos[2 * a + 1];
     bad |= !isfinite(x) || !isfinite(y);
@@ -207,8 +209,8 @@ static int grid_fill(nbr_grid *g, const nbr_geom *gm, const double *pos, size_t 
   return 0;
 }
 
-int nbr_prepare(nbr_list *l, const double *pos, size_t n, double support,
-                const nbr_periodic *per, size_t max_cells, int nthreads)
+int nbr_prepare(nbr_list *l, const double *pos, size_t n, double support, const nbr_periodic *per,
+                size_t max_cells, int nthreads)
 {
   l->support = support;
   l->periodic = per && per->on;

@@ -33,7 +33,7 @@
 
 /* Cell geometry: ix = (long)((x - x0) inv_cx) clamped to [0, nx). */
 typedef struct nbr_geom {
-  double x0, y0;        /* lower-left corner of cell (0, 0), m */
+  double x0, y0;         /* lower-left corner of cell (0, 0), m */
   double inv_cx, inv_cy; /* 1 / cell sides, 1/m */
   long nx, ny;
 } nbr_geom;
@@ -53,32 +53,32 @@ typedef struct nbr_periodic {
 } nbr_periodic;
 
 typedef struct nbr_list {
-  size_t n;          /* particles of the last build */
-  double support;    /* m, interaction radius (2h) */
-  double radius;     /* m, list radius of the last build: support + skin (shortened) */
-  int valid;         /* 0: the list must be rebuilt whatever the positions */
+  size_t n;       /* particles of the last build */
+  double support; /* m, interaction radius (2h) */
+  double radius;  /* m, list radius of the last build: support + skin (shortened) */
+  int valid;      /* 0: the list must be rebuilt whatever the positions */
   int periodic;
-  int keep_w;        /* also store W of the interacting pairs (aw) */
-  size_t omp_min;    /* loops over fewer particles run on one thread */
+  int keep_w;     /* also store W of the interacting pairs (aw) */
+  size_t omp_min; /* loops over fewer particles run on one thread */
   size_t cap_n, cap_pairs;
-  uint64_t *start;   /* n + 1 row offsets */
-  uint32_t *j;       /* list entries (self excluded), each row sorted by nbr_key */
-  double *xb;        /* 2n, positions at the last build */
-  nbr_geom order;    /* order cells of this step (side = support) */
-  int32_t *cxy;      /* 2n, order cell (ix, iy) of each particle this step */
-  uint8_t *moved;    /* n, 1: the order cell changed at this step */
-  uint8_t *dirty;    /* n, 1: row a may be out of order (a or a neighbour moved) */
-  double bb[4];      /* bounding box of this step: xmin ymin xmax ymax */
-  int bb_given;      /* 1: the caller has put the box of pos into bb (the drift
+  uint64_t *start; /* n + 1 row offsets */
+  uint32_t *j;     /* list entries (self excluded), each row sorted by nbr_key */
+  double *xb;      /* 2n, positions at the last build */
+  nbr_geom order;  /* order cells of this step (side = support) */
+  int32_t *cxy;    /* 2n, order cell (ix, iy) of each particle this step */
+  uint8_t *moved;  /* n, 1: the order cell changed at this step */
+  uint8_t *dirty;  /* n, 1: row a may be out of order (a or a neighbour moved) */
+  double bb[4];    /* bounding box of this step: xmin ymin xmax ymax */
+  int bb_given;    /* 1: the caller has put the box of pos into bb (the drift
                         forms it as it moves the particles), -1: a position
                         there was not finite; nbr_prepare uses it once */
   /* Kernel values of the current positions, per list entry (slot q of
    * row a is the pair (a, j[q])); exactly 0 for entries at r >= support,
    * which therefore add exact zeros to every sum. */
-  uint32_t *cnt;     /* n, interacting pairs (r < support) in row a */
-  double *af;        /* F_ab = (dW/dr)/r: grad_a W_ab = F_ab (x_a - x_b); lw = 0 only.
+  uint32_t *cnt; /* n, interacting pairs (r < support) in row a */
+  double *af;    /* F_ab = (dW/dr)/r: grad_a W_ab = F_ab (x_a - x_b); lw = 0 only.
                       * The solver's pair passes keep m_b F_ab there (and in gf). */
-  double *aw;        /* W_ab (only when keep_w) */
+  double *aw;    /* W_ab (only when keep_w) */
   size_t cap_af;
   /* Lane-major rows for the SIMD pair passes (lib/mech_lanes.h), lw > 0
    * (nbr_lanes_layout): the rows of each group of lw particles g lw ..
@@ -88,14 +88,14 @@ typedef struct nbr_list {
    * (no index gather, no scatter of F).  gj mirrors j (nbr_lanes_copy
    * after a row of the group was re-sorted); gf holds F in place of af.
    * Same entries in the same order: the sums keep their bits. */
-  int lw;                      /* 0: no lane layout (F in af) */
-  uint64_t builds, lanes_for;  /* nbr_build count; the build the layout is for */
+  int lw;                     /* 0: no lane layout (F in af) */
+  uint64_t builds, lanes_for; /* nbr_build count; the build the layout is for */
   size_t ngroups, cap_groups, cap_slots;
-  uint64_t *goff;              /* ngroups + 1 slot offsets */
-  uint32_t *gj;                /* slots: b */
-  double *gf;                  /* slots: F_ab, m_b F_ab in the solver (0 in the padding) */
-  uint8_t *gstale;             /* ngroups: 1, copy the rows before use */
-  nbr_grid grid;     /* list cells (side >= radius), used by builds */
+  uint64_t *goff;  /* ngroups + 1 slot offsets */
+  uint32_t *gj;    /* slots: b */
+  double *gf;      /* slots: F_ab, m_b F_ab in the solver (0 in the padding) */
+  uint8_t *gstale; /* ngroups: 1, copy the rows before use */
+  nbr_grid grid;   /* list cells (side >= radius), used by builds */
 } nbr_list;
 
 struct kernel;
@@ -110,8 +110,8 @@ void nbr_free(nbr_list *l);
  * needs more than max_cells order cells) or -3 (the period holds fewer
  * than 3 cells of the support).
  */
-int nbr_prepare(nbr_list *l, const double *pos, size_t n, double support,
-                const nbr_periodic *per, size_t max_cells, int nthreads);
+int nbr_prepare(nbr_list *l, const double *pos, size_t n, double support, const nbr_periodic *per,
+                size_t max_cells, int nthreads);
 
 /*
  * Build the list for n particles at pos (2n), interaction radius support
@@ -127,8 +127,8 @@ int nbr_build(nbr_list *l, const double *pos, size_t n, double support, double s
  * nbr_build): af (and aw) per entry, cnt.  Returns the number of
  * interacting pairs.  The solver fuses this into its first pair pass
  * (lib/mechanics.c). */
-uint64_t nbr_select(nbr_list *l, const double *pos, const struct kernel *k,
-                    const nbr_periodic *per, int nthreads);
+uint64_t nbr_select(nbr_list *l, const double *pos, const struct kernel *k, const nbr_periodic *per,
+                    int nthreads);
 
 /* Summation-order key of entry b in row a: (dy + 2, dx + 2, b) of the
  * order cells, dx and dy clamped to [-2, 2] (pairs closer than the
@@ -214,7 +214,6 @@ static inline double nbr_dx(const nbr_periodic *per, double xa, double xb)
 /* Bin particles by cell (counting sort) and return a permutation that
  * orders them by cell, row-major, for memory locality: perm[new] = old.
  * Returns 0 or -1 (out of memory / grid too large). */
-int nbr_cell_order(const double *pos, size_t n, double cell, size_t max_cells,
-                   uint32_t *perm);
+int nbr_cell_order(const double *pos, size_t n, double cell, size_t max_cells, uint32_t *perm);
 
 #endif

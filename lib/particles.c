@@ -7,6 +7,7 @@
 
 #include "sim.h"
 
+/* clang-format off */
 #define FIELDS(X)                                                                          \
   X(pos, double, 2) X(vel, double, 2) X(rho, double, 1) X(mass, double, 1)                 \
   X(sig, double, 4) X(cs, double, 1) X(sr, double, 3) X(acc, double, 2)                    \
@@ -14,17 +15,18 @@
   X(disp, double, 2)                                                                       \
   X(eps, double, 3) X(kappa, double, 1) X(flags, uint32_t, 1) X(mat, int32_t, 1)           \
   X(body, int32_t, 1) X(kind, uint8_t, 1) X(constraint, uint8_t, 1) X(id, uint32_t, 1)
+/* clang-format on */
 
 int particles_alloc(particles *p, size_t n, int art_stress)
 {
   memset(p, 0, sizeof *p);
   p->n = n;
   const size_t m = n ? n : 1;
-#define ALLOC(name, type, k)                                                               \
-  p->name = calloc(m * (k), sizeof(type));                                                 \
-  if (!p->name) {                                                                          \
-    particles_free(p);                                                                     \
-    return -1;                                                                             \
+#define ALLOC(name, type, k)                                                                       \
+  p->name = calloc(m * (k), sizeof(type));                                                         \
+  if (!p->name) {                                                                                  \
+    particles_free(p);                                                                             \
+    return -1;                                                                                     \
   }
   FIELDS(ALLOC)
 #undef ALLOC
@@ -55,12 +57,12 @@ int particles_permute(particles *p, const uint32_t *perm)
   void *tmp = malloc((n ? n : 1) * 4 * sizeof(double));
   if (!tmp)
     return -1;
-#define PERM(name, type, k)                                                                \
-  {                                                                                        \
-    type *src = p->name, *dst = tmp;                                                       \
-    for (size_t a = 0; a < n; a++)                                                         \
-      memcpy(dst + (k) * a, src + (k) * (size_t)perm[a], (k) * sizeof(type));              \
-    memcpy(src, dst, n * (k) * sizeof(type));                                              \
+#define PERM(name, type, k)                                                                        \
+  {                                                                                                \
+    type *src = p->name, *dst = tmp;                                                               \
+    for (size_t a = 0; a < n; a++)                                                                 \
+      memcpy(dst + (k)*a, src + (k) * (size_t)perm[a], (k) * sizeof(type));                        \
+    memcpy(src, dst, n *(k) * sizeof(type));                                                       \
   }
   FIELDS(PERM)
   if (p->artR)

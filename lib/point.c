@@ -30,8 +30,8 @@ int point_create_from_cfg(const cfg_material *m, sphsoil_point **out)
   if (!out)
     return SPHSOIL_ERR_ARG;
   *out = NULL;
-  if (!m || !(m->young > 0.0) || !(m->poisson > 0.0 && m->poisson < 0.5) ||
-      !(m->density > 0.0) || !mat_model_get(m->model))
+  if (!m || !(m->young > 0.0) || !(m->poisson > 0.0 && m->poisson < 0.5) || !(m->density > 0.0) ||
+      !mat_model_get(m->model))
     return SPHSOIL_ERR_ARG;
   pt = calloc(1, sizeof *pt);
   if (!pt)

@@ -93,8 +93,7 @@ static void set_err(char *err, size_t errlen, size_t line, const char *what, con
     snprintf(err, errlen, "line %zu: %s", line, what);
 }
 
-int rec_parse_two_column(const char *text, double factor, cfg_record *out, char *err,
-                         size_t errlen)
+int rec_parse_two_column(const char *text, double factor, cfg_record *out, char *err, size_t errlen)
 {
   const char *p = text;
   size_t line = 0, cap = 0;
@@ -276,8 +275,8 @@ fail:
   return -1;
 }
 
-int rec_read_file(const char *path, rec_format format, double factor, cfg_record *out,
-                  char *err, size_t errlen)
+int rec_read_file(const char *path, rec_format format, double factor, cfg_record *out, char *err,
+                  size_t errlen)
 {
   FILE *f;
   char *buf = NULL;

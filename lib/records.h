@@ -31,8 +31,8 @@ int rec_parse_two_column(const char *text, double factor, cfg_record *out, char 
 int rec_parse_at2(const char *text, double factor, cfg_record *out, char *err, size_t errlen);
 
 /* Read and parse a file; an unreadable file gives "cannot read 'path': ...". */
-int rec_read_file(const char *path, rec_format format, double factor, cfg_record *out,
-                  char *err, size_t errlen);
+int rec_read_file(const char *path, rec_format format, double factor, cfg_record *out, char *err,
+                  size_t errlen);
 
 /* Index of the first time that does not increase (0 if all do). */
 size_t rec_first_nonincreasing(const cfg_record *r);

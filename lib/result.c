@@ -313,8 +313,7 @@ sphsoil_status sphsoil_result_frame_time(const sphsoil_result *r, size_t frame, 
     return SPHSOIL_ERR_ARG;
   clear_msg(r);
   if (frame >= r->nframes) {
-    set_msg(r, "%s: frame %zu out of range (the file has %zu frames)", r->path, frame,
-            r->nframes);
+    set_msg(r, "%s: frame %zu out of range (the file has %zu frames)", r->path, frame, r->nframes);
     return SPHSOIL_ERR_RANGE;
   }
   snprintf(path, sizeof path, "/frames/%s", r->frames[frame]);
@@ -402,23 +401,22 @@ static sphsoil_status read_doubles(const sphsoil_result *r, const char *path, in
   st = SPHSOIL_OK;
   goto done;
 
-shape_error:
-  {
-    char have[64], want[64];
-    if (frank == 1)
-      snprintf(have, sizeof have, "%llu values", (unsigned long long)fdims[0]);
-    else if (frank == 2)
-      snprintf(have, sizeof have, "%llu x %llu values", (unsigned long long)fdims[0],
-               (unsigned long long)fdims[1]);
-    else
-      snprintf(have, sizeof have, "rank %d", frank);
-    if (rank == 2)
-      snprintf(want, sizeof want, "%llu x %llu", (unsigned long long)dims[0],
-               (unsigned long long)dims[1]);
-    else
-      snprintf(want, sizeof want, "%llu", (unsigned long long)(first ? first : dims[0]));
-    set_msg(r, "%s: dataset %s holds %s, expected %s", r->path, path, have, want);
-  }
+shape_error : {
+  char have[64], want[64];
+  if (frank == 1)
+    snprintf(have, sizeof have, "%llu values", (unsigned long long)fdims[0]);
+  else if (frank == 2)
+    snprintf(have, sizeof have, "%llu x %llu values", (unsigned long long)fdims[0],
+             (unsigned long long)fdims[1]);
+  else
+    snprintf(have, sizeof have, "rank %d", frank);
+  if (rank == 2)
+    snprintf(want, sizeof want, "%llu x %llu", (unsigned long long)dims[0],
+             (unsigned long long)dims[1]);
+  else
+    snprintf(want, sizeof want, "%llu", (unsigned long long)(first ? first : dims[0]));
+  set_msg(r, "%s: dataset %s holds %s, expected %s", r->path, path, have, want);
+}
   st = SPHSOIL_ERR_HDF5;
   goto done;
 hdf5_error:
@@ -437,8 +435,8 @@ done:
   return st;
 }
 
-sphsoil_status sphsoil_result_read_field(const sphsoil_result *r, size_t frame,
-                                         const char *name, double *out, size_t n_values)
+sphsoil_status sphsoil_result_read_field(const sphsoil_result *r, size_t frame, const char *name,
+                                         double *out, size_t n_values)
 {
   char path[96];
   h5util_quiet q;
@@ -455,20 +453,22 @@ sphsoil_status sphsoil_result_read_field(const sphsoil_result *r, size_t frame,
   }
   fi = h5util_field_index(name);
   if (fi < 0) {
-    set_msg(r, "%s: no frame field \"%s\" (fields: position velocity displacement stress "
-            "density plastic_strain shear_strain material kind)", r->path, name);
+    set_msg(r,
+            "%s: no frame field \"%s\" (fields: position velocity displacement stress "
+            "density plastic_strain shear_strain material kind)",
+            r->path, name);
     return SPHSOIL_ERR_NOTFOUND;
   }
   if (frame >= r->nframes) {
-    set_msg(r, "%s: frame %zu out of range (the file has %zu frames)", r->path, frame,
-            r->nframes);
+    set_msg(r, "%s: frame %zu out of range (the file has %zu frames)", r->path, frame, r->nframes);
     return SPHSOIL_ERR_RANGE;
   }
   need = r->nparticles * (size_t)h5util_fields[fi].components;
   if (n_values < need) {
-    set_msg(r, "%s: field %s of frame %zu needs %zu values (%zu particles x %d), the buffer "
-            "holds %zu", r->path, name, frame, need, r->nparticles,
-            h5util_fields[fi].components, n_values);
+    set_msg(r,
+            "%s: field %s of frame %zu needs %zu values (%zu particles x %d), the buffer "
+            "holds %zu",
+            r->path, name, frame, need, r->nparticles, h5util_fields[fi].components, n_values);
     return SPHSOIL_ERR_RANGE;
   }
   if (need == 0)
@@ -523,8 +523,8 @@ sphsoil_status sphsoil_result_read_series(const sphsoil_result *r, const char *n
     return SPHSOIL_ERR_NOTFOUND;
   }
   if (n_values < r->series_len) {
-    set_msg(r, "%s: series %s has %zu values, the buffer holds %zu", r->path, name,
-            r->series_len, n_values);
+    set_msg(r, "%s: series %s has %zu values, the buffer holds %zu", r->path, name, r->series_len,
+            n_values);
     return SPHSOIL_ERR_RANGE;
   }
   if (r->series_len == 0)

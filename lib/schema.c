@@ -26,6 +26,7 @@
 
 #define NOT_NONE "type=constant|sinusoid|record"
 
+/* clang-format off */
 /* A horizontal acceleration history; used twice, for the body force and
  * the base motion. */
 #define ACCEL_KEYS(P, WHAT)                                                                    \
@@ -307,6 +308,7 @@ static const schema_key keys[] = {
     {"output", T(OBJECT), DEF("{}"), .help = "Result file."},
     {"output.float32", T(BOOL), DEF("false"), .help = "Store frame fields as float32."},
 };
+/* clang-format on */
 
 const schema_key *schema_keys(size_t *n)
 {
@@ -382,7 +384,8 @@ typedef struct md_buf {
 #ifdef __GNUC__
 __attribute__((format(printf, 2, 3)))
 #endif
-static void md_printf(md_buf *b, const char *fmt, ...)
+static void
+md_printf(md_buf *b, const char *fmt, ...)
 {
   va_list ap;
   int r;
@@ -424,12 +427,8 @@ static void md_type(md_buf *b, const schema_key *k)
     md_printf(b, "one of ");
     md_values(b, k->values, ", ");
     break;
-  case SCHEMA_VECTOR:
-    md_printf(b, "%zu numbers", k->len);
-    break;
-  case SCHEMA_POINTS:
-    md_printf(b, "array of [x, y] (at least %zu)", k->len);
-    break;
+  case SCHEMA_VECTOR: md_printf(b, "%zu numbers", k->len); break;
+  case SCHEMA_POINTS: md_printf(b, "array of [x, y] (at least %zu)", k->len); break;
   case SCHEMA_OBJECT: md_printf(b, "object"); break;
   case SCHEMA_ARRAY:
     if (k->len)

@@ -27,18 +27,18 @@ typedef enum {
   SCHEMA_STRING,  /* any string; len = maximum length (0 = unlimited) */
   SCHEMA_NAME,    /* 1..63 characters from [A-Za-z0-9_.-] */
   SCHEMA_BOOL,
-  SCHEMA_ENUM,    /* one of values ("a|b|c"); the position is the cfg enum value */
-  SCHEMA_VECTOR,  /* array of exactly len numbers */
-  SCHEMA_POINTS,  /* array of at least len [x, y] pairs */
+  SCHEMA_ENUM,   /* one of values ("a|b|c"); the position is the cfg enum value */
+  SCHEMA_VECTOR, /* array of exactly len numbers */
+  SCHEMA_POINTS, /* array of at least len [x, y] pairs */
   SCHEMA_OBJECT,
-  SCHEMA_ARRAY    /* array of at least len objects; element pattern "path[]" */
+  SCHEMA_ARRAY /* array of at least len objects; element pattern "path[]" */
 } schema_type;
 
 typedef enum {
   SCHEMA_OPTIONAL = 0, /* may be absent; no default (omitted from the effective JSON) */
   SCHEMA_REQUIRED = 1,
-  SCHEMA_DEFAULT = 2,  /* def is the default as JSON text */
-  SCHEMA_COMPUTED = 3  /* default computed from another key: see schema_op */
+  SCHEMA_DEFAULT = 2, /* def is the default as JSON text */
+  SCHEMA_COMPUTED = 3 /* default computed from another key: see schema_op */
 } schema_presence;
 
 typedef enum {
@@ -52,7 +52,7 @@ typedef enum {
 typedef enum { SCHEMA_UNBOUNDED = 0, SCHEMA_CLOSED = 1, SCHEMA_OPEN = 2 } schema_bound;
 
 typedef struct schema_key {
-  const char *path;          /* pattern, e.g. "bodies[].shape.vertices" */
+  const char *path; /* pattern, e.g. "bodies[].shape.vertices" */
   schema_type type;
   schema_presence presence;
   /* SCHEMA_DEFAULT: JSON text of the default.  SCHEMA_COMPUTED: the key it
@@ -64,13 +64,13 @@ typedef struct schema_key {
   double factor;
   schema_bound lo_kind, hi_kind; /* numbers: the allowed range */
   double lo, hi;
-  size_t len;                /* see schema_type */
-  const char *values;        /* SCHEMA_ENUM: allowed values, '|' separated */
+  size_t len;         /* see schema_type */
+  const char *values; /* SCHEMA_ENUM: allowed values, '|' separated */
   /* Condition on a sibling: "model=mohr_coulomb|drucker_prager" (the
    * sibling's effective value is one of these), "file" (the sibling is
    * given), "!file" (it is not).  NULL: always allowed. */
   const char *when;
-  const char *units;         /* NULL or "" when dimensionless */
+  const char *units; /* NULL or "" when dimensionless */
   const char *help;
 } schema_key;
 

@@ -152,13 +152,13 @@ static double sim_choose_dt(sphsoil_sim *s, double vmax, int *too_big)
 sphsoil_status sphsoil_sim_create(const sphsoil_case *c, sphsoil_sim **out, char *errbuf,
                                   size_t errbuf_size)
 {
-#define FAIL(code, ...)                                                                    \
-  do {                                                                                     \
-    if (errbuf && errbuf_size)                                                             \
-      snprintf(errbuf, errbuf_size, __VA_ARGS__);                                          \
-    sphsoil_sim_destroy(s);                                                                \
-    geom_free(&g);                                                                         \
-    return (code);                                                                         \
+#define FAIL(code, ...)                                                                            \
+  do {                                                                                             \
+    if (errbuf && errbuf_size)                                                                     \
+      snprintf(errbuf, errbuf_size, __VA_ARGS__);                                                  \
+    sphsoil_sim_destroy(s);                                                                        \
+    geom_free(&g);                                                                                 \
+    return (code);                                                                                 \
   } while (0)
   sphsoil_sim *s = NULL;
   geom_particles g;
@@ -304,8 +304,8 @@ sphsoil_status sphsoil_sim_create(const sphsoil_case *c, sphsoil_sim **out, char
   s->dt = sim_choose_dt(s, v0, &too_big);
   if (too_big)
     FAIL(SPHSOIL_ERR_CASE,
-         "numerics.dt: %.6g s is above the stable limit %.6g s (%.2g h / max(c + |v|))",
-         cf->dt, CFG_CFL_MAX * s->k.h / (s->c_max + v0), CFG_CFL_MAX);
+         "numerics.dt: %.6g s is above the stable limit %.6g s (%.2g h / max(c + |v|))", cf->dt,
+         CFG_CFL_MAX * s->k.h / (s->c_max + v0), CFG_CFL_MAX);
   if (monitors_record(s))
     FAIL(SPHSOIL_ERR_NOMEM, "out of memory");
   s->last_series_step = 0;
@@ -711,8 +711,8 @@ sphsoil_status sphsoil_sim_progress(const sphsoil_sim *s, sphsoil_progress *pr)
   return SPHSOIL_OK;
 }
 
-sphsoil_status sphsoil_sim_set_progress_callback(sphsoil_sim *s, sphsoil_progress_fn fn,
-                                                 void *user, double interval_s)
+sphsoil_status sphsoil_sim_set_progress_callback(sphsoil_sim *s, sphsoil_progress_fn fn, void *user,
+                                                 double interval_s)
 {
   if (!s || interval_s < 0 || interval_s != interval_s)
     return SPHSOIL_ERR_ARG;
@@ -798,11 +798,11 @@ const char *sphsoil_sim_stop_reason(const sphsoil_sim *s)
 static const struct {
   const char *name;
   int ncomp;
-} field_table[] = {{"position", 2},       {"velocity", 2},     {"displacement", 2},
-                   {"stress", 4},         {"strain", 3},       {"density", 1},
-                   {"mass", 1},           {"plastic_strain", 1}, {"shear_strain", 1},
-                   {"material", 1},       {"kind", 1},         {"body", 1},
-                   {"failed", 1},         {"acceleration", 2},   {"velocity_gradient", 4},
+} field_table[] = {{"position", 2}, {"velocity", 2},       {"displacement", 2},
+                   {"stress", 4},   {"strain", 3},         {"density", 1},
+                   {"mass", 1},     {"plastic_strain", 1}, {"shear_strain", 1},
+                   {"material", 1}, {"kind", 1},           {"body", 1},
+                   {"failed", 1},   {"acceleration", 2},   {"velocity_gradient", 4},
                    {"cracked", 1}};
 
 int sphsoil_field_components(const char *name)
@@ -945,8 +945,7 @@ sphsoil_status sphsoil_sim_set_field(sphsoil_sim *s, const char *name, const dou
     k = 1;
     dst = p->kappa;
   } else {
-    sim_set_error(s, "field '%s' cannot be set (settable: velocity, stress, plastic_strain)",
-                  name);
+    sim_set_error(s, "field '%s' cannot be set (settable: velocity, stress, plastic_strain)", name);
     return sphsoil_field_components(name) ? SPHSOIL_ERR_ARG : SPHSOIL_ERR_NOTFOUND;
   }
   if (n_values < (size_t)k * p->n) {

@@ -79,15 +79,15 @@ typedef struct particles {
   double *drho;    /* n, continuity rate, kg/m^3/s */
   double *artR;    /* 3n, artificial stress R (xx yy xy), Gray et al. 2001; NULL when off */
   /* cold: bookkeeping */
-  double *disp;    /* 2n, displacement since the last reset, m */
-  double *eps;     /* 3n, accumulated strain xx yy xy (tensor), since reset */
-  double *kappa;   /* n, accumulated plastic strain */
-  uint32_t *flags; /* n, MAT_FLAG_* */
-  int32_t *mat;    /* n, material index */
-  int32_t *body;   /* n, body index */
-  uint8_t *kind;   /* n, cfg_kind */
+  double *disp;        /* 2n, displacement since the last reset, m */
+  double *eps;         /* 3n, accumulated strain xx yy xy (tensor), since reset */
+  double *kappa;       /* n, accumulated plastic strain */
+  uint32_t *flags;     /* n, MAT_FLAG_* */
+  int32_t *mat;        /* n, material index */
+  int32_t *body;       /* n, body index */
+  uint8_t *kind;       /* n, cfg_kind */
   uint8_t *constraint; /* n, cfg_constraint */
-  uint32_t *id;    /* n, case-order index */
+  uint32_t *id;        /* n, case-order index */
 } particles;
 
 typedef struct series_store {
@@ -98,7 +98,7 @@ typedef struct series_store {
 
 /* Accumulated energies, J per m thickness. */
 typedef struct energy_book {
-  double ke0, se0; /* at the start of the run */
+  double ke0, se0;    /* at the start of the run */
   double external;    /* work of gravity and body accelerations on soil */
   double boundary;    /* work done on the material by imposed particles */
   double viscous;     /* dissipated by artificial viscosity */
@@ -110,8 +110,8 @@ typedef struct energy_book {
 typedef struct stage_log {
   double t_start, t_end; /* s; t_end NaN while not ended */
   long step_start, step_end;
-  double ke_end;         /* kinetic energy at the end, J/m */
-  char reason[160];      /* why it ended */
+  double ke_end;    /* kinetic energy at the end, J/m */
+  char reason[160]; /* why it ended */
 } stage_log;
 /* Loops over fewer particles than this run on one thread: "heavy" loops
  * (pair passes, stress update: ~100 ns or more per particle) and "light"
@@ -140,7 +140,7 @@ typedef struct loads_vel {
  * slow one at every barrier.  Each thread's share moves towards its
  * measured speed in the heavy loops; the spans stay whole blocks of the
  * sums.  Which thread forms a particle's values changes no bit of them. */
-#define SIM_SPLIT_MAX 64 /* more threads: the even split */
+#define SIM_SPLIT_MAX 64  /* more threads: the even split */
 #define SIM_SPLIT_EVERY 8 /* steps between updates */
 typedef struct sim_split {
   int nt;                        /* threads it is for (0: not yet made) */
@@ -157,12 +157,12 @@ struct sphsoil_sim {
   char stop_reason[SIM_ERRMSG_MAX];
   int nthreads;
   size_t omp_min_heavy, omp_min_light; /* SIM_OMP_MIN_* (the bench varies them) */
-  size_t dynamic_min; /* SIM_DYNAMIC_MIN (sim_chunk) */
-  int lanes;        /* SIMD level of the pair passes (mech_lanes.h); 0: scalar */
-  int cs_uniform;   /* every particle has the same wave speed p.cs (one material, or
+  size_t dynamic_min;                  /* SIM_DYNAMIC_MIN (sim_chunk) */
+  int lanes;                           /* SIMD level of the pair passes (mech_lanes.h); 0: scalar */
+  int cs_uniform;                /* every particle has the same wave speed p.cs (one material, or
                        several with the same E, nu, rho0): the forces need not gather it */
-  int any_constraint; /* some particle has a velocity constraint (p.constraint) */
-  long state_serial; /* bumped when fields are set from outside the step */
+  int any_constraint;            /* some particle has a velocity constraint (p.constraint) */
+  long state_serial;             /* bumped when fields are set from outside the step */
   long check_step, check_serial; /* state of the last passed blow-up check ... */
   double check_vmax;             /* ... and its largest speed (integ_check) */
 
@@ -170,20 +170,20 @@ struct sphsoil_sim {
   mat_params *mats; /* cfg->nmaterials */
   kernel k;
   nbr_list nbr;
-  double nbr_skin;  /* m, largest Verlet skin of the neighbour list (0: rebuild every step) */
+  double nbr_skin; /* m, largest Verlet skin of the neighbour list (0: rebuild every step) */
   nbr_periodic per;
   size_t max_cells;
 
   /* time */
-  double t;          /* s */
-  double dt;         /* s, of the last / next step */
+  double t;  /* s */
+  double dt; /* s, of the last / next step */
   long step;
-  int stage;         /* current stage index */
-  double stage_t0;   /* start time of the current stage */
-  double end_time;   /* sum of stage durations (upper bound) */
+  int stage;       /* current stage index */
+  double stage_t0; /* start time of the current stage */
+  double end_time; /* sum of stage durations (upper bound) */
   double stage_ke_peak;
   int finished;
-  stage_log *stages;   /* cfg->nstages */
+  stage_log *stages; /* cfg->nstages */
   double prev_ke;    /* kinetic damping: KE of the previous step */
 
   /* output */
@@ -206,14 +206,14 @@ struct sphsoil_sim {
   double *frame_buf;      /* case-order scratch for frames (17 n) */
   int *frame_ibuf;        /* 2 n */
   double *base_vel_table; /* base motion of the current stage: velocity table */
-  loads_vel *body_vel;     /* nbodies: loads_kick_table */
-  uint8_t *body_uniform;   /* nbodies: 1, body_vel holds the body's imposed velocity */
+  loads_vel *body_vel;    /* nbodies: loads_kick_table */
+  uint8_t *body_uniform;  /* nbodies: 1, body_vel holds the body's imposed velocity */
   size_t base_n;          /* entries, uniformly spaced by base_step from the stage start */
   double base_step;       /* s */
 
   /* monitors */
-  size_t *monitor_point;  /* per monitor: case-order particle index or SIZE_MAX */
-  double *monitor_v0;     /* per monitor: initial value (volume) */
+  size_t *monitor_point; /* per monitor: case-order particle index or SIZE_MAX */
+  double *monitor_v0;    /* per monitor: initial value (volume) */
 
   /* control */
   volatile int stop_requested;
@@ -268,8 +268,7 @@ double loads_base_velocity(const sphsoil_sim *s, double t_stage);
 loads_vel loads_imposed_velocity(const sphsoil_sim *s, double t, double t_stage, size_t a);
 /* The velocity that carries imposed particle a from t to t + dt by x += dt v
  * (exact for rotations, midpoint velocity otherwise). */
-loads_vel loads_imposed_drift(const sphsoil_sim *s, double t, double t_stage, size_t a,
-                              double dt);
+loads_vel loads_imposed_drift(const sphsoil_sim *s, double t, double t_stage, size_t a, double dt);
 /* The kick's imposed velocity of each body whose particles all get the
  * same one (fixed bodies, prescribed constant or sinusoidal motion; not a
  * rotation): into s->body_vel, flagged in s->body_uniform; what
@@ -343,8 +342,8 @@ static inline void sim_span(size_t n, size_t nt, size_t t, size_t *a0, size_t *a
 }
 /* The span of thread t in a team of nt over the n particles: the
  * measured split when it is for this team and n, else sim_span. */
-static inline void sim_split_span(const sim_split *sp, size_t n, size_t nt, size_t t,
-                                  size_t *a0, size_t *a1)
+static inline void sim_split_span(const sim_split *sp, size_t n, size_t nt, size_t t, size_t *a0,
+                                  size_t *a1)
 {
   if (sp->nt > 1 && (size_t)sp->nt == nt && sp->n == n) {
     *a0 = sp->cut[t];
@@ -369,8 +368,7 @@ void sim_split_cuts(sim_split *sp, size_t n, int nt);
  * after any other loop there must be one) and there is no barrier after:
  * read part once the region has ended.  Then sim_sum_parts gives
  * sim_sum's total, bit for bit. */
-void sim_block_sums(const double *const *v, int nv, size_t n, size_t a0, size_t a1,
-                    double *part);
+void sim_block_sums(const double *const *v, int nv, size_t n, size_t a0, size_t a1, double *part);
 double sim_sum_parts(const double *part, size_t nblocks);
 
 #endif

@@ -125,8 +125,7 @@ static void check_file(const cJSON *v, const char *path, const char *allow_dir, 
   free(joined);
 }
 
-static int walk(const cJSON *node, path_buf *p, const char *allow_dir, cJSON *errors,
-                int *count)
+static int walk(const cJSON *node, path_buf *p, const char *allow_dir, cJSON *errors, int *count)
 {
   const size_t mark = p->len;
   if (cJSON_IsObject(node)) {

@@ -65,7 +65,7 @@ typedef enum route_kind {
   RT_PLOT,       /* /jobs/ID/plot.png */
   RT_SERIES_PNG, /* /jobs/ID/series.png */
   RT_PROBLEM,
-  RT_STATIC,     /* the web page: /, /app.js, /app.css */
+  RT_STATIC, /* the web page: /, /app.js, /app.css */
   RT_FIELDS,
   RT_EXAMPLES,
   RT_EXAMPLE
@@ -81,10 +81,10 @@ static int job_route(route_kind k)
 typedef struct req {
   double t0;
   char method[16];
-  char path[208];  /* sanitised for the log and "instance" */
+  char path[208]; /* sanitised for the log and "instance" */
   char client[64];
   route_kind route;
-  char id[33];     /* a valid job id, or "" */
+  char id[33];      /* a valid job id, or "" */
   char example[72]; /* a valid example name, or "" */
   const svc_web_file *web;
   const char *problem_name;
@@ -252,8 +252,8 @@ static enum MHD_Result send_problem(req *r, struct MHD_Connection *c, const char
   return send_json(r, c, p->status, o, "application/problem+json", extra);
 }
 
-static enum MHD_Result send_file(req *r, struct MHD_Connection *c, jobs_file *f,
-                                 const char *ctype, const hdr *more)
+static enum MHD_Result send_file(req *r, struct MHD_Connection *c, jobs_file *f, const char *ctype,
+                                 const hdr *more)
 {
   struct MHD_Response *resp = MHD_create_response_from_fd((size_t)f->size, f->fd);
   if (!resp) {
@@ -268,14 +268,11 @@ static enum MHD_Result send_file(req *r, struct MHD_Connection *c, jobs_file *f,
   return queue(r, c, MHD_HTTP_OK, resp, f->size, ctype, h);
 }
 
-static enum MHD_Result send_jobs_error(req *r, struct MHD_Connection *c, jobs_rc rc,
-                                       svc_http *h)
+static enum MHD_Result send_jobs_error(req *r, struct MHD_Connection *c, jobs_rc rc, svc_http *h)
 {
   switch (rc) {
-  case JOBS_NOTFOUND:
-    return send_problem(r, c, "job-not-found", NULL, NULL, NULL);
-  case JOBS_NORESULT:
-    return send_problem(r, c, "no-result", NULL, NULL, NULL);
+  case JOBS_NOTFOUND: return send_problem(r, c, "job-not-found", NULL, NULL, NULL);
+  case JOBS_NORESULT: return send_problem(r, c, "no-result", NULL, NULL, NULL);
   case JOBS_CONFLICT: {
     cJSON *d = NULL, *extra = cJSON_CreateObject();
     const char *st = "unknown";
@@ -300,8 +297,7 @@ static enum MHD_Result send_jobs_error(req *r, struct MHD_Connection *c, jobs_rc
   }
   case JOBS_IO:
     return send_problem(r, c, "storage-error", "cannot read the job's files", NULL, NULL);
-  default:
-    return send_oom(r, c);
+  default: return send_oom(r, c);
   }
 }
 
@@ -345,8 +341,8 @@ static enum MHD_Result malformed(svc_http *h, req *r, struct MHD_Connection *c, 
   else if (pm && pm[0])
     snprintf(detail, sizeof detail, "%s", pm);
   else
-    snprintf(detail, sizeof detail, "invalid JSON at line %zu, column %zu (byte %zu)", line,
-             col, offset);
+    snprintf(detail, sizeof detail, "invalid JSON at line %zu, column %zu (byte %zu)", line, col,
+             offset);
   size_t dl = strlen(detail);
   while (dl && detail[dl - 1] == '\n')
     detail[--dl] = '\0';
@@ -572,8 +568,8 @@ static enum MHD_Result get_picture(svc_http *h, req *r, struct MHD_Connection *c
     return send_problem(r, c, "invalid-parameter", detail, NULL, NULL);
   }
   svc_problem pb;
-  svc_plot *q = svc_plot_parse(r->route == RT_PLOT ? SVC_PLOT_MAP : SVC_PLOT_SERIES, pl.p,
-                               pl.n, &pb);
+  svc_plot *q =
+      svc_plot_parse(r->route == RT_PLOT ? SVC_PLOT_MAP : SVC_PLOT_SERIES, pl.p, pl.n, &pb);
   if (!q)
     return send_svc_problem(r, c, &pb);
   sphsoil_result *res = NULL;
@@ -624,23 +620,16 @@ static enum MHD_Result dispatch(svc_http *h, req *r, struct MHD_Connection *c)
       cJSON_AddStringToObject(o, "status", "ok");
     return send_json(r, c, MHD_HTTP_OK, o, NULL, NULL);
   }
-  case RT_VERSION:
-    return get_version(r, c);
-  case RT_STATIC:
-    return send_static(r, c);
-  case RT_FIELDS:
-    return send_json(r, c, MHD_HTTP_OK, svc_fields_list(), NULL, NULL);
+  case RT_VERSION: return get_version(r, c);
+  case RT_STATIC: return send_static(r, c);
+  case RT_FIELDS: return send_json(r, c, MHD_HTTP_OK, svc_fields_list(), NULL, NULL);
   case RT_EXAMPLES:
     return send_json(r, c, MHD_HTTP_OK, svc_examples_list(h->cfg->cases_dir), NULL, NULL);
-  case RT_EXAMPLE:
-    return get_example(h, r, c);
+  case RT_EXAMPLE: return get_example(h, r, c);
   case RT_PLOT:
-  case RT_SERIES_PNG:
-    return get_picture(h, r, c);
-  case RT_PROBLEM:
-    return get_problem(r, c);
-  case RT_JOBS:
-    return send_json(r, c, MHD_HTTP_OK, jobs_list(h->J), NULL, NULL);
+  case RT_SERIES_PNG: return get_picture(h, r, c);
+  case RT_PROBLEM: return get_problem(r, c);
+  case RT_JOBS: return send_json(r, c, MHD_HTTP_OK, jobs_list(h->J), NULL, NULL);
   case RT_JOB:
     if (!strcmp(r->method, "DELETE")) {
       int deleted = 0;
@@ -651,8 +640,7 @@ static enum MHD_Result dispatch(svc_http *h, req *r, struct MHD_Connection *c)
         return queue(r, c, MHD_HTTP_NO_CONTENT, resp, 0, NULL, NULL);
       }
       if (rc == JOBS_OK || rc == JOBS_PENDING)
-        return send_json(r, c, rc == JOBS_OK ? MHD_HTTP_OK : MHD_HTTP_ACCEPTED, desc, NULL,
-                         NULL);
+        return send_json(r, c, rc == JOBS_OK ? MHD_HTTP_OK : MHD_HTTP_ACCEPTED, desc, NULL, NULL);
       return send_jobs_error(r, c, rc, h);
     }
     rc = jobs_describe(h->J, r->id, &desc);
@@ -679,8 +667,7 @@ static enum MHD_Result dispatch(svc_http *h, req *r, struct MHD_Connection *c)
     snprintf(f.filename, sizeof f.filename, "series-%.8s.json", r->id);
     return send_file(r, c, &f, "application/json", hh);
   }
-  default:
-    return send_problem(r, c, "not-found", NULL, NULL, NULL);
+  default: return send_problem(r, c, "not-found", NULL, NULL, NULL);
   }
 }
 
@@ -741,12 +728,9 @@ static route_kind route(const char *url, req *r)
 static const char *allowed_methods(route_kind k)
 {
   switch (k) {
-  case RT_JOBS:
-    return "GET, HEAD, POST";
-  case RT_JOB:
-    return "GET, HEAD, DELETE";
-  default:
-    return "GET, HEAD";
+  case RT_JOBS: return "GET, HEAD, POST";
+  case RT_JOB: return "GET, HEAD, DELETE";
+  default: return "GET, HEAD";
   }
 }
 
@@ -804,7 +788,7 @@ static req *req_new(struct MHD_Connection *c, const char *url, const char *metho
       MHD_get_connection_info(c, MHD_CONNECTION_INFO_CLIENT_ADDRESS);
   if (ci && ci->client_addr) {
     const socklen_t sl = ci->client_addr->sa_family == AF_INET6 ? sizeof(struct sockaddr_in6)
-                                                               : sizeof(struct sockaddr_in);
+                                                                : sizeof(struct sockaddr_in);
     getnameinfo(ci->client_addr, sl, r->client, sizeof r->client, NULL, 0, NI_NUMERICHOST);
   }
   return r;
@@ -814,14 +798,13 @@ static req *req_new(struct MHD_Connection *c, const char *url, const char *metho
 static enum MHD_Result respond(svc_http *h, req *r, struct MHD_Connection *c)
 {
   if (needs_token(r->route) && !authorized(h, c)) {
-    const hdr hh[] = {{MHD_HTTP_HEADER_WWW_AUTHENTICATE, "Bearer realm=\"sphsoil\""},
-                      {NULL, NULL}};
-    return send_problem(r, c, "unauthorized",
-                        MHD_lookup_connection_value(c, MHD_HEADER_KIND,
-                                                    MHD_HTTP_HEADER_AUTHORIZATION)
-                            ? "the bearer token is not valid"
-                            : "this service needs \"Authorization: Bearer <token>\"",
-                        NULL, hh);
+    const hdr hh[] = {{MHD_HTTP_HEADER_WWW_AUTHENTICATE, "Bearer realm=\"sphsoil\""}, {NULL, NULL}};
+    return send_problem(
+        r, c, "unauthorized",
+        MHD_lookup_connection_value(c, MHD_HEADER_KIND, MHD_HTTP_HEADER_AUTHORIZATION)
+            ? "the bearer token is not valid"
+            : "this service needs \"Authorization: Bearer <token>\"",
+        NULL, hh);
   }
   if (r->route == RT_UNKNOWN)
     return send_problem(r, c, "not-found", NULL, NULL, NULL);
@@ -837,8 +820,8 @@ static enum MHD_Result respond(svc_http *h, req *r, struct MHD_Connection *c)
   }
   if (job_route(r->route) && !r->id[0])
     return send_problem(r, c, "job-not-found",
-                        "there is no job with this id (ids are 32 lowercase hex characters)",
-                        NULL, NULL);
+                        "there is no job with this id (ids are 32 lowercase hex characters)", NULL,
+                        NULL);
   if (r->route == RT_EXAMPLE && !r->example[0])
     return send_problem(r, c, "example-not-found",
                         "there is no example of this name (names are 1 to 64 letters, "
@@ -850,8 +833,8 @@ static enum MHD_Result respond(svc_http *h, req *r, struct MHD_Connection *c)
 }
 
 static enum MHD_Result on_request(void *cls, struct MHD_Connection *c, const char *url,
-                                  const char *method, const char *version,
-                                  const char *upload_data, size_t *upload_size, void **con_cls)
+                                  const char *method, const char *version, const char *upload_data,
+                                  size_t *upload_size, void **con_cls)
 {
   svc_http *h = cls;
   req *r = *con_cls;
@@ -933,8 +916,8 @@ static void on_completed(void *cls, struct MHD_Connection *c, void **con_cls,
   char stamp[32];
   svc_format_time(svc_wall_now(), stamp, sizeof stamp);
   const double ms = 1e3 * (svc_mono_now() - r->t0);
-  fprintf(stderr, "%s %s %s %s %u %llu %.2fms%s\n", stamp, r->client, r->method, r->path,
-          r->status, (unsigned long long)r->bytes, ms,
+  fprintf(stderr, "%s %s %s %s %u %llu %.2fms%s\n", stamp, r->client, r->method, r->path, r->status,
+          (unsigned long long)r->bytes, ms,
           toe == MHD_REQUEST_TERMINATED_COMPLETED_OK ? "" : " aborted");
   free(r->body);
   free(r);
@@ -959,8 +942,8 @@ int svc_http_start(svc_http **out, const svc_config *cfg, jobs *J, int *port_out
   struct sockaddr_in sa4;
   struct sockaddr_in6 sa6;
   struct sockaddr *sa;
-  unsigned flags = MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_THREAD_PER_CONNECTION |
-                   MHD_USE_POLL | MHD_USE_ERROR_LOG;
+  unsigned flags = MHD_USE_INTERNAL_POLLING_THREAD | MHD_USE_THREAD_PER_CONNECTION | MHD_USE_POLL |
+                   MHD_USE_ERROR_LOG;
   memset(&sa4, 0, sizeof sa4);
   memset(&sa6, 0, sizeof sa6);
   if (inet_pton(AF_INET, cfg->listen_addr, &sa4.sin_addr) == 1) {
@@ -973,8 +956,7 @@ int svc_http_start(svc_http **out, const svc_config *cfg, jobs *J, int *port_out
     sa = (struct sockaddr *)&sa6;
     flags |= MHD_USE_IPv6;
   } else {
-    snprintf(err, errlen, "--listen: '%s' is not a numeric IPv4 or IPv6 address",
-             cfg->listen_addr);
+    snprintf(err, errlen, "--listen: '%s' is not a numeric IPv4 or IPv6 address", cfg->listen_addr);
     return -1;
   }
   svc_http *h = calloc(1, sizeof *h);
@@ -992,12 +974,11 @@ int svc_http_start(svc_http **out, const svc_config *cfg, jobs *J, int *port_out
   h->cfg = cfg;
   h->J = J;
   errno = 0;
-  h->d = MHD_start_daemon(flags, (uint16_t)cfg->port, NULL, NULL, on_request, h,
-                          MHD_OPTION_EXTERNAL_LOGGER, mhd_log, h, MHD_OPTION_SOCK_ADDR, sa,
-                          MHD_OPTION_CONNECTION_LIMIT, cfg->max_connections,
-                          MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)60,
-                          MHD_OPTION_CONNECTION_MEMORY_LIMIT, (size_t)64 * 1024,
-                          MHD_OPTION_NOTIFY_COMPLETED, on_completed, h, MHD_OPTION_END);
+  h->d = MHD_start_daemon(
+      flags, (uint16_t)cfg->port, NULL, NULL, on_request, h, MHD_OPTION_EXTERNAL_LOGGER, mhd_log, h,
+      MHD_OPTION_SOCK_ADDR, sa, MHD_OPTION_CONNECTION_LIMIT, cfg->max_connections,
+      MHD_OPTION_CONNECTION_TIMEOUT, (unsigned)60, MHD_OPTION_CONNECTION_MEMORY_LIMIT,
+      (size_t)64 * 1024, MHD_OPTION_NOTIFY_COMPLETED, on_completed, h, MHD_OPTION_END);
   if (!h->d) {
     snprintf(err, errlen, "cannot listen on %s port %d%s%s", cfg->listen_addr, cfg->port,
              errno ? ": " : "", errno ? strerror(errno) : "");

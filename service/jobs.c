@@ -61,23 +61,23 @@ typedef struct job {
   char name[64];
   job_status status;
   char submitted[32], started[32], finished[32]; /* RFC 3339, "" if not yet */
-  char *error;       /* message of a failed job */
-  char *stop_reason; /* the library's stop reason */
+  char *error;                                   /* message of a failed job */
+  char *stop_reason;                             /* the library's stop reason */
   size_t particles;
   double estimated_steps, end_time;
   double progress, sim_time; /* last known: final, or 0 while queued */
   long step;
-  int runs;              /* times a worker started it */
+  int runs; /* times a worker started it */
   int cancel_requested;
-  int creating;          /* files not yet on disk: invisible */
-  int deleted;           /* folder removed: never write it again */
+  int creating; /* files not yet on disk: invisible */
+  int deleted;  /* folder removed: never write it again */
   int refs;
   double started_mono;
-  sphsoil_sim *sim;      /* while running */
-  svc_series snap;      /* partial series while running */
-  char *snap_json;       /* snap formatted, made by the first request that wants it */
+  sphsoil_sim *sim; /* while running */
+  svc_series snap;  /* partial series while running */
+  char *snap_json;  /* snap formatted, made by the first request that wants it */
   size_t snap_json_len;
-  unsigned long snap_gen; /* counts snapshots */
+  unsigned long snap_gen;  /* counts snapshots */
   pthread_mutex_t file_mu; /* serialises writes into the job's folder */
 } job;
 
@@ -354,7 +354,7 @@ static int job_persist(jobs *J, job *jb)
     rc = rec && dir ? write_record(dir, rec) : -1;
     if (rc)
       svc_log("job %s: cannot write %s: %s", jb->id, JOB_FILE,
-            rec && dir ? strerror(errno) : "out of memory");
+              rec && dir ? strerror(errno) : "out of memory");
     free(dir);
   }
   cJSON_Delete(rec);
@@ -479,8 +479,7 @@ static int take_lock(jobs *J, char *err, size_t errlen)
   fl.l_type = F_WRLCK;
   fl.l_whence = SEEK_SET;
   if (fcntl(J->lock_fd, F_SETLK, &fl)) {
-    snprintf(err, errlen, "%s is in use by another sphsoil serve (%s)", J->cfg->data_dir,
-             path);
+    snprintf(err, errlen, "%s is in use by another sphsoil serve (%s)", J->cfg->data_dir, path);
     free(path);
     return -1;
   }
@@ -797,8 +796,8 @@ static void run_job(jobs *J, job *jb)
     svc_log("job %s %s after %.2f s: %s", jb->id, status_names[final], wall, err);
   else
     svc_log("job %s %s after %.2f s (step %ld, t = %.6g s)", jb->id,
-          final == ST_QUEUED ? "stopped for shutdown, queued again" : status_names[final], wall,
-          pr.step, pr.time);
+            final == ST_QUEUED ? "stopped for shutdown, queued again" : status_names[final], wall,
+            pr.step, pr.time);
   free(result);
 }
 
@@ -832,7 +831,7 @@ static void *worker_main(void *arg)
     jb->refs++;
     pthread_mutex_unlock(&J->mu);
     svc_log("job %s (%s) started: %zu particles, ~%.3g steps, run %d", jb->id, jb->name,
-          jb->particles, jb->estimated_steps, jb->runs);
+            jb->particles, jb->estimated_steps, jb->runs);
     job_persist(J, jb);
     run_job(J, jb);
     pthread_mutex_lock(&J->mu);

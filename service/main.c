@@ -82,8 +82,8 @@ static int on_progress(const sphsoil_progress *p, void *user)
     fflush(stderr);
   } else if (p->fraction >= ps->last_fraction + 0.1 || p->fraction >= 1.0) {
     fprintf(stderr, "progress %3.0f%%  t = %.6g s  step %ld  stage %d/%d  wall %.1f s\n",
-            100.0 * p->fraction, p->time, p->end_time > 0 ? p->step : 0, p->stage + 1,
-            p->nstages, p->wall_seconds);
+            100.0 * p->fraction, p->time, p->end_time > 0 ? p->step : 0, p->stage + 1, p->nstages,
+            p->wall_seconds);
     ps->last_fraction = p->fraction;
   }
   return 0;
@@ -159,7 +159,7 @@ static void print_summary(const sphsoil_sim *sim, const char *out, double wall, 
   const size_t n = sphsoil_sim_particle_count(sim);
   const long steps = sphsoil_sim_step(sim);
   printf("case finished: %s\n", sphsoil_sim_stop_reason(sim)[0] ? sphsoil_sim_stop_reason(sim)
-                                                                 : sphsoil_status_string(st));
+                                                                : sphsoil_status_string(st));
   printf("  particles          %zu\n", n);
   printf("  steps              %ld\n", steps);
   printf("  simulated time     %.6g s\n", sphsoil_sim_time(sim));
@@ -278,17 +278,12 @@ static int cmd_run(int argc, char **argv)
   if (cst != SPHSOIL_OK)
     return EXIT_IO;
   switch (st) {
-  case SPHSOIL_OK:
-    return 0;
-  case SPHSOIL_STOPPED:
-    return EXIT_STOPPED;
-  case SPHSOIL_ERR_UNSTABLE:
-    return EXIT_UNSTABLE;
+  case SPHSOIL_OK: return 0;
+  case SPHSOIL_STOPPED: return EXIT_STOPPED;
+  case SPHSOIL_ERR_UNSTABLE: return EXIT_UNSTABLE;
   case SPHSOIL_ERR_HDF5:
-  case SPHSOIL_ERR_IO:
-    return EXIT_IO;
-  default:
-    return EXIT_INTERNAL;
+  case SPHSOIL_ERR_IO: return EXIT_IO;
+  default: return EXIT_INTERNAL;
   }
 }
 

@@ -65,17 +65,13 @@ static int usage_error(const char *fmt, const char *arg)
 static int exit_for(sphsoil_status st)
 {
   switch (st) {
-  case SPHSOIL_OK:
-    return 0;
+  case SPHSOIL_OK: return 0;
   case SPHSOIL_ERR_ARG:
   case SPHSOIL_ERR_NOTFOUND:
-  case SPHSOIL_ERR_RANGE:
-    return EXIT_USAGE;
+  case SPHSOIL_ERR_RANGE: return EXIT_USAGE;
   case SPHSOIL_ERR_IO:
-  case SPHSOIL_ERR_HDF5:
-    return EXIT_IO;
-  default:
-    return EXIT_INTERNAL;
+  case SPHSOIL_ERR_HDF5: return EXIT_IO;
+  default: return EXIT_INTERNAL;
   }
 }
 
@@ -216,8 +212,7 @@ int plot_main(int argc, char **argv)
         kind = v;
       } else if (!strcmp(a, "--size")) {
         if (!parse_size(v, &w, &h)) {
-          fprintf(stderr,
-                  "sphsoil plot: --size needs WxH in pixels, each %d to %d, got \"%s\"\n",
+          fprintf(stderr, "sphsoil plot: --size needs WxH in pixels, each %d to %d, got \"%s\"\n",
                   RENDER_MIN_SIDE, RENDER_MAX_SIDE, v);
           return EXIT_USAGE;
         }
@@ -341,8 +336,8 @@ int plot_main(int argc, char **argv)
     }
     st = render_map_to_file(res[0], &mo, out, &mi, err, sizeof err);
     if (st == SPHSOIL_OK)
-      printf("%s: %d x %d, frame %zu (t = %g s), %s %g to %g, %zu particles\n", out, w, h,
-             mi.frame, mi.time, mo.field, mi.vmin, mi.vmax, mi.drawn);
+      printf("%s: %d x %d, frame %zu (t = %g s), %s %g to %g, %zu particles\n", out, w, h, mi.frame,
+             mi.time, mo.field, mi.vmin, mi.vmax, mi.drawn);
   }
   if (st != SPHSOIL_OK) {
     fprintf(stderr, "sphsoil plot: %s%s%s\n", nfiles == 1 || !series ? files[0] : "",

@@ -30,15 +30,13 @@ sphsoil_status rd_err(sphsoil_status st, char *err, size_t n, const char *fmt, .
 
 /* ---- geometry ---------------------------------------------------------- */
 
-void render_world_to_pixel(const render_transform *t, double x, double y, double *px,
-                           double *py)
+void render_world_to_pixel(const render_transform *t, double x, double y, double *px, double *py)
 {
   *px = t->px0 + t->scale * (x - t->x0);
   *py = t->py0 - t->scale * (y - t->y0);
 }
 
-void render_pixel_to_world(const render_transform *t, double px, double py, double *x,
-                           double *y)
+void render_pixel_to_world(const render_transform *t, double px, double py, double *x, double *y)
 {
   *x = t->x0 + (px - t->px0) / t->scale;
   *y = t->y0 - (py - t->py0) / t->scale;
@@ -60,9 +58,8 @@ void render_magnified_position(const double position[2], const double displaceme
  * perceived lightness, readable in grey and by colour-blind readers), sRGB
  * 0..255, interpolated linearly between the points. */
 static const unsigned char ramp[11][3] = {
-    {68, 1, 84},    {72, 36, 117},  {65, 68, 135},  {53, 95, 141},
-    {42, 120, 142}, {33, 145, 140}, {34, 168, 132}, {68, 191, 112},
-    {122, 209, 81}, {189, 223, 38}, {253, 231, 37}};
+    {68, 1, 84},    {72, 36, 117},  {65, 68, 135},  {53, 95, 141},  {42, 120, 142}, {33, 145, 140},
+    {34, 168, 132}, {68, 191, 112}, {122, 209, 81}, {189, 223, 38}, {253, 231, 37}};
 
 void render_colormap(double t, double rgb[3])
 {
@@ -84,9 +81,9 @@ void render_colormap(double t, double rgb[3])
 }
 
 /* Okabe & Ito's palette (distinct for colour-blind readers), black last. */
-static const unsigned char categories[8][3] = {
-    {0, 114, 178},   {213, 94, 0},  {0, 158, 115}, {204, 121, 167},
-    {230, 159, 0},   {86, 180, 233}, {240, 228, 66}, {0, 0, 0}};
+static const unsigned char categories[8][3] = {{0, 114, 178},   {213, 94, 0},  {0, 158, 115},
+                                               {204, 121, 167}, {230, 159, 0}, {86, 180, 233},
+                                               {240, 228, 66},  {0, 0, 0}};
 
 void render_category_color(size_t i, double rgb[3])
 {
@@ -97,8 +94,7 @@ void render_category_color(size_t i, double rgb[3])
 
 /* ---- ticks and numbers ------------------------------------------------- */
 
-size_t render_nice_ticks(double lo, double hi, int target, double *ticks, size_t max,
-                         double *step)
+size_t render_nice_ticks(double lo, double hi, int target, double *ticks, size_t max, double *step)
 {
   if (step)
     *step = 0.0;
@@ -323,8 +319,7 @@ void rd_font(cairo_t *cr, double size, int bold)
   cairo_set_font_size(cr, size);
 }
 
-void rd_text(cairo_t *cr, const char *s, double x, double y, double ax, double ay,
-             double angle)
+void rd_text(cairo_t *cr, const char *s, double x, double y, double ax, double ay, double angle)
 {
   cairo_text_extents_t te;
   cairo_matrix_t fm;
@@ -394,8 +389,7 @@ sphsoil_status rd_check_size(int w, int h, char *err, size_t n)
   return SPHSOIL_OK;
 }
 
-sphsoil_status rd_surface_new(int w, int h, cairo_surface_t **s, cairo_t **cr, char *err,
-                              size_t n)
+sphsoil_status rd_surface_new(int w, int h, cairo_surface_t **s, cairo_t **cr, char *err, size_t n)
 {
   *cr = NULL;
   *s = cairo_image_surface_create(CAIRO_FORMAT_ARGB32, w, h);
@@ -420,10 +414,10 @@ sphsoil_status rd_surface_new(int w, int h, cairo_surface_t **s, cairo_t **cr, c
 }
 
 typedef struct png_sink {
-  FILE *fp;          /* to a file, or */
+  FILE *fp;           /* to a file, or */
   unsigned char *buf; /* to memory */
   size_t len, cap;
-  int err_no;        /* errno of a failed fwrite */
+  int err_no; /* errno of a failed fwrite */
   int nomem;
 } png_sink;
 

@@ -53,10 +53,8 @@ typedef struct render_transform {
   double px0, py0; /**< ... drawn at this pixel */
 } render_transform;
 
-void render_world_to_pixel(const render_transform *t, double x, double y, double *px,
-                           double *py);
-void render_pixel_to_world(const render_transform *t, double px, double py, double *x,
-                           double *y);
+void render_world_to_pixel(const render_transform *t, double x, double y, double *px, double *py);
+void render_pixel_to_world(const render_transform *t, double px, double py, double *x, double *y);
 
 /**
  * Where a particle is drawn with displacements magnified magnify times (the
@@ -80,8 +78,7 @@ void render_category_color(size_t i, double rgb[3]);
  * target of them (at most max).  *step gets the step.  Returns the count
  * (0 when lo >= hi or either is not finite).
  */
-size_t render_nice_ticks(double lo, double hi, int target, double *ticks, size_t max,
-                         double *step);
+size_t render_nice_ticks(double lo, double hi, int target, double *ticks, size_t max, double *step);
 
 /* ---- field maps ------------------------------------------------------- */
 
@@ -101,11 +98,11 @@ typedef enum render_kind_filter {
 } render_kind_filter;
 
 typedef struct render_map_opts {
-  const char *field;       /**< NULL: "shear_strain" */
-  long frame;              /**< frame index; negative counts from the end (-1: last) */
-  double magnify;          /**< >= 0; 1: true positions */
-  int width, height;       /**< pixels, RENDER_MIN_SIDE .. RENDER_MAX_SIDE */
-  int have_range;          /**< 1: use range_min .. range_max for the colours */
+  const char *field; /**< NULL: "shear_strain" */
+  long frame;        /**< frame index; negative counts from the end (-1: last) */
+  double magnify;    /**< >= 0; 1: true positions */
+  int width, height; /**< pixels, RENDER_MIN_SIDE .. RENDER_MAX_SIDE */
+  int have_range;    /**< 1: use range_min .. range_max for the colours */
   double range_min, range_max;
   render_kind_filter kind; /**< which particles are drawn */
 } render_map_opts;
@@ -119,16 +116,16 @@ typedef struct render_map_info {
   size_t frame, nframes;
   double time; /**< s */
   long step;
-  double vmin, vmax;     /**< the colour scale (field units, unscaled) */
-  int categorical;       /**< material: a legend of names instead of a bar */
-  render_transform xf;   /**< world (m) to pixel */
-  render_rect axes;      /**< the plotting area inside the axes frame */
-  render_rect colorbar;  /**< the colour ramp: vmin at its bottom edge, vmax at its top */
-  size_t nticks;         /**< colour bar ticks, field units */
+  double vmin, vmax;    /**< the colour scale (field units, unscaled) */
+  int categorical;      /**< material: a legend of names instead of a bar */
+  render_transform xf;  /**< world (m) to pixel */
+  render_rect axes;     /**< the plotting area inside the axes frame */
+  render_rect colorbar; /**< the colour ramp: vmin at its bottom edge, vmax at its top */
+  size_t nticks;        /**< colour bar ticks, field units */
   double ticks[RENDER_MAX_TICKS];
-  double particle_px;    /**< side of a particle square, pixels (dx * scale) */
-  size_t drawn;          /**< particles drawn */
-  size_t skipped;        /**< particles not drawn: non-finite position or value */
+  double particle_px; /**< side of a particle square, pixels (dx * scale) */
+  size_t drawn;       /**< particles drawn */
+  size_t skipped;     /**< particles not drawn: non-finite position or value */
 } render_map_info;
 
 /**
@@ -143,17 +140,17 @@ sphsoil_status render_map_to_file(const sphsoil_result *r, const render_map_opts
 /** As render_map_to_file, the PNG into *png (malloc'd, the caller frees;
  *  NULL on failure), its length in *png_size. */
 sphsoil_status render_map_to_buffer(const sphsoil_result *r, const render_map_opts *o,
-                                    unsigned char **png, size_t *png_size,
-                                    render_map_info *info, char *err, size_t err_size);
+                                    unsigned char **png, size_t *png_size, render_map_info *info,
+                                    char *err, size_t err_size);
 
 /* ---- series plots ----------------------------------------------------- */
 
 typedef struct render_series_opts {
-  const char *x;           /**< series on the x axis, e.g. "axial_displacement" */
-  const char *y;           /**< series on the y axis; a comma-separated list draws several */
-  int width, height;       /**< pixels */
+  const char *x;             /**< series on the x axis, e.g. "axial_displacement" */
+  const char *y;             /**< series on the y axis; a comma-separated list draws several */
+  int width, height;         /**< pixels */
   const char *const *labels; /**< one per result for the legend; NULL: case names */
-  int have_yrange;         /**< 1: y axis from ymin to ymax instead of the data */
+  int have_yrange;           /**< 1: y axis from ymin to ymax instead of the data */
   double ymin, ymax;
 } render_series_opts;
 
@@ -161,8 +158,8 @@ typedef struct render_series_opts {
 void render_series_opts_init(render_series_opts *o);
 
 typedef struct render_series_info {
-  render_rect axes;       /**< the plotting area */
-  double xmin, xmax;      /**< axis ranges, series units */
+  render_rect axes;  /**< the plotting area */
+  double xmin, xmax; /**< axis ranges, series units */
   double ymin, ymax;
   size_t curves;
   size_t nxticks, nyticks;

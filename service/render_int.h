@@ -52,8 +52,7 @@ void rd_pretty_name(const char *name, char *buf, size_t n);
  * box runs from the cap height to the baseline); angle in radians,
  * counter-clockwise (pi/2 for a y-axis label). */
 void rd_font(cairo_t *cr, double size, int bold);
-void rd_text(cairo_t *cr, const char *s, double x, double y, double ax, double ay,
-             double angle);
+void rd_text(cairo_t *cr, const char *s, double x, double y, double ax, double ay, double angle);
 double rd_text_width(cairo_t *cr, const char *s);
 /* The widest of the nt tick labels t[i] / fac on a grid of step / fac
  * (rd_format_tick), for the axis margin. */
@@ -62,8 +61,7 @@ double rd_ticks_width(cairo_t *cr, const double *t, size_t nt, double step, doub
 void rd_fit_text(cairo_t *cr, const char *s, double width, char *buf, size_t n);
 
 /* A white ARGB surface of w x h with its context. */
-sphsoil_status rd_surface_new(int w, int h, cairo_surface_t **s, cairo_t **cr, char *err,
-                              size_t n);
+sphsoil_status rd_surface_new(int w, int h, cairo_surface_t **s, cairo_t **cr, char *err, size_t n);
 /* Encode the picture drawn on cr as PNG into the file path (when path) or
  * a malloc'd buffer; a drawing error of cr is reported instead. */
 sphsoil_status rd_png_out(cairo_t *cr, const char *path, unsigned char **png, size_t *png_size,

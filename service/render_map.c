@@ -93,8 +93,8 @@ static void field_list(char *buf, size_t n)
 typedef struct map_data {
   size_t n;
   double *pos, *disp, *raw, *kind;
-  double *value; /* the field per particle */
-  double *q;     /* drawn position (magnified), 2 per particle */
+  double *value;       /* the field per particle */
+  double *q;           /* drawn position (magnified), 2 per particle */
   unsigned char *draw; /* 0 not drawn, 1 grey (fixed / prescribed), 2 coloured */
 } map_data;
 
@@ -118,9 +118,8 @@ static sphsoil_status read_field(const sphsoil_result *r, size_t frame, const ch
   return SPHSOIL_OK;
 }
 
-static sphsoil_status map_load(const sphsoil_result *r, size_t frame,
-                               const struct field_def *fd, const render_map_opts *o,
-                               map_data *d, char *err, size_t n)
+static sphsoil_status map_load(const sphsoil_result *r, size_t frame, const struct field_def *fd,
+                               const render_map_opts *o, map_data *d, char *err, size_t n)
 {
   const size_t np = sphsoil_result_particle_count(r);
   sphsoil_status st;
@@ -219,16 +218,15 @@ static sphsoil_status map_render(const sphsoil_result *r, const render_map_opts 
   const struct field_def *fd = field_find(o.field);
   if (!fd) {
     field_list(list, sizeof list);
-    return rd_err(SPHSOIL_ERR_NOTFOUND, err, n, "unknown field \"%s\" (fields: %s)", o.field,
-                  list);
+    return rd_err(SPHSOIL_ERR_NOTFOUND, err, n, "unknown field \"%s\" (fields: %s)", o.field, list);
   }
   if (!isfinite(o.magnify) || o.magnify < 0.0)
     return rd_err(SPHSOIL_ERR_ARG, err, n,
                   "magnification %g is not a number >= 0 (1: true positions)", o.magnify);
-  if (o.have_range && !(isfinite(o.range_min) && isfinite(o.range_max) &&
-                        o.range_min < o.range_max))
-    return rd_err(SPHSOIL_ERR_ARG, err, n,
-                  "colour range %g:%g: needs finite MIN < MAX", o.range_min, o.range_max);
+  if (o.have_range &&
+      !(isfinite(o.range_min) && isfinite(o.range_max) && o.range_min < o.range_max))
+    return rd_err(SPHSOIL_ERR_ARG, err, n, "colour range %g:%g: needs finite MIN < MAX",
+                  o.range_min, o.range_max);
   if (o.kind != RENDER_KIND_ALL && o.kind != RENDER_KIND_SOIL)
     return rd_err(SPHSOIL_ERR_ARG, err, n, "particle kind filter %d: soil or all", (int)o.kind);
   if ((st = rd_check_size(o.width, o.height, err, n)) != SPHSOIL_OK)
@@ -340,9 +338,8 @@ static sphsoil_status map_render(const sphsoil_result *r, const render_map_opts 
   rd_scale vs;
   rd_choose_scale(fd->units, fmax(fabs(vmin), fabs(vmax)), &vs);
   double vstep = 0.0;
-  info.nticks = info.categorical ? 0
-                                 : render_nice_ticks(vmin, vmax, 6, info.ticks,
-                                                     RENDER_MAX_TICKS, &vstep);
+  info.nticks =
+      info.categorical ? 0 : render_nice_ticks(vmin, vmax, 6, info.ticks, RENDER_MAX_TICKS, &vstep);
   rd_font(cr, 0.85 * f, 0);
   double right_w;
   if (info.categorical) {
@@ -368,8 +365,7 @@ static sphsoil_status map_render(const sphsoil_result *r, const render_map_opts 
   double xt[RENDER_MAX_TICKS], yt[RENDER_MAX_TICKS], xstep, ystep;
   size_t nyt = render_nice_ticks(wy0, wy1, 6, yt, RENDER_MAX_TICKS, &ystep);
   rd_font(cr, 0.85 * f, 0);
-  const double L = 0.8 * f + f + 0.6 * f + rd_ticks_width(cr, yt, nyt, ystep, 1.0) + 0.3 * f +
-                   tick;
+  const double L = 0.8 * f + f + 0.6 * f + rd_ticks_width(cr, yt, nyt, ystep, 1.0) + 0.3 * f + tick;
   const double aw = W - L - R, ah = H - T - B;
   if (aw < 20.0 || ah < 20.0) {
     st = rd_err(SPHSOIL_ERR_ARG, err, n, "picture size %d x %d leaves no room for the axes",
@@ -388,11 +384,16 @@ static sphsoil_status map_render(const sphsoil_result *r, const render_map_opts 
   info.xf.px0 = info.axes.x;
   info.xf.py0 = info.axes.y + axh;
   info.particle_px = dx * scale;
-  size_t nxt =
-      render_nice_ticks(wx0, wx1, axw > 24 * f ? 8 : axw > 12 * f ? 5 : 3, xt,
-                        RENDER_MAX_TICKS, &xstep);
-  nyt = render_nice_ticks(wy0, wy1, axh > 24 * f ? 8 : axh > 12 * f ? 5 : 3, yt,
-                          RENDER_MAX_TICKS, &ystep);
+  size_t nxt = render_nice_ticks(wx0, wx1,
+                                 axw > 24 * f   ? 8
+                                 : axw > 12 * f ? 5
+                                                : 3,
+                                 xt, RENDER_MAX_TICKS, &xstep);
+  nyt = render_nice_ticks(wy0, wy1,
+                          axh > 24 * f   ? 8
+                          : axh > 12 * f ? 5
+                                         : 3,
+                          yt, RENDER_MAX_TICKS, &ystep);
 
   /* Particles: grey ones first, clipped to the axes. */
   cairo_save(cr);
@@ -435,8 +436,7 @@ static sphsoil_status map_render(const sphsoil_result *r, const render_map_opts 
   /* Axes frame, ticks, labels. */
   cairo_set_source_rgb(cr, 0, 0, 0);
   cairo_set_line_width(cr, 1.0);
-  cairo_rectangle(cr, floor(info.axes.x) + 0.5, floor(info.axes.y) + 0.5, round(axw),
-                  round(axh));
+  cairo_rectangle(cr, floor(info.axes.x) + 0.5, floor(info.axes.y) + 0.5, round(axw), round(axh));
   cairo_stroke(cr);
   rd_font(cr, 0.85 * f, 0);
   for (size_t i = 0; i < nxt; i++) {
@@ -460,10 +460,8 @@ static sphsoil_status map_render(const sphsoil_result *r, const render_map_opts 
     rd_text(cr, buf, info.axes.x - tick - 0.3 * f, py, 1.0, 0.5, 0.0);
   }
   rd_font(cr, 0.95 * f, 0);
-  rd_text(cr, "x (m)", info.axes.x + 0.5 * axw, info.axes.y + axh + tick + 1.55 * f, 0.5, 0.0,
-          0.0);
-  rd_text(cr, "y (m)", info.axes.x - L + 0.8 * f, info.axes.y + 0.5 * axh, 0.5, 0.0,
-          M_PI / 2);
+  rd_text(cr, "x (m)", info.axes.x + 0.5 * axw, info.axes.y + axh + tick + 1.55 * f, 0.5, 0.0, 0.0);
+  rd_text(cr, "y (m)", info.axes.x - L + 0.8 * f, info.axes.y + 0.5 * axh, 0.5, 0.0, M_PI / 2);
 
   /* Colour bar (or the material legend) right of the axes. */
   const double bx = round(info.axes.x + axw + 1.2 * f), bw = round(1.2 * f);
@@ -530,8 +528,7 @@ static sphsoil_status map_render(const sphsoil_result *r, const render_map_opts 
     rd_font(cr, 0.95 * f, 0);
     char fitted[512];
     rd_fit_text(cr, list, H - 2.0 * f, fitted, sizeof fitted);
-    rd_text(cr, fitted, bx + bw + tick + 0.3 * f + lw + 0.6 * f, by + 0.5 * bh, 0.5, 0.0,
-            M_PI / 2);
+    rd_text(cr, fitted, bx + bw + tick + 0.3 * f + lw + 0.6 * f, by + 0.5 * bh, 0.5, 0.0, M_PI / 2);
   }
   if (ngrey) {
     rd_font(cr, 0.85 * f, 0);
@@ -552,8 +549,7 @@ static sphsoil_status map_render(const sphsoil_result *r, const render_map_opts 
     size_t len = (size_t)snprintf(line, sizeof line, "t = %.4g s, frame %zu of 0\u2013%zu",
                                   info.time, info.frame, nframes - 1);
     if (o.magnify != 1.0 && len < sizeof line)
-      len += (size_t)snprintf(line + len, sizeof line - len, ", displacements \u00d7%g",
-                              o.magnify);
+      len += (size_t)snprintf(line + len, sizeof line - len, ", displacements \u00d7%g", o.magnify);
     if (o.kind == RENDER_KIND_SOIL && len < sizeof line)
       len += (size_t)snprintf(line + len, sizeof line - len, ", soil particles only");
     if (info.skipped && len < sizeof line)
@@ -593,8 +589,8 @@ sphsoil_status render_map_to_file(const sphsoil_result *r, const render_map_opts
 }
 
 sphsoil_status render_map_to_buffer(const sphsoil_result *r, const render_map_opts *o,
-                                    unsigned char **png, size_t *png_size,
-                                    render_map_info *info, char *err, size_t err_size)
+                                    unsigned char **png, size_t *png_size, render_map_info *info,
+                                    char *err, size_t err_size)
 {
   return map_render(r, o, NULL, png, png_size, info, err, err_size);
 }

@@ -149,8 +149,7 @@ static sphsoil_status series_render(const sphsoil_result *const *r, size_t nr,
   if (!o.x || !o.x[0] || !o.y || !o.y[0])
     return rd_err(SPHSOIL_ERR_ARG, err, n, "a series plot needs an x and a y series (X:Y)");
   if (o.have_yrange && !(isfinite(o.ymin) && isfinite(o.ymax) && o.ymin < o.ymax))
-    return rd_err(SPHSOIL_ERR_ARG, err, n, "y range %g:%g: needs finite MIN < MAX", o.ymin,
-                  o.ymax);
+    return rd_err(SPHSOIL_ERR_ARG, err, n, "y range %g:%g: needs finite MIN < MAX", o.ymin, o.ymax);
   if ((st = rd_check_size(o.width, o.height, err, n)) != SPHSOIL_OK)
     return st;
   const size_t ny = split_names(o.y, ybuf, sizeof ybuf, ys);
@@ -210,9 +209,7 @@ static sphsoil_status series_render(const sphsoil_result *const *r, size_t nr,
       c->len = len;
       char pretty[128];
       rd_pretty_name(ys[k], pretty, sizeof pretty);
-      const char *lab = o.labels && o.labels[i] ? o.labels[i]
-                        : cs[i].name[0]         ? cs[i].name
-                                                : NULL;
+      const char *lab = o.labels && o.labels[i] ? o.labels[i] : cs[i].name[0] ? cs[i].name : NULL;
       char fallback[32];
       if (!lab) {
         snprintf(fallback, sizeof fallback, "result %zu", i + 1);
@@ -257,16 +254,15 @@ static sphsoil_status series_render(const sphsoil_result *const *r, size_t nr,
   const double tick = 0.4 * f;
   rd_scale xs, ysc;
   rd_choose_scale(rd_series_units(&cs[0], o.x), fmax(fabs(info.xmin), fabs(info.xmax)), &xs);
-  rd_choose_scale(rd_series_units(&cs[0], ys[0]), fmax(fabs(info.ymin), fabs(info.ymax)),
-                  &ysc);
+  rd_choose_scale(rd_series_units(&cs[0], ys[0]), fmax(fabs(info.ymin), fabs(info.ymax)), &ysc);
   double xstep, ystep;
   const double T = 4.4 * f, B = 3.6 * f, Rm = 1.6 * f;
   info.nyticks = render_nice_ticks(info.ymin, info.ymax, H > 500 ? 8 : 5, info.yticks,
                                    RENDER_MAX_TICKS, &ystep);
   rd_font(cr, 0.85 * f, 0);
   const double L = 0.8 * f + f + 0.6 * f +
-                   rd_ticks_width(cr, info.yticks, info.nyticks, ystep, ysc.factor) +
-                   0.3 * f + tick;
+                   rd_ticks_width(cr, info.yticks, info.nyticks, ystep, ysc.factor) + 0.3 * f +
+                   tick;
   info.axes.x = round(L);
   info.axes.y = round(T);
   info.axes.w = round(W - L - Rm);
@@ -283,8 +279,8 @@ static sphsoil_status series_render(const sphsoil_result *const *r, size_t nr,
   info.nxticks =
       render_nice_ticks(info.xmin, info.xmax, xtarget, info.xticks, RENDER_MAX_TICKS, &xstep);
   const render_rect ax = info.axes;
-#define PX(v) (ax.x + ((v) - info.xmin) / (info.xmax - info.xmin) * ax.w)
-#define PY(v) (ax.y + ax.h - ((v) - info.ymin) / (info.ymax - info.ymin) * ax.h)
+#define PX(v) (ax.x + ((v)-info.xmin) / (info.xmax - info.xmin) * ax.w)
+#define PY(v) (ax.y + ax.h - ((v)-info.ymin) / (info.ymax - info.ymin) * ax.h)
 
   /* Grid and zero lines. */
   cairo_set_line_width(cr, 1.0);
@@ -333,8 +329,7 @@ static sphsoil_status series_render(const sphsoil_result *const *r, size_t nr,
         continue;
       }
       const int prev_ok = j > 0 && isfinite(cv[c].x[j - 1]) && isfinite(cv[c].y[j - 1]);
-      const int next_ok = j + 1 < cv[c].len && isfinite(cv[c].x[j + 1]) &&
-                          isfinite(cv[c].y[j + 1]);
+      const int next_ok = j + 1 < cv[c].len && isfinite(cv[c].x[j + 1]) && isfinite(cv[c].y[j + 1]);
       if (!prev_ok && !next_ok) {
         cairo_stroke(cr);
         cairo_arc(cr, PX(xv), PY(yv), 0.25 * f, 0, 2 * M_PI);

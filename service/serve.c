@@ -302,8 +302,7 @@ int serve_main(int argc, char **argv)
     return SERVE_EXIT_INTERNAL;
   }
   const int v6 = strchr(cfg.listen_addr, ':') != NULL;
-  printf("listening on http://%s%s%s:%d\n", v6 ? "[" : "", cfg.listen_addr, v6 ? "]" : "",
-         port);
+  printf("listening on http://%s%s%s:%d\n", v6 ? "[" : "", cfg.listen_addr, v6 ? "]" : "", port);
   fflush(stdout);
   size_t loaded, requeued;
   jobs_counts(J, &loaded, &requeued);

@@ -119,13 +119,13 @@ typedef struct jobs jobs;
 
 typedef enum jobs_rc {
   JOBS_OK = 0,
-  JOBS_NOTFOUND,   /* no such job */
-  JOBS_FULL,       /* the queue is full */
-  JOBS_CONFLICT,   /* not possible in the job's state (e.g. result of a running job) */
-  JOBS_NORESULT,   /* the job ended without writing a result */
-  JOBS_IO,         /* disk error */
+  JOBS_NOTFOUND, /* no such job */
+  JOBS_FULL,     /* the queue is full */
+  JOBS_CONFLICT, /* not possible in the job's state (e.g. result of a running job) */
+  JOBS_NORESULT, /* the job ended without writing a result */
+  JOBS_IO,       /* disk error */
   JOBS_NOMEM,
-  JOBS_PENDING     /* cancel requested, the job has not stopped yet */
+  JOBS_PENDING /* cancel requested, the job has not stopped yet */
 } jobs_rc;
 
 /* Open the store in cfg->data_dir: create the folders, take the lock
@@ -237,12 +237,11 @@ typedef enum svc_plot_kind { SVC_PLOT_MAP, SVC_PLOT_SERIES } svc_plot_kind;
  * "invalid-parameter" naming the parameter and its valid choices or range.
  * Checks that need the result (frame, series names) come in svc_plot_draw.
  * NULL with *pb set on failure. */
-svc_plot *svc_plot_parse(svc_plot_kind kind, const svc_param *params, size_t n,
-                         svc_problem *pb);
+svc_plot *svc_plot_parse(svc_plot_kind kind, const svc_param *params, size_t n, svc_problem *pb);
 /* Draw the picture of result r: 0 with the PNG in *png (malloc'd), or -1
  * with *pb set. */
-int svc_plot_draw(const svc_plot *q, const sphsoil_result *r, unsigned char **png,
-                  size_t *png_len, svc_problem *pb);
+int svc_plot_draw(const svc_plot *q, const sphsoil_result *r, unsigned char **png, size_t *png_len,
+                  svc_problem *pb);
 void svc_plot_free(svc_plot *q);
 
 /* ---- the HTTP front (http.c) ------------------------------------------ */

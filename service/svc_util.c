@@ -99,8 +99,7 @@ int svc_id_valid(const char *s)
   return i == 32;
 }
 
-int svc_secret_equal(const char *given, size_t given_len, const char *expected,
-                     size_t expected_len)
+int svc_secret_equal(const char *given, size_t given_len, const char *expected, size_t expected_len)
 {
   /* Every byte of the expected secret is looked at whatever the input, so
    * the time taken says nothing about how much of a guess was right. */

@@ -125,8 +125,7 @@ static cJSON *example_entry(const char *dir, const char *name)
   size_t len = 0;
   if ((size_t)st.st_size <= EXAMPLE_READ_MAX && (text = malloc((size_t)st.st_size + 1))) {
     ssize_t k;
-    while (len < (size_t)st.st_size &&
-           (k = read(fd, text + len, (size_t)st.st_size - len)) > 0)
+    while (len < (size_t)st.st_size && (k = read(fd, text + len, (size_t)st.st_size - len)) > 0)
       len += (size_t)k;
     text[len] = '\0';
   }
@@ -238,21 +237,19 @@ struct svc_plot {
   char x[128], y[512];
 };
 
-static const char *const map_params[] = {"field", "frame", "magnify", "width", "height",
-                                         "kind", NULL};
+static const char *const map_params[] = {"field",  "frame", "magnify", "width",
+                                         "height", "kind",  NULL};
 static const char *const series_params[] = {"x", "y", "width", "height", NULL};
 
 /* An invalid-parameter problem.  The value is repeated in the detail cut
  * to VALUE_ECHO printable characters. */
-static void bad_param(svc_problem *pb, const char *param, const char *value, const char *fmt,
-                      ...)
+static void bad_param(svc_problem *pb, const char *param, const char *value, const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 4, 5)))
 #endif
     ;
 
-static void bad_param(svc_problem *pb, const char *param, const char *value, const char *fmt,
-                      ...)
+static void bad_param(svc_problem *pb, const char *param, const char *value, const char *fmt, ...)
 {
   char echo[VALUE_ECHO + 4];
   size_t n = 0;
@@ -336,8 +333,8 @@ static int parse_side(const svc_param *p, int *out, svc_problem *pb)
 {
   long v;
   if (!p->value || parse_long_strict(p->value, &v) || v < RENDER_MIN_SIDE || v > WEB_MAX_SIDE) {
-    bad_param(pb, p->key, p->value, "must be an integer from %d to %d (pixels)",
-              RENDER_MIN_SIDE, WEB_MAX_SIDE);
+    bad_param(pb, p->key, p->value, "must be an integer from %d to %d (pixels)", RENDER_MIN_SIDE,
+              WEB_MAX_SIDE);
     add_range(pb, RENDER_MIN_SIDE, WEB_MAX_SIDE);
     return -1;
   }
@@ -345,8 +342,7 @@ static int parse_side(const svc_param *p, int *out, svc_problem *pb)
   return 0;
 }
 
-svc_plot *svc_plot_parse(svc_plot_kind kind, const svc_param *params, size_t n,
-                         svc_problem *pb)
+svc_plot *svc_plot_parse(svc_plot_kind kind, const svc_param *params, size_t n, svc_problem *pb)
 {
   pb->name = NULL;
   pb->detail[0] = '\0';
@@ -489,14 +485,10 @@ static void render_problem(sphsoil_status st, const char *err, svc_problem *pb)
 {
   pb->extra = NULL;
   switch (st) {
-  case SPHSOIL_ERR_NOMEM:
-    pb->name = NULL;
-    return;
+  case SPHSOIL_ERR_NOMEM: pb->name = NULL; return;
   case SPHSOIL_ERR_NOTFOUND:
   case SPHSOIL_ERR_RANGE:
-  case SPHSOIL_ERR_ARG:
-    pb->name = "cannot-draw";
-    break;
+  case SPHSOIL_ERR_ARG: pb->name = "cannot-draw"; break;
   default:
     /* the reader's message names files on the server: logged, not sent */
     svc_log("drawing a result: %s", err[0] ? err : sphsoil_status_string(st));
@@ -507,8 +499,8 @@ static void render_problem(sphsoil_status st, const char *err, svc_problem *pb)
   snprintf(pb->detail, sizeof pb->detail, "%.760s", err[0] ? err : sphsoil_status_string(st));
 }
 
-int svc_plot_draw(const svc_plot *q, const sphsoil_result *r, unsigned char **png,
-                  size_t *png_len, svc_problem *pb)
+int svc_plot_draw(const svc_plot *q, const sphsoil_result *r, unsigned char **png, size_t *png_len,
+                  svc_problem *pb)
 {
   pb->name = NULL;
   pb->detail[0] = '\0';

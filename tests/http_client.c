@@ -237,8 +237,7 @@ static void clear_head(http_response *r)
   r->nheaders = 0;
 }
 
-static int read_body(http_conn *c, const char *method, http_response *r, char *err,
-                     size_t errlen)
+static int read_body(http_conn *c, const char *method, http_response *r, char *err, size_t errlen)
 {
   size_t cap = 0;
   if (body_append(r, &cap, "", 0))
@@ -397,15 +396,14 @@ int http_send(http_conn *c, const char *method, const char *path, const char *co
 }
 
 int http_request(const char *host, int port, const char *method, const char *path,
-                 const char *const *headers, const void *body, size_t body_len,
-                 http_response *out, char *err, size_t errlen)
+                 const char *const *headers, const void *body, size_t body_len, http_response *out,
+                 char *err, size_t errlen)
 {
   memset(out, 0, sizeof *out);
   http_conn *c = http_connect(host, port, 30000, err, errlen);
   if (!c)
     return -1;
-  int rc = http_send(c, method, path, headers, body, body_len, HTTP_BODY_LENGTH, out, err,
-                     errlen);
+  int rc = http_send(c, method, path, headers, body, body_len, HTTP_BODY_LENGTH, out, err, errlen);
   http_close(c);
   return rc;
 }

@@ -17,13 +17,13 @@ typedef struct http_header {
 } http_header;
 
 typedef struct http_response {
-  int status;         /* e.g. 200 */
-  char *reason;       /* "OK" */
+  int status;   /* e.g. 200 */
+  char *reason; /* "OK" */
   size_t nheaders;
   http_header *headers;
-  char *body;         /* NUL-terminated (body_len excludes the NUL) */
+  char *body; /* NUL-terminated (body_len excludes the NUL) */
   size_t body_len;
-  int closed;         /* the server closes the connection after it */
+  int closed; /* the server closes the connection after it */
 } http_response;
 
 typedef struct http_conn http_conn;
@@ -54,8 +54,8 @@ int http_send(http_conn *c, const char *method, const char *path, const char *co
 
 /* One request on a fresh connection. */
 int http_request(const char *host, int port, const char *method, const char *path,
-                 const char *const *headers, const void *body, size_t body_len,
-                 http_response *out, char *err, size_t errlen);
+                 const char *const *headers, const void *body, size_t body_len, http_response *out,
+                 char *err, size_t errlen);
 
 /* A header's value (case-insensitive name), NULL if absent. */
 const char *http_header_get(const http_response *r, const char *name);

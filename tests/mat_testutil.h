@@ -131,8 +131,8 @@ static inline int tu_solve3(const double g0[3], const double g1[3], const double
 {
   double det = g0[0] * (g1[1] * g2[2] - g1[2] * g2[1]) - g1[0] * (g0[1] * g2[2] - g0[2] * g2[1]) +
                g2[0] * (g0[1] * g1[2] - g0[2] * g1[1]);
-  double sc = (fabs(g0[0]) + fabs(g0[1]) + fabs(g0[2])) * (fabs(g1[0]) + fabs(g1[1]) + fabs(g1[2])) *
-              (fabs(g2[0]) + fabs(g2[1]) + fabs(g2[2]));
+  double sc = (fabs(g0[0]) + fabs(g0[1]) + fabs(g0[2])) *
+              (fabs(g1[0]) + fabs(g1[1]) + fabs(g1[2])) * (fabs(g2[0]) + fabs(g2[1]) + fabs(g2[2]));
   if (!(fabs(det) > 1e-12 * sc))
     return 0;
   x[0] = (y[0] * (g1[1] * g2[2] - g1[2] * g2[1]) - g1[0] * (y[1] * g2[2] - y[2] * g2[1]) +
@@ -232,8 +232,8 @@ static inline void tu_random_stress(tu_rng *r, double lo, double hi, double sig[
  * volumetric strain eps_xx + eps_yy + eps_zz after each step.  Returns the
  * first failing status.
  */
-static inline sphsoil_status tu_compression(sphsoil_point *pt, double de, int nsteps,
-                                            double *q, double *ea, double *ev)
+static inline sphsoil_status tu_compression(sphsoil_point *pt, double de, int nsteps, double *q,
+                                            double *ea, double *ev)
 {
   const int ctl[4] = {1, 0, 0, 1};
   const double target[4] = {0.0, 0.0, 0.0, 0.0};

@@ -74,16 +74,16 @@ static long find_error(const sphsoil_case *c, const char *path, const char *sub)
   return -1;
 }
 
-#define EXPECT_ERROR(c, path, sub)                                                           \
-  ck_assert_msg(find_error((c), (path), (sub)) >= 0, "no error '%s: ...%s...' in:\n%s", (path), \
+#define EXPECT_ERROR(c, path, sub)                                                                 \
+  ck_assert_msg(find_error((c), (path), (sub)) >= 0, "no error '%s: ...%s...' in:\n%s", (path),    \
                 (sub), sphsoil_case_errmsg(c))
 
-#define EXPECT_INVALID(c)                                                                     \
-  do {                                                                                        \
-    ck_assert_int_eq(sphsoil_case_validate(c), SPHSOIL_ERR_CASE);                             \
-    ck_assert_int_eq(sphsoil_case_is_valid(c), 0);                                            \
-    ck_assert_ptr_null(case_config(c));                                                       \
-    ck_assert_uint_eq(sphsoil_case_particle_count(c), 0);                                     \
+#define EXPECT_INVALID(c)                                                                          \
+  do {                                                                                             \
+    ck_assert_int_eq(sphsoil_case_validate(c), SPHSOIL_ERR_CASE);                                  \
+    ck_assert_int_eq(sphsoil_case_is_valid(c), 0);                                                 \
+    ck_assert_ptr_null(case_config(c));                                                            \
+    ck_assert_uint_eq(sphsoil_case_particle_count(c), 0);                                          \
   } while (0)
 
 /* base + one number set, expected to fail with (path, sub) as its only error */
@@ -176,9 +176,8 @@ START_TEST(malformed_json)
     const char *m = NULL;
     size_t byte = 0, line = 0, col = 0;
     ck_assert_int_eq(sphsoil_case_error(c, 0, NULL, &m), SPHSOIL_OK);
-    ck_assert_int_eq(sscanf(m, "malformed JSON at byte %zu (line %zu, column %zu)", &byte, &line,
-                            &col),
-                     3);
+    ck_assert_int_eq(
+        sscanf(m, "malformed JSON at byte %zu (line %zu, column %zu)", &byte, &line, &col), 3);
     ck_assert_uint_eq(line, 3);
     ck_assert_msg(byte >= 49 && byte <= 50 && col == byte - 24, "%s", m);
   }
@@ -427,8 +426,7 @@ END_TEST
 START_TEST(integration_only_for_mohr_coulomb)
 {
   sphsoil_case *c = base();
-  ck_assert_int_eq(sphsoil_case_set_string(c, "materials[0].model", "drucker_prager"),
-                   SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_case_set_string(c, "materials[0].model", "drucker_prager"), SPHSOIL_OK);
   ck_assert_msg(sphsoil_case_validate(c) == SPHSOIL_OK, "%s", sphsoil_case_errmsg(c));
   ck_assert_int_eq(sphsoil_case_set_string(c, "materials[0].integration", "tangent"), SPHSOIL_OK);
   EXPECT_INVALID(c);
@@ -676,8 +674,7 @@ END_TEST
 START_TEST(numerics_ranges)
 {
   expect_number_error("numerics.cfl", 0.6, "numerics.cfl", "must be in (0, 0.5], got 0.6");
-  expect_number_error("lattice.h_over_dx", 0.5, "lattice.h_over_dx",
-                      "must be in [1, 3], got 0.5");
+  expect_number_error("lattice.h_over_dx", 0.5, "lattice.h_over_dx", "must be in [1, 3], got 0.5");
   expect_number_error("lattice.dx", 0, "lattice.dx", "must be > 0, got 0");
   expect_number_error("numerics.viscosity.theta", 0, "numerics.viscosity.theta", "must be > 0");
   expect_number_error("numerics.viscosity.zeta", -1, "numerics.viscosity.zeta", "must be >= 0");
@@ -694,8 +691,9 @@ START_TEST(periodic_rules)
   EXPECT_INVALID(c);
   EXPECT_ERROR(c, "domain.periodic_x",
                "the period 0.4 m must be >= 3 support radii (3 x 2h = 0.9 m)");
-  EXPECT_ERROR(c, "bodies[0]", "body 'layer': particle at (0.4, 0) lies outside the periodic "
-                               "domain [0, 0.4)");
+  EXPECT_ERROR(c, "bodies[0]",
+               "body 'layer': particle at (0.4, 0) lies outside the periodic "
+               "domain [0, 0.4)");
   EXPECT_ERROR(c, "bodies[1]", "outside the periodic domain");
   ck_assert_uint_eq(sphsoil_case_error_count(c), 3);
   ck_assert_int_eq(sphsoil_case_set_array(c, "domain.periodic_x", p, 2), SPHSOIL_OK);
@@ -703,8 +701,9 @@ START_TEST(periodic_rules)
   ck_assert_int_eq(case_config(c)->periodic_x, 1);
   ck_assert_int_eq(sphsoil_case_set_array(c, "domain.periodic_x", seam, 2), SPHSOIL_OK);
   EXPECT_INVALID(c);
-  EXPECT_ERROR(c, "domain.periodic_x", "must be a whole number of lattice spacings (dx = 0.1 m, "
-                                       "period / dx = 20.5)");
+  EXPECT_ERROR(c, "domain.periodic_x",
+               "must be a whole number of lattice spacings (dx = 0.1 m, "
+               "period / dx = 20.5)");
   ck_assert_uint_eq(sphsoil_case_error_count(c), 1);
   ck_assert_int_eq(sphsoil_case_set_array(c, "domain.periodic_x", inverted, 2), SPHSOIL_OK);
   EXPECT_INVALID(c);
@@ -735,8 +734,7 @@ END_TEST
 START_TEST(stage_rules)
 {
   expect_number_error("stages[0].duration", 0, "stages[0].duration", "must be > 0, got 0");
-  expect_number_error("stages[0].output.series_interval", 0.02,
-                      "stages[0].output.series_interval",
+  expect_number_error("stages[0].output.series_interval", 0.02, "stages[0].output.series_interval",
                       "must be <= frame_interval (0.01 s), got 0.02");
   expect_number_error("stages[0].until.min_duration", 0.75, "stages[0].until.min_duration",
                       "must be <= duration (0.5 s), got 0.75");
@@ -767,8 +765,7 @@ START_TEST(accel_compile)
   const cfg_accel *a;
   ck_assert_int_eq(sphsoil_case_set_string(c, "stages[0].acceleration.type", "sinusoid"),
                    SPHSOIL_OK);
-  ck_assert_int_eq(sphsoil_case_set_number(c, "stages[0].acceleration.amplitude", 1.5),
-                   SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_case_set_number(c, "stages[0].acceleration.amplitude", 1.5), SPHSOIL_OK);
   ck_assert_int_eq(sphsoil_case_set_number(c, "stages[0].acceleration.frequency", 2), SPHSOIL_OK);
   ck_assert_int_eq(sphsoil_case_set_number(c, "stages[0].acceleration.phase", 180), SPHSOIL_OK);
   ck_assert_int_eq(sphsoil_case_set_number(c, "stages[0].acceleration.scale", 2), SPHSOIL_OK);
@@ -801,22 +798,19 @@ START_TEST(record_rules)
                    SPHSOIL_OK);
   EXPECT_INVALID(c);
   EXPECT_ERROR(c, "stages[0].base_acceleration.record", "missing required key 'record'");
-  ck_assert_int_eq(
-      sphsoil_case_set_array(c, "stages[0].base_acceleration.record.points[0]", p0, 2),
-      SPHSOIL_OK);
-  ck_assert_int_eq(
-      sphsoil_case_set_array(c, "stages[0].base_acceleration.record.points[1]", p1, 2),
-      SPHSOIL_OK);
-  ck_assert_int_eq(
-      sphsoil_case_set_array(c, "stages[0].base_acceleration.record.points[2]", p2, 2),
-      SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_case_set_array(c, "stages[0].base_acceleration.record.points[0]", p0, 2),
+                   SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_case_set_array(c, "stages[0].base_acceleration.record.points[1]", p1, 2),
+                   SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_case_set_array(c, "stages[0].base_acceleration.record.points[2]", p2, 2),
+                   SPHSOIL_OK);
   EXPECT_INVALID(c);
   EXPECT_ERROR(c, "stages[0].base_acceleration.record.points[2]",
                "record times must increase: 0.1 s after 0.2 s");
   ck_assert_uint_eq(sphsoil_case_error_count(c), 1);
   /* points and file together */
-  ck_assert_int_eq(
-      sphsoil_case_set_string(c, "stages[0].base_acceleration.record.file", "x.txt"), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_case_set_string(c, "stages[0].base_acceleration.record.file", "x.txt"),
+                   SPHSOIL_OK);
   EXPECT_INVALID(c);
   EXPECT_ERROR(c, "stages[0].base_acceleration.record.points", "not allowed together with 'file'");
   sphsoil_case_destroy(c);
@@ -844,7 +838,8 @@ START_TEST(record_file_unreadable)
   {
     char buf[2048];
     const char *at = strstr(json, "missing.at2");
-    snprintf(buf, sizeof buf, "%.*srecord.txt%s", (int)(at - json), json, at + strlen("missing.at2"));
+    snprintf(buf, sizeof buf, "%.*srecord.txt%s", (int)(at - json), json,
+             at + strlen("missing.at2"));
     ck_assert_int_eq(sphsoil_case_from_json(buf, strlen(buf), "tests/data", &c), SPHSOIL_ERR_CASE);
     EXPECT_ERROR(c, "stages[0].base_acceleration.record.file", "'tests/data/record.txt' line 4");
     sphsoil_case_destroy(c);
@@ -863,8 +858,7 @@ START_TEST(five_errors)
   ck_assert_int_eq(sphsoil_case_set_number(c, "stages[0].duration", 0), SPHSOIL_OK);
   ck_assert_int_eq(sphsoil_case_set_string(c, "monitors[0].component", "z"), SPHSOIL_OK);
   EXPECT_INVALID(c);
-  ck_assert_msg(sphsoil_case_error_count(c) == 5, "expected 5 errors:\n%s",
-                sphsoil_case_errmsg(c));
+  ck_assert_msg(sphsoil_case_error_count(c) == 5, "expected 5 errors:\n%s", sphsoil_case_errmsg(c));
   EXPECT_ERROR(c, "materials[0].poisson", "must be in (0, 0.5), got 0.5");
   EXPECT_ERROR(c, "materials[1].young", "must be > 0, got -1");
   EXPECT_ERROR(c, "bodies[0].material", "no material named 'clay'");
@@ -891,7 +885,7 @@ START_TEST(defaults_filled)
   ck_assert_ptr_nonnull(strstr(eff, "\"residual_cohesion\":\t1500"));
   ck_assert_ptr_nonnull(strstr(eff, "\"integration\":\t\"return_mapping\""));
   ck_assert_ptr_nonnull(strstr(eff, "\"name\":\t\"stage0\""));
-  ck_assert_ptr_nonnull(strstr(eff, "\"frame_interval\":\t0.01"));   /* duration / 50 */
+  ck_assert_ptr_nonnull(strstr(eff, "\"frame_interval\":\t0.01"));    /* duration / 50 */
   ck_assert_ptr_nonnull(strstr(eff, "\"series_interval\":\t0.0005")); /* frame / 20 */
   ck_assert_ptr_nonnull(strstr(eff, "\"kind\":\t\"soil\""));
   ck_assert_ptr_nonnull(strstr(eff, "\"float32\":\tfalse"));
@@ -930,13 +924,12 @@ END_TEST
 START_TEST(computed_defaults)
 {
   sphsoil_case *c = base();
-  ck_assert_int_eq(sphsoil_case_set_string(c, "bodies[0].initial_velocity_profile.type",
-                                           "plate_mode"),
-                   SPHSOIL_OK);
+  ck_assert_int_eq(
+      sphsoil_case_set_string(c, "bodies[0].initial_velocity_profile.type", "plate_mode"),
+      SPHSOIL_OK);
   ck_assert_int_eq(sphsoil_case_set_number(c, "bodies[0].initial_velocity_profile.length", 2.0),
                    SPHSOIL_OK);
-  ck_assert_int_eq(sphsoil_case_set_number(c, "stages[0].output.frame_interval", 0.1),
-                   SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_case_set_number(c, "stages[0].output.frame_interval", 0.1), SPHSOIL_OK);
   ck_assert_msg(sphsoil_case_validate(c) == SPHSOIL_OK, "%s", sphsoil_case_errmsg(c));
   ck_assert_int_eq(case_config(c)->bodies[0].profile, 1);
   ck_assert_double_eq(case_config(c)->bodies[0].profile_k, 1.875 / 2.0);
@@ -1198,7 +1191,8 @@ START_TEST(cfg_copy_deep)
   ck_assert_ptr_nonnull(copy);
   ck_assert_ptr_ne(copy->stages, cfg->stages);
   ck_assert_ptr_ne(copy->stages[0].base_accel.record.v, cfg->stages[0].base_accel.record.v);
-  ck_assert_double_eq(copy->stages[0].base_accel.record.v[5], cfg->stages[0].base_accel.record.v[5]);
+  ck_assert_double_eq(copy->stages[0].base_accel.record.v[5],
+                      cfg->stages[0].base_accel.record.v[5]);
   ck_assert_str_eq(copy->effective_json, cfg->effective_json);
   ck_assert_str_eq(copy->bodies[1].name, "base");
   sphsoil_case_destroy(c); /* the copy outlives the case */
@@ -1260,7 +1254,6 @@ START_TEST(material_from_json)
   ck_assert_ptr_nonnull(strstr(err, "malformed JSON"));
 }
 END_TEST
-
 
 /* The README's case reference is the generated one (make readme-reference). */
 START_TEST(readme_reference_is_current)

@@ -73,9 +73,9 @@ START_TEST(point_plane_strain_limit)
   /* a material the driver refuses, with the path and rule */
   sphsoil_point *p = NULL;
   char err[512];
-  ck_assert_int_eq(sphsoil_point_create("{\"model\": \"mohr_coulomb\", \"poisson\": 0.7}", &p, err,
-                                        sizeof err),
-                   SPHSOIL_ERR_CASE);
+  ck_assert_int_eq(
+      sphsoil_point_create("{\"model\": \"mohr_coulomb\", \"poisson\": 0.7}", &p, err, sizeof err),
+      SPHSOIL_ERR_CASE);
   ck_assert_ptr_null(p);
   ck_assert_ptr_nonnull(strstr(err, "poisson"));
 }
@@ -103,11 +103,11 @@ START_TEST(sph_case1)
     if (st[i] > st[ipk])
       ipk = i;
   }
-  ck_assert_double_gt(vc[imax], 0.0);       /* first compacts ... */
-  ck_assert_double_lt(ad[imax], 0.01);      /* ... early, before failure ends it */
-  ck_assert_double_lt(vc[n - 1], -0.005);   /* ends clearly dilated */
+  ck_assert_double_gt(vc[imax], 0.0);     /* first compacts ... */
+  ck_assert_double_lt(ad[imax], 0.01);    /* ... early, before failure ends it */
+  ck_assert_double_lt(vc[n - 1], -0.005); /* ends clearly dilated */
   ck_assert_double_eq_tol(ad[n - 1], 0.05, 1e-9);
-  for (size_t i = imax + 1; i < n; i++)     /* and dilates monotonically after */
+  for (size_t i = imax + 1; i < n; i++) /* and dilates monotonically after */
     ck_assert_msg(vc[i] <= vc[i - 1] + 1e-6, "volume change rose again at %g m", ad[i]);
   /* the peak is the plane-strain limit raised by the rough platens */
   ck_assert_msg(st[ipk] > 34641.0 && st[ipk] < 1.15 * 34641.0, "peak %g Pa", st[ipk]);

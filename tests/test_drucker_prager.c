@@ -44,11 +44,12 @@ START_TEST(test_constants)
 END_TEST
 
 static const double dp_sets[][5] = {
-  {30.0, 15.0, -1.0, 1.0, 0.0},  {35.7, 35.7, -1.0, 1.0, 0.0},     {23.4, 0.0, -1.0, 1.0, 0.0},
-  {0.0, 0.0, -1.0, 1.0, 0.0},    {30.0, 15.0, 2.2e3, 1.0, 0.0},    {27.1, 27.1, 0.0, 1.0, 0.0},
-  {0.0, 0.0, 4.1e3, 1.0, 0.0},   {33.3, 11.1, -1.0, 0.147, 0.0137}, {28.6, 9.9, 1.3e3, 0.21, 0.0},
-  {31.7, 21.3, 2.9e3, 0.33, 0.0061}, {30.0, 10.0, -1.0, 0.0, 0.0},
-  {34.2, 17.1, -1.0, 0.0, 0.0091},
+    {30.0, 15.0, -1.0, 1.0, 0.0},  {35.7, 35.7, -1.0, 1.0, 0.0},
+    {23.4, 0.0, -1.0, 1.0, 0.0},   {0.0, 0.0, -1.0, 1.0, 0.0},
+    {30.0, 15.0, 2.2e3, 1.0, 0.0}, {27.1, 27.1, 0.0, 1.0, 0.0},
+    {0.0, 0.0, 4.1e3, 1.0, 0.0},   {33.3, 11.1, -1.0, 0.147, 0.0137},
+    {28.6, 9.9, 1.3e3, 0.21, 0.0}, {31.7, 21.3, 2.9e3, 0.33, 0.0061},
+    {30.0, 10.0, -1.0, 0.0, 0.0},  {34.2, 17.1, -1.0, 0.0, 0.0091},
 };
 #define DP_NSETS ((int)(sizeof dp_sets / sizeof dp_sets[0]))
 
@@ -105,7 +106,8 @@ START_TEST(test_random_returns)
       for (j = 0; j < 3; j++)
         sdev[j] = s[j] - pm;
       sdev[3] = s[3];
-      sq = sqrt(0.5 * (sdev[0] * sdev[0] + sdev[1] * sdev[1] + sdev[2] * sdev[2]) + sdev[3] * sdev[3]);
+      sq = sqrt(0.5 * (sdev[0] * sdev[0] + sdev[1] * sdev[1] + sdev[2] * sdev[2]) +
+                sdev[3] * sdev[3]);
       if (sq > 1e-9 * c) {
         double dl = ndev * sqrt(2.0);
         ncone++;
@@ -169,15 +171,16 @@ START_TEST(test_associated_closest_point)
     }
     /* energy distance from the trial to the surface point at mean stress x
      * along the trial's deviatoric direction: volumetric + deviatoric parts */
-#define DP_DIST(x, out)                                                                    \
-  do {                                                                                     \
-    double rad_ = fmax(kk - 3.0 * al * (x), 0.0);                                          \
-    (out) = 9.0 * (pb - (x)) * (pb - (x)) / (9.0 * p.bulk) + (sqb - rad_) * (sqb - rad_) / p.mu; \
+#define DP_DIST(x, out)                                                                            \
+  do {                                                                                             \
+    double rad_ = fmax(kk - 3.0 * al * (x), 0.0);                                                  \
+    (out) = 9.0 * (pb - (x)) * (pb - (x)) / (9.0 * p.bulk) + (sqb - rad_) * (sqb - rad_) / p.mu;   \
   } while (0)
     lo = pb - 20.0 * c;
     hi = kk / (3.0 * al);
     for (it = 0; it < 200; it++) {
-      double x1 = hi - 0.618033988749895 * (hi - lo), x2 = lo + 0.618033988749895 * (hi - lo), d1, d2;
+      double x1 = hi - 0.618033988749895 * (hi - lo), x2 = lo + 0.618033988749895 * (hi - lo), d1,
+             d2;
       DP_DIST(x1, d1);
       DP_DIST(x2, d2);
       if (d1 < d2)
@@ -192,10 +195,13 @@ START_TEST(test_associated_closest_point)
     ck_assert_double_eq_tol((s[0] + s[1] + s[2]) / 3.0, 0.5 * (lo + hi), 1e-5 * c);
     /* other deviatoric directions are farther */
     for (it = 0; it < 200; it++) {
-      double dirs[4], q[4], x = tu_uniform(&r, pb - 5.0 * c, kk / (3.0 * al)), nd, rad, d[4], e[4], dq;
-      dirs[0] = tu_uniform(&r, -1, 1), dirs[1] = tu_uniform(&r, -1, 1), dirs[3] = tu_uniform(&r, -1, 1);
+      double dirs[4], q[4], x = tu_uniform(&r, pb - 5.0 * c, kk / (3.0 * al)), nd, rad, d[4], e[4],
+                            dq;
+      dirs[0] = tu_uniform(&r, -1, 1), dirs[1] = tu_uniform(&r, -1, 1),
+      dirs[3] = tu_uniform(&r, -1, 1);
       dirs[2] = -dirs[0] - dirs[1];
-      nd = sqrt(0.5 * (dirs[0] * dirs[0] + dirs[1] * dirs[1] + dirs[2] * dirs[2]) + dirs[3] * dirs[3]);
+      nd = sqrt(0.5 * (dirs[0] * dirs[0] + dirs[1] * dirs[1] + dirs[2] * dirs[2]) +
+                dirs[3] * dirs[3]);
       rad = kk - 3.0 * al * x;
       for (j = 0; j < 4; j++)
         q[j] = (j < 3 ? x : 0.0) + rad * dirs[j] / nd;
@@ -307,7 +313,8 @@ START_TEST(test_softening_and_tension)
     m.softening_strain = sudden ? 0.0 : 0.0173;
     ck_assert_int_eq(point_create_from_cfg(&m, &pt), SPHSOIL_OK);
     ck_assert_int_eq(tu_compression(pt, 1.37e-5, N, q, ea, ev), SPHSOIL_OK);
-    ck_assert_msg(fabs(q[N - 1] / qres - 1.0) <= 0.005, "final %.9g, residual %.9g", q[N - 1], qres);
+    ck_assert_msg(fabs(q[N - 1] / qres - 1.0) <= 0.005, "final %.9g, residual %.9g", q[N - 1],
+                  qres);
     ck_assert(pt->kappa > (sudden ? 0.0 : 0.0173));
     sphsoil_point_destroy(pt);
   }

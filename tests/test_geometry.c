@@ -175,11 +175,11 @@ START_TEST(point_in_polygon)
   const double tri[6] = {0.0, 0.0, 4.0, 0.0, 0.0, 4.0};
   ck_assert_int_eq(geom_point_in_polygon(tri, 3, 1.0, 1.0, 0.0), 1);
   ck_assert_int_eq(geom_point_in_polygon(tri, 3, 3.0, 3.0, 0.0), 0);
-  ck_assert_int_eq(geom_point_in_polygon(tri, 3, 2.0, 0.0, 1e-9), 1);  /* lower edge */
-  ck_assert_int_eq(geom_point_in_polygon(tri, 3, 0.0, 2.0, 1e-9), 1);  /* left edge */
-  ck_assert_int_eq(geom_point_in_polygon(tri, 3, 2.0, 2.0, 1e-9), 0);  /* upper-right edge */
+  ck_assert_int_eq(geom_point_in_polygon(tri, 3, 2.0, 0.0, 1e-9), 1); /* lower edge */
+  ck_assert_int_eq(geom_point_in_polygon(tri, 3, 0.0, 2.0, 1e-9), 1); /* left edge */
+  ck_assert_int_eq(geom_point_in_polygon(tri, 3, 2.0, 2.0, 1e-9), 0); /* upper-right edge */
   ck_assert_int_eq(geom_point_in_polygon(tri, 3, -1.0, 1.0, 1e-9), 0);
-  ck_assert_int_eq(geom_point_in_polygon(tri, 2, 0.1, 0.1, 0.0), 0);   /* not a polygon */
+  ck_assert_int_eq(geom_point_in_polygon(tri, 2, 0.1, 0.1, 0.0), 0); /* not a polygon */
 }
 END_TEST
 

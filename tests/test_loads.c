@@ -168,8 +168,8 @@ START_TEST(k0_initial_stress)
   char *k0 = strstr(json, "\"domain\"");
   ck_assert_ptr_nonnull(k0);
   char with[9000];
-  snprintf(with, sizeof with, "%.*s\"initial_stress\": {\"type\": \"k0\"}, %s",
-           (int)(k0 - json), json, k0);
+  snprintf(with, sizeof with, "%.*s\"initial_stress\": {\"type\": \"k0\"}, %s", (int)(k0 - json),
+           json, k0);
   sphsoil_case *c = tu_case_json(with);
   sphsoil_sim *s = tu_sim(c);
   sphsoil_case_destroy(c);

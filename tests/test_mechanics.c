@@ -98,11 +98,11 @@ START_TEST(energy_conserved_without_viscosity)
   feenableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW);
   double err[2];
   for (int r = 0; r < 2; r++) {
-    const char *num = r == 0
-                          ? "{\"viscosity\": {\"zeta\": 0, \"eta\": 0}, \"hourglass\": 0, \"cfl\": 0.2, "
-                            "\"gradient_correction\": false}"
-                          : "{\"viscosity\": {\"zeta\": 0, \"eta\": 0}, \"hourglass\": 0, \"cfl\": 0.1, "
-                            "\"gradient_correction\": false}";
+    const char *num =
+        r == 0 ? "{\"viscosity\": {\"zeta\": 0, \"eta\": 0}, \"hourglass\": 0, \"cfl\": 0.2, "
+                 "\"gradient_correction\": false}"
+               : "{\"viscosity\": {\"zeta\": 0, \"eta\": 0}, \"hourglass\": 0, \"cfl\": 0.1, "
+                 "\"gradient_correction\": false}";
     sphsoil_sim *s = random_block(num, 0.01, 0.02);
     ck_assert_int_eq(sphsoil_sim_run(s), SPHSOIL_OK);
     size_t n;
@@ -129,7 +129,8 @@ START_TEST(energy_conserved_without_viscosity)
 END_TEST
 
 static const char rotation_case[] =
-    "{\"schema_version\": 1, \"name\": \"rotation\", \"lattice\": {\"dx\": 0.01, \"offset\": [0.005, 0.005]},"
+    "{\"schema_version\": 1, \"name\": \"rotation\", \"lattice\": {\"dx\": 0.01, \"offset\": "
+    "[0.005, 0.005]},"
     " \"numerics\": {\"gradient_correction\": %s},"
     " \"materials\": [{\"name\": \"m\", \"model\": \"elastic\", \"density\": 1800,"
     "   \"young\": 1.0e7, \"poisson\": 0.3}],"

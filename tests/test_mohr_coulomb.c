@@ -54,21 +54,14 @@ START_TEST(test_invariant_form)
     h = 0.5 * (s[0] - s[1]);
     rr = hypot(h, s[3]);
     switch (i % 5) {
-    case 1:
-      s[2] = m + rr, n_edge++;
-      break;
-    case 2:
-      s[2] = m - rr, n_edge++;
-      break;
-    case 3:
-      s[0] = s[1] = m, s[3] = 0.0, n_edge++;
-      break;
+    case 1: s[2] = m + rr, n_edge++; break;
+    case 2: s[2] = m - rr, n_edge++; break;
+    case 3: s[0] = s[1] = m, s[3] = 0.0, n_edge++; break;
     case 4:
       if (i % 50 == 4)
         s[0] = s[1] = s[2] = m, s[3] = 0.0;
       break;
-    default:
-      break;
+    default: break;
     }
     fp = mc_yield_principal(s, sin(phi), cos(phi), c);
     fi = mc_yield_invariant(s, sin(phi), cos(phi), c);
@@ -104,13 +97,13 @@ END_TEST
 /* Parameter sets for the random return tests: phi, psi (deg), sigma_t,
  * c_r / c, kappa_r (0 = sudden drop when c_r != c). */
 static const double mc_sets[][5] = {
-  {30.0, 15.0, -1.0, 1.0, 0.0},      {35.7, 35.7, -1.0, 1.0, 0.0},
-  {23.4, 0.0, -1.0, 1.0, 0.0},       {0.0, 0.0, -1.0, 1.0, 0.0},
-  {41.3, 8.2, -1.0, 1.0, 0.0},       {30.0, 15.0, 2.2e3, 1.0, 0.0},
-  {27.1, 27.1, 0.0, 1.0, 0.0},       {0.0, 0.0, 4.1e3, 1.0, 0.0},
-  {33.3, 11.1, -1.0, 0.147, 0.0137}, {28.6, 9.9, 1.3e3, 0.21, 0.0},
-  {31.7, 21.3, 2.9e3, 0.33, 0.0061}, {30.0, 10.0, -1.0, 0.0, 0.0},
-  {34.2, 17.1, -1.0, 0.0, 0.0091},
+    {30.0, 15.0, -1.0, 1.0, 0.0},      {35.7, 35.7, -1.0, 1.0, 0.0},
+    {23.4, 0.0, -1.0, 1.0, 0.0},       {0.0, 0.0, -1.0, 1.0, 0.0},
+    {41.3, 8.2, -1.0, 1.0, 0.0},       {30.0, 15.0, 2.2e3, 1.0, 0.0},
+    {27.1, 27.1, 0.0, 1.0, 0.0},       {0.0, 0.0, 4.1e3, 1.0, 0.0},
+    {33.3, 11.1, -1.0, 0.147, 0.0137}, {28.6, 9.9, 1.3e3, 0.21, 0.0},
+    {31.7, 21.3, 2.9e3, 0.33, 0.0061}, {30.0, 10.0, -1.0, 0.0, 0.0},
+    {34.2, 17.1, -1.0, 0.0, 0.0091},
 };
 #define MC_NSETS ((int)(sizeof mc_sets / sizeof mc_sets[0]))
 
@@ -228,8 +221,11 @@ static void mc_random_returns(cfg_integration integ, unsigned long long seed, in
         ck_assert(fabs(sc[0] - cnew * p.cos_phi / p.sin_phi) <= 1e-9 * (c + tu_absmax(ev, 3)));
         continue;
       }
-      ck_assert_msg(ok, "state %d (set %d): plastic strain (%g %g %g) outside the cone, s = (%.17g %.17g %.17g), c %g trial (%g %g %g)", i,
-                    i % MC_NSETS, x[0], x[1], x[2], sc[0], sc[1], sc[2], cnew, ev[0], ev[1], ev[2]);
+      ck_assert_msg(ok,
+                    "state %d (set %d): plastic strain (%g %g %g) outside the cone, s = (%.17g "
+                    "%.17g %.17g), c %g trial (%g %g %g)",
+                    i, i % MC_NSETS, x[0], x[1], x[2], sc[0], sc[1], sc[2], cnew, ev[0], ev[1],
+                    ev[2]);
       if (on_plane) {
         /* on the plane: volumetric / shear = sin(psi) */
         double e1 = fmax(fmax(x[0], x[1]), x[2]), e3 = fmin(fmin(x[0], x[1]), x[2]);
@@ -352,8 +348,8 @@ START_TEST(test_associated_closest_point)
     dd = mc_energy3(&p, yb, xd);
     /* the same point as the constrained minimisation, and not farther */
     ck_assert_msg(fabs(xc[0] - xd[0]) + fabs(xc[1] - xd[1]) + fabs(xc[2] - xd[2]) <= 1e-6 * c,
-                  "state %d: return (%g %g %g), Dykstra (%g %g %g)", i, xc[0], xc[1], xc[2],
-                  xd[0], xd[1], xd[2]);
+                  "state %d: return (%g %g %g), Dykstra (%g %g %g)", i, xc[0], xc[1], xc[2], xd[0],
+                  xd[1], xd[2]);
     ck_assert(dc <= dd * (1.0 + 1e-9) + 1e-300);
     worst_d = fmax(worst_d, fabs(xc[0] - xd[0]) + fabs(xc[1] - xd[1]) + fabs(xc[2] - xd[2]));
     /* sampling: points of the surface near the return are not closer */
@@ -405,8 +401,8 @@ START_TEST(test_tresca_and_psi_zero)
   for (integ = 0; integ < 2; integ++)
     for (i = 0; i < 3000; i++) {
       double c = 8.765e3;
-      mat_params p = mcp(c, (i % 2) ? 0.0 : 26.6, 0.0, (i % 3 == 0) ? 1.9e3 : -1.0,
-                         (cfg_integration)integ);
+      mat_params p =
+          mcp(c, (i % 2) ? 0.0 : 26.6, 0.0, (i % 3 == 0) ? 1.9e3 : -1.0, (cfg_integration)integ);
       double s0[4] = {0, 0, 0, 0}, sb[4], s[4], deps[4], k = 0.0;
       unsigned fl = 0;
       mat_result res;
@@ -491,7 +487,8 @@ START_TEST(test_apex_and_edges_exact)
     }
     /* 4. starting on an edge of the surface and loading along it */
     {
-      double s3 = -2.9e4, s1 = (c * p.cos_phi + 0.5 * (1 - p.sin_phi) * s3) / (0.5 * (1 + p.sin_phi));
+      double s3 = -2.9e4,
+             s1 = (c * p.cos_phi + 0.5 * (1 - p.sin_phi) * s3) / (0.5 * (1 + p.sin_phi));
       double d[4] = {1.5e-4, -2.3e-4, 1.5e-4, 0.0};
       s[0] = s1, s[1] = s3, s[2] = s1, s[3] = 0.0; /* s1 = s2 = xx = zz */
       ck_assert(fabs(mc_yield(&p, s, 0.0, 0)) <= 1e-9 * c);
@@ -584,7 +581,8 @@ START_TEST(test_compression_peak_and_dilation)
     for (i = 0; i < N; i++)
       peak[integ] = fmax(peak[integ], q[integ][i]);
     /* the slope over the last third (well after failure at ~0.32 %) */
-    rate[integ] = (ev[integ][N - 1] - ev[integ][2 * N / 3]) / (ea[integ][N - 1] - ea[integ][2 * N / 3]);
+    rate[integ] =
+        (ev[integ][N - 1] - ev[integ][2 * N / 3]) / (ea[integ][N - 1] - ea[integ][2 * N / 3]);
     /* volume first decreases (elastic), then increases */
     ck_assert(ev[integ][100] < 0.0);
     ck_assert(ev[integ][N - 1] > ev[integ][300]);
@@ -594,8 +592,8 @@ START_TEST(test_compression_peak_and_dilation)
   for (i = 0; i < N; i++)
     maxdiff = fmax(maxdiff, fabs(q[0][i] - q[1][i]));
   for (integ = 0; integ < 2; integ++) {
-    ck_assert_msg(fabs(peak[integ] / qth - 1.0) <= 0.005, "integration %d: peak %.6g Pa, theory %.6g",
-                  integ, peak[integ], qth);
+    ck_assert_msg(fabs(peak[integ] / qth - 1.0) <= 0.005,
+                  "integration %d: peak %.6g Pa, theory %.6g", integ, peak[integ], qth);
     ck_assert_msg(fabs(rate[integ] / rate_th - 1.0) <= 0.01,
                   "integration %d: dilation rate %.6g, theory %.6g", integ, rate[integ], rate_th);
   }
@@ -650,8 +648,8 @@ static void mc_softening_path(int sudden, int integ, double *q)
     ck_assert_double_eq_tol(q[ip + 1], qres, 0.005 * qres); /* one step after the peak */
   else
     ck_assert_int_gt(nsoft, 100);
-  ck_assert_msg(fabs(q[N - 1] / qres - 1.0) <= 0.005, "final %.9g Pa, residual %.9g Pa",
-                q[N - 1], qres);
+  ck_assert_msg(fabs(q[N - 1] / qres - 1.0) <= 0.005, "final %.9g Pa, residual %.9g Pa", q[N - 1],
+                qres);
   ck_assert(pt->kappa > (sudden ? 0.0 : kr));
   sphsoil_point_destroy(pt);
 }

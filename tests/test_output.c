@@ -66,9 +66,9 @@ typedef struct frame_data {
   h5out_frame f;
 } frame_data;
 
-static void make_frame(frame_data *d, int frame, size_t n, double *pos, double *vel,
-                       double *disp, double *stress, double *rho, double *kappa, double *gamma,
-                       int *mat, int *kind)
+static void make_frame(frame_data *d, int frame, size_t n, double *pos, double *vel, double *disp,
+                       double *stress, double *rho, double *kappa, double *gamma, int *mat,
+                       int *kind)
 {
   size_t i;
   int c;
@@ -104,8 +104,8 @@ static void make_frame(frame_data *d, int frame, size_t n, double *pos, double *
 
 static void make_small_frame(frame_data *d, int frame)
 {
-  make_frame(d, frame, NP, d->pos, d->vel, d->disp, d->stress, d->rho, d->kappa, d->gamma,
-             d->mat, d->kind);
+  make_frame(d, frame, NP, d->pos, d->vel, d->disp, d->stress, d->rho, d->kappa, d->gamma, d->mat,
+             d->kind);
 }
 
 static double series_value(size_t row, int s)
@@ -128,8 +128,8 @@ static size_t write_small(const char *path, int float32, const char *stop_reason
   size_t r = 0, k;
   int frame, s;
 
-  ck_assert_msg(h5out_open(&h, path, SPHSOIL_VERSION_STRING, small_case_json, NP, NS,
-                           series_names, float32, err, sizeof err) == 0,
+  ck_assert_msg(h5out_open(&h, path, SPHSOIL_VERSION_STRING, small_case_json, NP, NS, series_names,
+                           float32, err, sizeof err) == 0,
                 "open: %s", err);
   ck_assert_ptr_nonnull(h);
   for (frame = 0; frame < NF; frame++) {
@@ -172,8 +172,7 @@ static void check_dataset(hid_t file, const char *path, int rank, hsize_t d0, hs
   if (rank == 2)
     ck_assert_msg(dims[1] == d1, "%s: dims[1] = %llu", path, (unsigned long long)dims[1]);
   ck_assert_msg(H5Tget_class(t) == cls, "%s: wrong type class", path);
-  ck_assert_msg(H5Tget_size(t) == size, "%s: size %zu, expected %zu", path, H5Tget_size(t),
-                size);
+  ck_assert_msg(H5Tget_size(t) == size, "%s: size %zu, expected %zu", path, H5Tget_size(t), size);
   if (units) {
     hid_t a, at;
     char *v = NULL;
@@ -285,8 +284,8 @@ typedef struct xml_elem {
 } xml_elem;
 
 typedef struct xdmf_stats {
-  int grids;          /* uniform grids */
-  int collections;    /* temporal collections */
+  int grids;       /* uniform grids */
+  int collections; /* temporal collections */
   double times[64];
   int attributes[64]; /* per grid */
   int heavy_items;
@@ -353,8 +352,7 @@ static void trim(char *s)
 
 /* A heavy (Format="HDF") DataItem: the dataset must exist in h5 with these
  * dimensions and this number type. */
-static void check_heavy(hid_t h5, const char *h5base, xml_elem *e, xml_elem *parent,
-                        xdmf_stats *st)
+static void check_heavy(hid_t h5, const char *h5base, xml_elem *e, xml_elem *parent, xdmf_stats *st)
 {
   const char *dims_s = xml_attr(e, "Dimensions");
   const char *nt = xml_attr(e, "NumberType");
@@ -400,8 +398,7 @@ static void check_heavy(hid_t h5, const char *h5base, xml_elem *e, xml_elem *par
   }
 }
 
-static void close_elem(hid_t h5, const char *h5base, xml_elem *stack, int depth,
-                       xdmf_stats *st)
+static void close_elem(hid_t h5, const char *h5base, xml_elem *stack, int depth, xdmf_stats *st)
 {
   xml_elem *e = &stack[depth];
   xml_elem *parent = depth > 0 ? &stack[depth - 1] : NULL;
@@ -582,9 +579,9 @@ static void walk_xdmf(const char *xmf, const char *h5path, xdmf_stats *st)
 
 static void check_frames_via_reader(sphsoil_result *r, int float32)
 {
-  static const char *const names[] = {"position", "velocity", "displacement", "stress",
-                                      "density", "plastic_strain", "shear_strain",
-                                      "material", "kind"};
+  static const char *const names[] = {"position",     "velocity", "displacement",
+                                      "stress",       "density",  "plastic_strain",
+                                      "shear_strain", "material", "kind"};
   static const int comps[] = {2, 2, 2, 4, 1, 1, 1, 1, 1};
   double buf[4 * NP], t;
   long step;
@@ -618,8 +615,8 @@ static void check_frames_via_reader(sphsoil_result *r, int float32)
         double want = ref ? ref[i] : (double)iref[i];
         if (float32 && ref)
           want = (double)(float)want;
-        ck_assert_msg(buf[i] == want, "frame %d %s[%zu] = %.17g, want %.17g", frame, names[k],
-                      i, buf[i], want);
+        ck_assert_msg(buf[i] == want, "frame %d %s[%zu] = %.17g, want %.17g", frame, names[k], i,
+                      buf[i], want);
       }
     }
   }
@@ -636,8 +633,8 @@ static void check_series_via_reader(sphsoil_result *r, size_t nrows)
   for (s = 0; s < NS; s++) {
     /* Creation order, not alphabetical. */
     ck_assert_str_eq(sphsoil_result_series_name(r, (size_t)s), series_names[s]);
-    ck_assert_msg(sphsoil_result_read_series(r, series_names[s], buf, nrows) == SPHSOIL_OK,
-                  "%s", sphsoil_result_errmsg(r));
+    ck_assert_msg(sphsoil_result_read_series(r, series_names[s], buf, nrows) == SPHSOIL_OK, "%s",
+                  sphsoil_result_errmsg(r));
     for (i = 0; i < nrows; i++)
       ck_assert_double_eq(buf[i], series_value(i, s));
   }
@@ -768,8 +765,8 @@ static void case_roundtrip(size_t len, int expect_dataset)
 
 START_TEST(test_large_case_json)
 {
-  case_roundtrip(12 * 1024, 0);   /* a typical large case: an attribute */
-  case_roundtrip(100 * 1024, 1);  /* too large: the /case_json dataset */
+  case_roundtrip(12 * 1024, 0);  /* a typical large case: an attribute */
+  case_roundtrip(100 * 1024, 1); /* too large: the /case_json dataset */
 }
 END_TEST
 
@@ -784,12 +781,11 @@ START_TEST(test_no_frames)
   char *xmf;
   int k;
   path_in_dir(path, sizeof path, "noframes.h5");
-  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", 4, NS, series_names, 0, err, sizeof err),
-                   0);
+  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", 4, NS, series_names, 0, err, sizeof err), 0);
   for (k = 0; k < 3; k++)
     ck_assert_int_eq(h5out_append_series(h, row, err, sizeof err), 0);
-  ck_assert_int_eq(h5out_close(h, "unstable: NaN in the velocity of particle 3", err,
-                               sizeof err), 0);
+  ck_assert_int_eq(h5out_close(h, "unstable: NaN in the velocity of particle 3", err, sizeof err),
+                   0);
   ck_assert_msg(sphsoil_result_open(path, &r, err, sizeof err) == SPHSOIL_OK, "%s", err);
   ck_assert_str_eq(sphsoil_result_stop_reason(r), "unstable: NaN in the velocity of particle 3");
   ck_assert_int_eq(sphsoil_result_frame_count(r), 0);
@@ -840,8 +836,7 @@ START_TEST(test_series_blocks)
   ck_assert_int_eq(sphsoil_result_read_series(r, "kinetic_energy", buf, n), SPHSOIL_OK);
   for (i = 0; i < n; i++)
     ck_assert_double_eq(buf[i], 3.75 * (double)i + 0.5);
-  ck_assert_int_eq(sphsoil_result_read_series(r, "kinetic_energy", buf, n - 1),
-                   SPHSOIL_ERR_RANGE);
+  ck_assert_int_eq(sphsoil_result_read_series(r, "kinetic_energy", buf, n - 1), SPHSOIL_ERR_RANGE);
   ck_assert_ptr_nonnull(strstr(sphsoil_result_errmsg(r), "kinetic_energy"));
   free(buf);
   sphsoil_result_close(r);
@@ -877,8 +872,8 @@ START_TEST(test_read_while_writing)
   pid_t pid;
   int status;
   path_in_dir(path, sizeof path, "running.h5");
-  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{\"a\": 1}", NP, NS, series_names, 0, err,
-                              sizeof err), 0);
+  ck_assert_int_eq(
+      h5out_open(&h, path, "0.1.0", "{\"a\": 1}", NP, NS, series_names, 0, err, sizeof err), 0);
   ck_assert_int_eq(h5out_append_series(h, row, err, sizeof err), 0);
   make_small_frame(&d, 0);
   ck_assert_int_eq(h5out_write_frame(h, &d.f, err, sizeof err), 0);
@@ -943,8 +938,9 @@ START_TEST(test_writer_errors)
   struct stat sb;
 
   /* A directory that does not exist, and one that is a file. */
-  ck_assert_int_eq(h5out_open(&h, "/nonexistent-dir/sub/out.h5", "0.1.0", "{}", 1, 0, NULL, 0,
-                              err, sizeof err), -1);
+  ck_assert_int_eq(
+      h5out_open(&h, "/nonexistent-dir/sub/out.h5", "0.1.0", "{}", 1, 0, NULL, 0, err, sizeof err),
+      -1);
   ck_assert_ptr_null(h);
   ck_assert_msg(strstr(err, "/nonexistent-dir/sub/out.h5") != NULL, "%s", err);
   ck_assert_int_ne(stat("/nonexistent-dir/sub/out.h5", &sb), 0);
@@ -960,7 +956,7 @@ START_TEST(test_writer_errors)
   ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", 1, 0, NULL, 0, err, sizeof err), -1);
   ck_assert_ptr_null(h);
   ck_assert_msg(strstr(err, path) != NULL && (strstr(err, "Permission denied") != NULL ||
-                                               strstr(err, "Read-only file system") != NULL),
+                                              strstr(err, "Read-only file system") != NULL),
                 "%s", err);
   path_in_dir(path, sizeof path, "plainfile");
   {
@@ -1081,8 +1077,7 @@ START_TEST(test_reader_errors)
   ck_assert_ptr_nonnull(strstr(sphsoil_result_errmsg(r), "pressure"));
   ck_assert_int_eq(sphsoil_result_read_field(r, 0, "mass", v, NP), SPHSOIL_ERR_NOTFOUND);
   ck_assert_int_eq(sphsoil_result_read_field(r, NF, "density", v, NP), SPHSOIL_ERR_RANGE);
-  ck_assert_int_eq(sphsoil_result_read_field(r, 1, "shear_strain", v, NP),
-                   SPHSOIL_ERR_NOTFOUND);
+  ck_assert_int_eq(sphsoil_result_read_field(r, 1, "shear_strain", v, NP), SPHSOIL_ERR_NOTFOUND);
   ck_assert_ptr_nonnull(strstr(sphsoil_result_errmsg(r), "/frames/000001/shear_strain"));
   ck_assert_int_eq(sphsoil_result_read_field(r, 2, "density", v, NP), SPHSOIL_ERR_HDF5);
   ck_assert_msg(strstr(sphsoil_result_errmsg(r), "/frames/000002/density holds 3 values, "
@@ -1149,8 +1144,7 @@ START_TEST(test_library_never_prints)
   dup2(saved, 2);
   close(saved);
   ck_assert_int_eq(stat(logp, &sb), 0);
-  ck_assert_msg(sb.st_size == 0, "the library printed %lld bytes to stderr",
-                (long long)sb.st_size);
+  ck_assert_msg(sb.st_size == 0, "the library printed %lld bytes to stderr", (long long)sb.st_size);
   /* The caller's HDF5 error printing is restored afterwards. */
   {
     H5E_auto2_t func = NULL;
@@ -1212,8 +1206,15 @@ static void bench_frames(int float32)
     fprintf(stderr, "  fsync of the %.1f MB file: %.3f s\n", bytes / 1e6, now_s() - t3);
   }
   unlink(path);
-  free(pos); free(vel); free(disp); free(stress); free(rho); free(kappa); free(gamma);
-  free(mat); free(kind);
+  free(pos);
+  free(vel);
+  free(disp);
+  free(stress);
+  free(rho);
+  free(kappa);
+  free(gamma);
+  free(mat);
+  free(kind);
 }
 
 START_TEST(test_bench_frames)

@@ -134,8 +134,7 @@ static double *read_field(const sphsoil_result *r, size_t frame, const char *nam
 {
   double *v = malloc((size_t)comps * g_np * sizeof *v);
   ck_assert_ptr_nonnull(v);
-  ck_assert_msg(sphsoil_result_read_field(r, frame, name, v, (size_t)comps * g_np) ==
-                    SPHSOIL_OK,
+  ck_assert_msg(sphsoil_result_read_field(r, frame, name, v, (size_t)comps * g_np) == SPHSOIL_OK,
                 "%s", sphsoil_result_errmsg(r));
   return v;
 }
@@ -185,8 +184,7 @@ static image decode(const unsigned char *png, size_t len)
 static void pixel(const image *im, double x, double y, double rgb[3])
 {
   const int ix = (int)floor(x), iy = (int)floor(y);
-  ck_assert_msg(ix >= 0 && iy >= 0 && ix < im->w && iy < im->h, "pixel (%d, %d) outside", ix,
-                iy);
+  ck_assert_msg(ix >= 0 && iy >= 0 && ix < im->w && iy < im->h, "pixel (%d, %d) outside", ix, iy);
   uint32_t v;
   memcpy(&v, im->data + (size_t)iy * im->stride + 4 * (size_t)ix, 4);
   const double a = (v >> 24) & 255;
@@ -319,8 +317,8 @@ START_TEST(map_buffer_and_file)
   o.field = "displacement";
   o.width = 640;
   o.height = 480;
-  ck_assert_msg(render_map_to_buffer(r, &o, &png, &len, &info, err, sizeof err) == SPHSOIL_OK,
-                "%s", err);
+  ck_assert_msg(render_map_to_buffer(r, &o, &png, &len, &info, err, sizeof err) == SPHSOIL_OK, "%s",
+                err);
   image im = decode(png, len);
   ck_assert_int_eq(im.w, 640);
   ck_assert_int_eq(im.h, 480);
@@ -333,8 +331,7 @@ START_TEST(map_buffer_and_file)
 
   /* The same picture to a file: the same bytes. */
   path_in_dir(path, sizeof path, "map.png");
-  ck_assert_msg(render_map_to_file(r, &o, path, NULL, err, sizeof err) == SPHSOIL_OK, "%s",
-                err);
+  ck_assert_msg(render_map_to_file(r, &o, path, NULL, err, sizeof err) == SPHSOIL_OK, "%s", err);
   unsigned char *fb = read_file(path, &flen);
   ck_assert_uint_eq(flen, len);
   ck_assert(memcmp(fb, png, len) == 0);
@@ -428,8 +425,8 @@ START_TEST(colorbar_spans_range)
   o.have_range = 1;
   o.range_min = -2.385e3;
   o.range_max = 4.19e3;
-  ck_assert_msg(render_map_to_buffer(r, &o, &png, &len, &info, err, sizeof err) == SPHSOIL_OK,
-                "%s", err);
+  ck_assert_msg(render_map_to_buffer(r, &o, &png, &len, &info, err, sizeof err) == SPHSOIL_OK, "%s",
+                err);
   image im = decode(png, len);
   ck_assert_int_eq(im.w, RENDER_DEFAULT_WIDTH);
   ck_assert_int_eq(im.h, RENDER_DEFAULT_HEIGHT);
@@ -442,8 +439,7 @@ START_TEST(colorbar_spans_range)
   for (int k = 0; k < 3; k++) {
     pixel(&im, xm, cb->y + cb->h - rows[k], got);
     render_colormap(rows[k] / cb->h, want);
-    ck_assert_msg(color_distance(got, want) <= TOL, "colour bar %.1f px from the bottom",
-                  rows[k]);
+    ck_assert_msg(color_distance(got, want) <= TOL, "colour bar %.1f px from the bottom", rows[k]);
   }
   render_colormap(0.0, want);
   pixel(&im, xm, cb->y + cb->h - 0.5, got);
@@ -484,8 +480,8 @@ START_TEST(map_kind_and_material)
   o.field = "material";
   o.frame = 0;
   o.kind = RENDER_KIND_SOIL;
-  ck_assert_msg(render_map_to_buffer(r, &o, &png, &len, &info, err, sizeof err) == SPHSOIL_OK,
-                "%s", err);
+  ck_assert_msg(render_map_to_buffer(r, &o, &png, &len, &info, err, sizeof err) == SPHSOIL_OK, "%s",
+                err);
   ck_assert(info.categorical);
   image im = decode(png, len);
   size_t nsoil = 0, nbase = 0;
@@ -495,8 +491,8 @@ START_TEST(map_kind_and_material)
     render_world_to_pixel(&info.xf, pos[2 * i], pos[2 * i + 1], &px, &py);
     if (kind[i] != 0) {
       /* The view frames the soil only; the base may be outside it. */
-      if (px < info.axes.x + 1 || px > info.axes.x + info.axes.w - 1 ||
-          py < info.axes.y + 1 || py > info.axes.y + info.axes.h - 1)
+      if (px < info.axes.x + 1 || px > info.axes.x + info.axes.w - 1 || py < info.axes.y + 1 ||
+          py > info.axes.y + info.axes.h - 1)
         continue;
       want[0] = want[1] = want[2] = 1.0;
       nbase++;
@@ -553,8 +549,8 @@ START_TEST(magnify_geometry)
   o.field = "displacement";
   o.magnify = K;
   o.kind = RENDER_KIND_SOIL;
-  ck_assert_msg(render_map_to_buffer(r, &o, &png, &len, &info, err, sizeof err) == SPHSOIL_OK,
-                "%s", err);
+  ck_assert_msg(render_map_to_buffer(r, &o, &png, &len, &info, err, sizeof err) == SPHSOIL_OK, "%s",
+                err);
   image im = decode(png, len);
   double wx0 = INFINITY, wx1 = -INFINITY, wy1 = -INFINITY;
   for (size_t i = 0; i < g_np; i++) {
@@ -638,8 +634,8 @@ START_TEST(series_plots)
   double rgb[3], zero[3] = {0.35, 0.35, 0.35};
   render_category_color(0, rgb);
   ck_assert_uint_gt(count_color(&im, &info.axes, rgb, 0.05), 100);
-  const double pyz = info.axes.y + info.axes.h -
-                     (0.0 - info.ymin) / (info.ymax - info.ymin) * info.axes.h;
+  const double pyz =
+      info.axes.y + info.axes.h - (0.0 - info.ymin) / (info.ymax - info.ymin) * info.axes.h;
   render_rect zrow = {info.axes.x, floor(pyz) - 1.0, info.axes.w, 3.0};
   ck_assert_uint_gt(count_color(&im, &zrow, zero, 0.08), (size_t)(0.3 * info.axes.w));
   cairo_surface_destroy(im.s);
@@ -707,20 +703,17 @@ START_TEST(errors_name_the_problem)
 
   render_map_opts_init(&o);
   o.magnify = -1.0;
-  ck_assert_int_eq(render_map_to_buffer(r, &o, &png, &len, NULL, err, sizeof err),
-                   SPHSOIL_ERR_ARG);
+  ck_assert_int_eq(render_map_to_buffer(r, &o, &png, &len, NULL, err, sizeof err), SPHSOIL_ERR_ARG);
   ck_assert_ptr_nonnull(strstr(err, "magnification"));
   render_map_opts_init(&o);
   o.have_range = 1;
   o.range_min = 2.0;
   o.range_max = 1.0;
-  ck_assert_int_eq(render_map_to_buffer(r, &o, &png, &len, NULL, err, sizeof err),
-                   SPHSOIL_ERR_ARG);
+  ck_assert_int_eq(render_map_to_buffer(r, &o, &png, &len, NULL, err, sizeof err), SPHSOIL_ERR_ARG);
   ck_assert_ptr_nonnull(strstr(err, "MIN < MAX"));
   render_map_opts_init(&o);
   o.width = 10;
-  ck_assert_int_eq(render_map_to_buffer(r, &o, &png, &len, NULL, err, sizeof err),
-                   SPHSOIL_ERR_ARG);
+  ck_assert_int_eq(render_map_to_buffer(r, &o, &png, &len, NULL, err, sizeof err), SPHSOIL_ERR_ARG);
   ck_assert_ptr_nonnull(strstr(err, "10 x 700"));
   render_map_opts_init(&o);
   ck_assert_int_eq(render_map_to_file(r, &o, "/nonexistent-dir/x.png", NULL, err, sizeof err),
@@ -757,8 +750,7 @@ START_TEST(errors_name_the_problem)
   ck_assert_int_eq(render_series_to_buffer(one, 0, &so, &png, &len, NULL, err, sizeof err),
                    SPHSOIL_ERR_ARG);
   path_in_dir(path, sizeof path, "no/such/dir.png");
-  ck_assert_int_eq(render_series_to_file(one, 1, &so, path, NULL, err, sizeof err),
-                   SPHSOIL_ERR_IO);
+  ck_assert_int_eq(render_series_to_file(one, 1, &so, path, NULL, err, sizeof err), SPHSOIL_ERR_IO);
   ck_assert_ptr_nonnull(strstr(err, "No such file or directory"));
   sphsoil_result_close(r);
 }

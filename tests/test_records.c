@@ -61,9 +61,9 @@ START_TEST(at2_file)
 {
   cfg_record r;
   char err[256];
-  static const double g[12] = {.2441737E-03, .2441737E-03, .3120000E-02, -.1250000E-01, 0.0,
-                               .1,           -.2,          .03,          .04,          -.05,
-                               .006,         -.0007};
+  static const double g[12] = {.2441737E-03, .2441737E-03, .3120000E-02, -.1250000E-01,
+                               0.0,          .1,           -.2,          .03,
+                               .04,          -.05,         .006,         -.0007};
   size_t i;
   ck_assert_msg(rec_read_file("tests/data/sample.at2", REC_AT2, REC_G, &r, err, sizeof err) == 0,
                 "%s", err);
@@ -113,9 +113,8 @@ START_TEST(unreadable_file)
 {
   cfg_record r;
   char err[256];
-  ck_assert_int_eq(rec_read_file("tests/data/no_such_record.at2", REC_AT2, REC_G, &r, err,
-                                 sizeof err),
-                   -1);
+  ck_assert_int_eq(
+      rec_read_file("tests/data/no_such_record.at2", REC_AT2, REC_G, &r, err, sizeof err), -1);
   ck_assert_msg(strstr(err, "cannot read 'tests/data/no_such_record.at2'") != NULL, "%s", err);
 }
 END_TEST

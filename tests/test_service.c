@@ -94,13 +94,13 @@ static void dump_log(const svc *s)
 
 static const svc *g_svc; /* for CHECK's log dump */
 
-#define CHECK(cond, ...)                                                                       \
-  do {                                                                                         \
-    if (!(cond)) {                                                                             \
-      if (g_svc)                                                                               \
-        dump_log(g_svc);                                                                       \
-      ck_abort_msg(__VA_ARGS__);                                                               \
-    }                                                                                          \
+#define CHECK(cond, ...)                                                                           \
+  do {                                                                                             \
+    if (!(cond)) {                                                                                 \
+      if (g_svc)                                                                                   \
+        dump_log(g_svc);                                                                           \
+      ck_abort_msg(__VA_ARGS__);                                                                   \
+    }                                                                                              \
   } while (0)
 
 static void make_root(svc *s)
@@ -235,8 +235,8 @@ static http_response req(const svc *s, const char *method, const char *path, con
   http_response r;
   char err[256];
   const char *hdrs[3] = {"Content-Type: application/json", g_auth, NULL};
-  int rc = http_request(HOST, s->port, method, path, hdrs, body, body ? strlen(body) : 0, &r,
-                        err, sizeof err);
+  int rc = http_request(HOST, s->port, method, path, hdrs, body, body ? strlen(body) : 0, &r, err,
+                        sizeof err);
   CHECK(rc == 0, "%s %s: %s", method, path, err);
   return r;
 }
@@ -264,8 +264,7 @@ static double jnum(const cJSON *o, const char *key)
  * returns the parsed body. */
 static cJSON *expect_problem(const http_response *r, int status, const char *type)
 {
-  CHECK(r->status == status, "expected %d %s, got %d: %.400s", status, type, r->status,
-        r->body);
+  CHECK(r->status == status, "expected %d %s, got %d: %.400s", status, type, r->status, r->body);
   const char *ct = http_header_get(r, "Content-Type");
   CHECK(ct && !strcmp(ct, "application/problem+json"), "Content-Type %s", ct ? ct : "(none)");
   cJSON *j = json_of(r);
@@ -296,7 +295,8 @@ static const char fallback_case[] =
     "  {\"name\": \"platen\", \"material\": \"soil\", \"kind\": \"prescribed\", \"shape\":"
     "   {\"type\": \"rectangle\", \"min\": [-0.275, 1.025], \"max\": [0.275, 1.175]},"
     "   \"motion\": {\"type\": \"constant\", \"velocity\": [0, -0.01]}}],"
-    " \"stages\": [{\"name\": \"compression\", \"duration\": 5.0, \"output\": {\"frame_interval\": 0.1}}],"
+    " \"stages\": [{\"name\": \"compression\", \"duration\": 5.0, \"output\": {\"frame_interval\": "
+    "0.1}}],"
     " \"monitors\": ["
     "  {\"name\": \"axial_displacement\", \"type\": \"displacement\", \"body\": \"platen\","
     "   \"component\": \"y\", \"scale\": -1},"
@@ -382,8 +382,8 @@ static cJSON *wait_status(const svc *s, const char *id, const char *want, double
       return j;
     CHECK(now_s() < t_end, "job %s is %s after %.0f s, waiting for %s (error: %s)", id, st,
           timeout_s, want, jstr(j, "error") ? jstr(j, "error") : "none");
-    if (strcmp(want, st) && (!strcmp(st, "failed") || !strcmp(st, "succeeded") ||
-                             !strcmp(st, "cancelled")))
+    if (strcmp(want, st) &&
+        (!strcmp(st, "failed") || !strcmp(st, "succeeded") || !strcmp(st, "cancelled")))
       CHECK(0, "job %s ended %s while waiting for %s (error: %s)", id, st, want,
             jstr(j, "error") ? jstr(j, "error") : "none");
     cJSON_Delete(j);
@@ -485,9 +485,9 @@ static void compare_results(const char *pa, const char *pb)
   free(va);
   free(vb);
   /* and every field of every frame */
-  static const char *const fields[] = {"position",       "velocity",     "displacement",
-                                       "stress",         "density",      "plastic_strain",
-                                       "shear_strain",   "material",     "kind"};
+  static const char *const fields[] = {"position",     "velocity", "displacement",
+                                       "stress",       "density",  "plastic_strain",
+                                       "shear_strain", "material", "kind"};
   static const size_t comps[] = {2, 2, 2, 4, 1, 1, 1, 1, 1};
   const size_t nf = sphsoil_result_frame_count(a), np = sphsoil_result_particle_count(a);
   CHECK(nf == sphsoil_result_frame_count(b), "frame count %zu vs %zu", nf,
@@ -576,8 +576,7 @@ START_TEST(submit_poll_download)
   size_t i = 0;
   for (const cJSON *col = ser->child; col; col = col->next, i++) {
     const char *nm = sphsoil_result_series_name(res, i);
-    CHECK(!strcmp(col->string, nm), "series %zu is %s in JSON, %s in the file", i, col->string,
-          nm);
+    CHECK(!strcmp(col->string, nm), "series %zu is %s in JSON, %s in the file", i, col->string, nm);
     CHECK((size_t)cJSON_GetArraySize(col) == len, "%s: %d values, %zu in the file", nm,
           cJSON_GetArraySize(col), len);
     ck_assert_int_eq(sphsoil_result_read_series(res, nm, v, len), SPHSOIL_OK);
@@ -585,8 +584,7 @@ START_TEST(submit_poll_download)
     for (const cJSON *x = col->child; x; x = x->next, k++) {
       const double jv = cJSON_IsNull(x) ? NAN : x->valuedouble;
       CHECK(cJSON_IsNumber(x) || cJSON_IsNull(x), "%s[%zu] is not a number", nm, k);
-      CHECK(same_double(jv, v[k]), "%s[%zu]: %.17g in JSON, %.17g in the file", nm, k, jv,
-            v[k]);
+      CHECK(same_double(jv, v[k]), "%s[%zu]: %.17g in JSON, %.17g in the file", nm, k, jv, v[k]);
     }
   }
   free(v);
@@ -728,8 +726,8 @@ START_TEST(error_queue_full)
   http_response r = req(&s, "POST", "/jobs", text);
   cJSON *j = expect_problem(&r, 503, "queue-full");
   const char *ra = http_header_get(&r, "Retry-After");
-  CHECK(ra && strspn(ra, "0123456789") == strlen(ra) && atoi(ra) >= 1,
-        "Retry-After %s", ra ? ra : "(none)");
+  CHECK(ra && strspn(ra, "0123456789") == strlen(ra) && atoi(ra) >= 1, "Retry-After %s",
+        ra ? ra : "(none)");
   CHECK(jnum(j, "max_queue") == 1 && jnum(j, "retry_after") == atoi(ra), "members");
   cJSON_Delete(j);
   http_response_free(&r);
@@ -771,14 +769,13 @@ START_TEST(error_not_found)
   svc s;
   make_root(&s);
   start_service(&s, NULL, NULL);
-  static const char *const job_paths[] = {
-      "/jobs/0123456789abcdef0123456789abcdef",
-      "/jobs/0123456789abcdef0123456789abcdef/result",
-      "/jobs/0123456789ABCDEF0123456789ABCDEF",
-      "/jobs/xyz",
-      "/jobs/0123456789abcdef0123456789abcde",
-      "/jobs/0123456789abcdef0123456789abcdef0/series",
-      "/jobs/................................/result"};
+  static const char *const job_paths[] = {"/jobs/0123456789abcdef0123456789abcdef",
+                                          "/jobs/0123456789abcdef0123456789abcdef/result",
+                                          "/jobs/0123456789ABCDEF0123456789ABCDEF",
+                                          "/jobs/xyz",
+                                          "/jobs/0123456789abcdef0123456789abcde",
+                                          "/jobs/0123456789abcdef0123456789abcdef0/series",
+                                          "/jobs/................................/result"};
   for (size_t i = 0; i < sizeof job_paths / sizeof job_paths[0]; i++) {
     http_response r = req(&s, "GET", job_paths[i], NULL);
     cJSON *j = expect_problem(&r, 404, "job-not-found");
@@ -796,9 +793,9 @@ START_TEST(error_not_found)
     cJSON_Delete(json_of(&r));
     http_response_free(&r);
   }
-  static const char *const other[] = {"/index.html", "/nope", "/jobs/", "/jobsx",
-                                      "/jobs/0123456789abcdef0123456789abcdef/nope",
-                                      "/problems/nope"};
+  static const char *const other[] = {
+      "/index.html",   "/nope", "/jobs/", "/jobsx", "/jobs/0123456789abcdef0123456789abcdef/nope",
+      "/problems/nope"};
   for (size_t i = 0; i < sizeof other / sizeof other[0]; i++) {
     http_response r = req(&s, "GET", other[i], NULL);
     cJSON_Delete(expect_problem(&r, 404, "not-found"));
@@ -833,8 +830,8 @@ START_TEST(error_method_not_allowed)
     http_response r = req(&s, cases[i].method, cases[i].path, NULL);
     cJSON *j = expect_problem(&r, 405, "method-not-allowed");
     const char *allow = http_header_get(&r, "Allow");
-    CHECK(allow && !strcmp(allow, cases[i].allow), "%s %s: Allow %s, expected %s",
-          cases[i].method, cases[i].path, allow ? allow : "(none)", cases[i].allow);
+    CHECK(allow && !strcmp(allow, cases[i].allow), "%s %s: Allow %s, expected %s", cases[i].method,
+          cases[i].path, allow ? allow : "(none)", cases[i].allow);
     CHECK(strstr(jstr(j, "detail"), cases[i].method) != NULL, "detail %s", jstr(j, "detail"));
     cJSON_Delete(j);
     http_response_free(&r);
@@ -1115,8 +1112,7 @@ START_TEST(unstable_job_fails)
   char *id = submit(&s, text);
   cJSON *j = wait_status(&s, id, "failed", 60);
   const char *e = jstr(j, "error");
-  CHECK(e && strstr(e, "unstable") && strstr(e, "max_speed_factor"), "error: %s",
-        e ? e : "(none)");
+  CHECK(e && strstr(e, "unstable") && strstr(e, "max_speed_factor"), "error: %s", e ? e : "(none)");
   CHECK(is_rfc3339(jstr(j, "finished")), "finished %s", jstr(j, "finished"));
   cJSON_Delete(j);
   char *file = download(&s, id, "unstable.h5");
@@ -1497,8 +1493,8 @@ static cJSON *expect_bad_param(const svc *s, const char *path, const char *param
 {
   http_response r = req(s, "GET", path, NULL);
   cJSON *j = expect_problem(&r, 400, "invalid-parameter");
-  CHECK(jstr(j, "parameter") && !strcmp(jstr(j, "parameter"), param), "%s: parameter %s",
-        path, jstr(j, "parameter") ? jstr(j, "parameter") : "(none)");
+  CHECK(jstr(j, "parameter") && !strcmp(jstr(j, "parameter"), param), "%s: parameter %s", path,
+        jstr(j, "parameter") ? jstr(j, "parameter") : "(none)");
   CHECK(strstr(jstr(j, "detail"), param), "%s: the detail does not name %s: %s", path, param,
         jstr(j, "detail"));
   if (choice) {
@@ -1550,10 +1546,14 @@ START_TEST(web_page)
         "the page has inline code or an external reference");
   http_response_free(&r);
   /* every API call needs the token, also those of the page */
-  static const char *const api[] = {"/examples", "/examples/compression_case1", "/fields",
-                                    "/jobs", "/jobs/0123456789abcdef0123456789abcdef/plot.png",
+  static const char *const api[] = {"/examples",
+                                    "/examples/compression_case1",
+                                    "/fields",
+                                    "/jobs",
+                                    "/jobs/0123456789abcdef0123456789abcdef/plot.png",
                                     "/jobs/0123456789abcdef0123456789abcdef/series.png",
-                                    "/index.html", "/app.js/x"};
+                                    "/index.html",
+                                    "/app.js/x"};
   for (size_t i = 0; i < sizeof api / sizeof api[0]; i++) {
     r = req(&s, "GET", api[i], NULL);
     cJSON_Delete(expect_problem(&r, 401, "unauthorized"));
@@ -1626,17 +1626,17 @@ START_TEST(web_examples)
   http_response r = req(&s, "GET", "/examples", NULL);
   cJSON *j = json_of(&r);
   const cJSON *ex = cJSON_GetObjectItemCaseSensitive(j, "examples");
-  CHECK(r.status == 200 && jnum(j, "count") == 2 && cJSON_GetArraySize(ex) == 2,
-        "/examples: %d %s", r.status, r.body);
+  CHECK(r.status == 200 && jnum(j, "count") == 2 && cJSON_GetArraySize(ex) == 2, "/examples: %d %s",
+        r.status, r.body);
   const cJSON *e0 = cJSON_GetArrayItem(ex, 0), *e1 = cJSON_GetArrayItem(ex, 1);
   CHECK(!strcmp(jstr(e0, "name"), "Beta-2") && !strcmp(jstr(e1, "name"), "alpha_1"),
         "not sorted by name: %s", r.body);
-  CHECK(cJSON_IsNull(cJSON_GetObjectItemCaseSensitive(e0, "description")) &&
-            !strcmp(jstr(e1, "description"), "first one") &&
-            jnum(e1, "bytes") == (double)strlen(a_text) &&
-            !strcmp(jstr(cJSON_GetObjectItemCaseSensitive(e1, "links"), "self"),
-                    "/examples/alpha_1"),
-        "entries: %s", r.body);
+  CHECK(
+      cJSON_IsNull(cJSON_GetObjectItemCaseSensitive(e0, "description")) &&
+          !strcmp(jstr(e1, "description"), "first one") &&
+          jnum(e1, "bytes") == (double)strlen(a_text) &&
+          !strcmp(jstr(cJSON_GetObjectItemCaseSensitive(e1, "links"), "self"), "/examples/alpha_1"),
+      "entries: %s", r.body);
   cJSON_Delete(j);
   http_response_free(&r);
 
@@ -1647,11 +1647,20 @@ START_TEST(web_examples)
   CHECK(ct && !strcmp(ct, "application/json"), "Content-Type %s", ct ? ct : "(none)");
   http_response_free(&r);
   static const char *const missing[] = {
-      "/examples/../x",        "/examples/../secret",   "/examples/..%2Fsecret",
-      "/examples/%2e%2e",      "/examples/alpha_1.json", "/examples/link",
-      "/examples/sub",         "/examples/bad%20name",
-      "/examples/notes",       "/examples/",            "/examples/nope",
-      "/examples/alpha_1/x",   "/examples/.alpha_1",    "/examples//etc/passwd",
+      "/examples/../x",
+      "/examples/../secret",
+      "/examples/..%2Fsecret",
+      "/examples/%2e%2e",
+      "/examples/alpha_1.json",
+      "/examples/link",
+      "/examples/sub",
+      "/examples/bad%20name",
+      "/examples/notes",
+      "/examples/",
+      "/examples/nope",
+      "/examples/alpha_1/x",
+      "/examples/.alpha_1",
+      "/examples//etc/passwd",
       "/examples/aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaa"};
   for (size_t i = 0; i < sizeof missing / sizeof missing[0]; i++) {
     r = req(&s, "GET", missing[i], NULL);
@@ -1685,8 +1694,8 @@ START_TEST(web_examples)
   /* --cases must be a folder */
   char out[300];
   snprintf(out, sizeof out, "%s/usage.txt", s.root);
-  const char *const args[] = {"serve", "--port", "0", "--data", s.data, "--cases",
-                              "/nonexistent/cases", NULL};
+  const char *const args[] = {
+      "serve", "--port", "0", "--data", s.data, "--cases", "/nonexistent/cases", NULL};
   int st = run_program(args, out);
   char *msg = file_text(out);
   CHECK(WIFEXITED(st) && WEXITSTATUS(st) == 1 && msg && strstr(msg, "--cases"),
@@ -1714,8 +1723,8 @@ static void *draw_main(void *arg)
       c->failures++;
       continue;
     }
-    c->failures += r.status != 200 || r.body_len != c->want_len ||
-                   memcmp(r.body, c->want, r.body_len) != 0;
+    c->failures +=
+        r.status != 200 || r.body_len != c->want_len || memcmp(r.body, c->want, r.body_len) != 0;
     http_response_free(&r);
   }
   return NULL;
@@ -1789,8 +1798,8 @@ START_TEST(web_pictures)
   const double last = jnum(j, "maximum"), first = jnum(j, "minimum");
   CHECK(last >= 1 && first == -(last + 1), "frame range %g..%g", first, last);
   cJSON_Delete(j);
-  const long edge_ok[2] = {(long)last, (long)first}, edge_bad[2] = {(long)last + 1,
-                                                                   (long)first - 1};
+  const long edge_ok[2] = {(long)last, (long)first},
+             edge_bad[2] = {(long)last + 1, (long)first - 1};
   for (int k = 0; k < 2; k++) {
     snprintf(path, sizeof path, "/jobs/%s/plot.png?frame=%ld&width=300&height=300", done,
              edge_ok[k]);

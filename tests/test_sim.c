@@ -24,7 +24,8 @@ static const char column_case[] =
     " \"bodies\": [{\"name\": \"soil\", \"material\": \"m\","
     "    \"shape\": {\"type\": \"rectangle\", \"min\": [-0.025, -0.025], \"max\": [0.475, 0.975]}},"
     "   {\"name\": \"base\", \"material\": \"m\", \"kind\": \"fixed\","
-    "    \"shape\": {\"type\": \"rectangle\", \"min\": [-0.025, -0.175], \"max\": [0.475, -0.025]}}],"
+    "    \"shape\": {\"type\": \"rectangle\", \"min\": [-0.025, -0.175], \"max\": [0.475, "
+    "-0.025]}}],"
     " \"monitors\": [{\"name\": \"top\", \"type\": \"point_displacement\", \"point\": [0.2, 0.95],"
     "   \"component\": \"y\"}],"
     " \"stages\": [{\"name\": \"settle\", \"duration\": %g, \"gravity\": [0, -9.81],"
@@ -231,8 +232,8 @@ START_TEST(results_read_back)
   ck_assert_ptr_nonnull(strstr(sphsoil_result_case_json(r), "\"column\""));
   ck_assert_uint_eq(sphsoil_result_particle_count(r), n);
   ck_assert_uint_eq(sphsoil_result_frame_count(r), 5); /* t = 0, T/4, ..., T */
-  const char *fields[] = {"position", "velocity",     "displacement", "stress", "density",
-                          "plastic_strain", "shear_strain", "material", "kind"};
+  const char *fields[] = {"position",       "velocity",     "displacement", "stress", "density",
+                          "plastic_strain", "shear_strain", "material",     "kind"};
   const int comps[] = {2, 2, 2, 4, 1, 1, 1, 1, 1};
   double *buf = malloc(4 * n * sizeof *buf);
   for (size_t f = 0; f < sizeof fields / sizeof fields[0]; f++) {

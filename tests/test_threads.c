@@ -41,7 +41,8 @@ static const char block_case[] =
     " \"monitors\": [{\"name\": \"settlement\", \"type\": \"displacement\", \"body\": \"block\","
     "    \"component\": \"y\", \"scale\": -1},"
     "   {\"name\": \"volume\", \"type\": \"volume_change\", \"body\": \"block\"},"
-    "   {\"name\": \"base_force\", \"type\": \"reaction\", \"body\": \"base\", \"component\": \"x\","
+    "   {\"name\": \"base_force\", \"type\": \"reaction\", \"body\": \"base\", \"component\": "
+    "\"x\","
     "    \"width\": 1.5},"
     "   {\"name\": \"failed\", \"type\": \"failed_count\", \"body\": \"block\"}],"
     " \"stages\": [{\"name\": \"slide\", \"duration\": 0.0058, \"gravity\": [0, -9.81],"
@@ -57,9 +58,9 @@ typedef struct run {
 } run;
 
 static const char *const field_names[] = {
-    "position", "velocity",       "displacement", "stress",   "strain",
-    "density",  "mass",           "plastic_strain", "shear_strain", "material",
-    "kind",     "body",           "failed",       "acceleration", "velocity_gradient"};
+    "position", "velocity", "displacement",   "stress",       "strain",
+    "density",  "mass",     "plastic_strain", "shear_strain", "material",
+    "kind",     "body",     "failed",         "acceleration", "velocity_gradient"};
 
 /* lanes: -1 the library's SIMD level, else at most this level (0 scalar, 1 AVX2) */
 static void run_case(int variant, int threads, double skin_over_dx, int lanes, run *r)
@@ -99,8 +100,7 @@ static void run_case(int variant, int threads, double skin_over_dx, int lanes, r
     const char *nm = sphsoil_sim_series_name(s, i);
     strncat(r->names, nm, sizeof r->names - strlen(r->names) - 2);
     strcat(r->names, " ");
-    ck_assert_int_eq(sphsoil_sim_get_series(s, nm, r->series + i * r->nrows, r->nrows),
-                     SPHSOIL_OK);
+    ck_assert_int_eq(sphsoil_sim_get_series(s, nm, r->series + i * r->nrows, r->nrows), SPHSOIL_OK);
   }
   size_t total = 0;
   for (size_t f = 0; f < sizeof field_names / sizeof *field_names; f++)
@@ -317,8 +317,8 @@ START_TEST(span_block_sums)
 #pragma omp parallel num_threads((int)nt)
         {
           size_t a0, a1;
-          sim_split_span(&sp, n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(),
-                         &a0, &a1);
+          sim_split_span(&sp, n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(), &a0,
+                         &a1);
           sim_block_sums(arr, 2, n, a0, a1, part);
         }
         for (int j = 0; j < 2; j++) {
