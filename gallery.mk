@@ -26,7 +26,7 @@ GALLERY_EMB_MID_FRAME ?= 20
 
 # Fig. 4 of the paper shows the end of loading with displacements x30; that
 # fits its misprinted 10 m specimen (0.5 % strain).  Our specimen is 1.0 m
-# and ends at 5 % axial strain (SPEC section 3), where x30 would move the
+# and ends at 5 % axial strain (docs/design.md section 3), where x30 would move the
 # platen 1.5 m, through the base.  So the x30 maps show frame 5 (t = 0.5 s,
 # 0.5 % strain, just past the peak stress) and the end of loading is drawn
 # at true scale.

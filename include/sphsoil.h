@@ -301,9 +301,9 @@ SPHSOIL_API size_t sphsoil_result_particle_count(const sphsoil_result *r);
 SPHSOIL_API size_t sphsoil_result_frame_count(const sphsoil_result *r);
 SPHSOIL_API sphsoil_status sphsoil_result_frame_time(const sphsoil_result *r, size_t frame,
                                                      double *time, long *step);
-/** Read a frame dataset (same names as sphsoil_sim_get_field that SPEC
- *  section 5 stores: position velocity displacement stress density
- *  plastic_strain shear_strain material kind). */
+/** Read a frame dataset (the names of sphsoil_sim_get_field that a frame
+ *  stores, docs/design.md section 5: position velocity displacement stress
+ *  density plastic_strain shear_strain material kind). */
 SPHSOIL_API sphsoil_status sphsoil_result_read_field(const sphsoil_result *r, size_t frame,
                                                      const char *name, double *out,
                                                      size_t n_values);

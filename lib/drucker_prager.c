@@ -1,7 +1,7 @@
 /*
  * drucker_prager.c -- Drucker-Prager elasto-plasticity matched to
  * Mohr-Coulomb in plane strain, non-associated, with the softening and the
- * tension cut-off of SPEC section 2.
+ * tension cut-off of docs/design.md section 2.
  *
  *   f = alpha I1 + sqrt(J2) - k,  g = alpha_psi I1 + sqrt(J2),
  *   alpha = tan(phi) / sqrt(9 + 12 tan^2 phi),  k = 3 c / sqrt(9 + 12 tan^2 phi),
@@ -18,7 +18,7 @@
  * (tau, sigma_m the radius and centre of the in-plane Mohr circle), and then
  * f reduces exactly to tau + sigma_m sin(phi) - c cos(phi): the same
  * plane-strain limit loads as Mohr-Coulomb (34.64 kPa in the unconfined
- * compression of SPEC section 4, reached once sigma_zz has settled).  The
+ * compression of docs/design.md section 4, reached once sigma_zz has settled).  The
  * plastic dilation rate at collapse, 2 sin(psi) / (1 - sin(psi)) per unit
  * axial strain, also agrees for any psi (alpha_psi matched the same way).
  * Limits: with psi < phi the zz condition becomes alpha_psi + s_zz / (2 sqrt J2)

@@ -1,5 +1,5 @@
 /*
- * h5out.c -- streaming HDF5 result writer (SPEC section 5); the layout is
+ * h5out.c -- streaming HDF5 result writer (docs/design.md section 5); the layout is
  * described in h5out.h; the XDMF sidecar writer is at the end of this file.
  *
  * Choices, and why:
@@ -160,7 +160,7 @@ static void destroy(h5out *h)
   free(h);
 }
 
-/* Units of the series every run records (SPEC section 5); the case's
+/* Units of the series every run records (docs/design.md section 5); the case's
  * monitors carry theirs in the case JSON. */
 static const char *series_units(const char *name)
 {

@@ -1,7 +1,7 @@
 /*
  * h5out.h -- streaming HDF5 result writer and XDMF sidecar (internal).
  *
- * Layout (SPEC section 5):
+ * Layout (docs/design.md section 5):
  *   /                 attributes sphsoil_version, case (effective JSON),
  *                     stop_reason ("running" until closed), particles,
  *                     schema_version, units

@@ -1,7 +1,7 @@
 /*
  * loads.c -- body accelerations, base motion and imposed velocities.
  *
- * Horizontal accelerations (SPEC section 2): constant (the paper's 1 G to
+ * Horizontal accelerations (docs/design.md section 2): constant (the paper's 1 G to
  * the left, Ono et al. 2006 section 4.2), sinusoid, or a ground-motion
  * record interpolated linearly.  As a moving base, the acceleration is
  * integrated to a velocity (trapezoid rule on a fine uniform table) and,

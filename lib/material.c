@@ -4,10 +4,10 @@
  *
  * Elasticity: isotropic Hooke, Ono, Nishida & Kiyono (2006) eq. (18)-(19),
  * Lame constants lambda = E nu / ((1 + nu)(1 - 2 nu)), mu = E / (2 (1 + nu)),
- * P-wave speed sqrt(E (1 - nu) / ((1 + nu)(1 - 2 nu) rho)) (SPEC section 2,
+ * P-wave speed sqrt(E (1 - nu) / ((1 + nu)(1 - 2 nu) rho)) (docs/design.md section 2,
  * used by the artificial viscosity, eq. (29)-(32), and the CFL condition).
  *
- * Softening (SPEC section 2): c(kappa) = c_r + (c - c_r) max(0, 1 - kappa / kappa_r).
+ * Softening (docs/design.md section 2): c(kappa) = c_r + (c - c_r) max(0, 1 - kappa / kappa_r).
  * kappa is the accumulated equivalent plastic strain,
  *   dkappa = sqrt(2/3 dev(deps_p) : dev(deps_p)),
  * the von Mises measure of the plastic strain increment (for the plane

@@ -64,7 +64,7 @@ typedef struct mat_params {
 /* Fill p from m (degrees to radians, Lame constants, ...). */
 void mat_params_init(mat_params *p, const cfg_material *m);
 
-/* Cohesion at plastic strain kappa with the failure flag (SPEC section 2):
+/* Cohesion at plastic strain kappa with the failure flag (docs/design.md section 2):
  * c_r + (c - c_r) max(0, 1 - kappa / kappa_r), kappa the accumulated
  * equivalent plastic strain sum sqrt(2/3 dev(deps_p) : dev(deps_p)) (all
  * plastic strain, tension cracking included); kappa_r = 0: c until the

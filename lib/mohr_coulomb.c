@@ -3,13 +3,13 @@
  * softening and a tension cut-off, for 2D plane strain (3D stress state).
  *
  * Yield function, Ono, Nishida & Kiyono (2006) eq. (33)-(34) in the form of
- * SPEC section 2 (tension positive, s1 >= s2 >= s3):
+ * docs/design.md section 2 (tension positive, s1 >= s2 >= s3):
  *   f = (s1 - s3)/2 + (s1 + s3)/2 sin(phi) - c cos(phi)
  *     = (I1/3) sin(phi) + sqrt(J2) (cos t - sin t sin(phi)/sqrt 3) - c cos(phi),
  *   sin 3t = -(3 sqrt 3 / 2) J3 / J2^(3/2), t in [-pi/6, pi/6]
  * (the paper's angle is t + pi/6).  Plastic potential g: the same with the
  * dilatancy angle psi (paper section 3).  Cohesion c(kappa): lib/material.c.
- * Tension cut-off (SPEC section 2): the Rankine plane s1 = sigma_t.
+ * Tension cut-off (docs/design.md section 2): the Rankine plane s1 = sigma_t.
  *
  * Two integrations, p->integration:
  *

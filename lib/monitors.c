@@ -1,6 +1,6 @@
 /*
  * monitors.c -- the recorded series: built-in energies and the case's
- * monitors (SPEC section 5).  Sums run in a fixed order (sim_sum), so the
+ * monitors (docs/design.md section 5).  Sums run in a fixed order (sim_sum), so the
  * series do not depend on the number of threads.
  */
 #include <float.h>

@@ -1,7 +1,7 @@
 /*
  * result.c -- reading result files (the "Results" part of sphsoil.h).
  *
- * The layout is SPEC section 5, written by lib/h5out.c.  The file stays
+ * The layout is docs/design.md section 5, written by lib/h5out.c.  The file stays
  * open for the life of the handle; the root attributes, the frame list and
  * the series names are read at open, frame and series data on demand.
  *

@@ -488,7 +488,7 @@ static enum MHD_Result get_version(req *r, struct MHD_Connection *c)
     cJSON_AddStringToObject(o, "version", sphsoil_version_string());
     cJSON_AddNumberToObject(o, "version_number", sphsoil_version_number());
     cJSON_AddNumberToObject(o, "schema_version", SPHSOIL_SCHEMA_VERSION);
-    cJSON_AddStringToObject(o, "hdf5_layout", "SPEC section 5");
+    cJSON_AddStringToObject(o, "hdf5_layout", "docs/design.md section 5");
   }
   return send_json(r, c, MHD_HTTP_OK, o, NULL, NULL);
 }

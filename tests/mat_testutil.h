@@ -226,7 +226,7 @@ static inline void tu_random_stress(tu_rng *r, double lo, double hi, double sig[
 }
 
 /*
- * Unconfined plane-strain compression (SPEC section 4): eps_zz = 0,
+ * Unconfined plane-strain compression (docs/design.md section 4): eps_zz = 0,
  * sigma_xx = sigma_xy = 0 by stress control, eps_yy driven by -de per
  * step.  Records the axial stress -sigma_yy, axial strain -eps_yy and
  * volumetric strain eps_xx + eps_yy + eps_zz after each step.  Returns the

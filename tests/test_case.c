@@ -2,7 +2,7 @@
  * test_case.c -- case parsing, validation, defaults, setters, compilation
  * and the shipped cases (lib/case.c, lib/schema.c, lib/config.c).
  *
- * Each validation rule of SPEC section 7 and of the case format has its own
+ * Each validation rule of docs/design.md section 7 and of the case format has its own
  * test: it breaks one rule of an otherwise valid case and checks that the
  * error names the JSON path and the rule.
  */
@@ -1077,7 +1077,7 @@ static size_t count_of(const char *file)
 
 START_TEST(canonical_counts)
 {
-  /* SPEC section 4: 11 x 27 and 21 x 53 particles */
+  /* docs/design.md section 4: 11 x 27 and 21 x 53 particles */
   ck_assert_uint_eq(count_of("cases/compression_case1.json"), 297);
   ck_assert_uint_eq(count_of("cases/compression_case2.json"), 1113);
   /* base 300 x 3, foundation 300 x 17, embankment 62.5 m^2 / 0.01 m^2 */

@@ -5,7 +5,7 @@
  *    homogeneous unconfined plane-strain limit, peak axial stress
  *    2 c cos(phi) / (1 - sin(phi)) = 34.64 kPa and, after failure, a
  *    volumetric strain rate of 2 sin(psi) / (1 - sin(psi)) = 0.698 per unit
- *    axial strain (SPEC section 4), for both stress integrations;
+ *    axial strain (docs/design.md section 4), for both stress integrations;
  *  - the SPH case cases/compression_case1.json: the volume first decreases
  *    and then increases after failure, ends dilated, and the plastic strain
  *    localises in two crossing bands.

@@ -101,7 +101,7 @@ START_TEST(half_open_inexact)
 }
 END_TEST
 
-/* Cell-centred regions: the canonical compression specimen of SPEC 4. */
+/* Cell-centred regions: the canonical compression specimen of docs/design.md section 4. */
 START_TEST(cell_centred_counts)
 {
   cfg_case *c = make_case(0.05, 0.0, 0.0, 1);

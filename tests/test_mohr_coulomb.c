@@ -4,7 +4,7 @@
  * (FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW).
  *
  * References for the closed-form values:
- *  - unconfined plane-strain compression, SPEC section 4: the limit of the
+ *  - unconfined plane-strain compression, docs/design.md section 4: the limit of the
  *    axial stress with s1 = sigma_xx = 0 and s3 = sigma_yy is
  *    2 c cos(phi) / (1 - sin(phi)) (f = 0 with s1 = 0), and once the stress
  *    is stationary all strain is plastic, on the plane (s1, s3) with flow
@@ -563,7 +563,7 @@ static double mc_peak_theory(double c, double phi_deg)
 
 START_TEST(test_compression_peak_and_dilation)
 {
-  /* SPEC section 4: E = 1e7, nu = 0.3, c = 1e4, phi = 30, psi = 15. */
+  /* docs/design.md section 4: E = 1e7, nu = 0.3, c = 1e4, phi = 30, psi = 15. */
   enum { N = 900 };
   static double q[2][N], ea[2][N], ev[2][N];
   const double de = 1.37e-5, qth = mc_peak_theory(1e4, 30.0);

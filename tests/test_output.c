@@ -3,7 +3,7 @@
  * and the result reader (lib/result.c, sphsoil_result_*).
  *
  * Synthetic results are written with h5out and read back both with the
- * public reader and with the raw HDF5 API, checking the SPEC section 5
+ * public reader and with the raw HDF5 API, checking the docs/design.md section 5
  * layout: every dataset, its shape, type, values and units attribute, the
  * root and frame attributes.  The XDMF sidecar is checked structurally:
  * well-formed tags, one grid per frame with the frame's time, and every

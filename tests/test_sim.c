@@ -212,7 +212,7 @@ START_TEST(two_simulations_at_once)
 END_TEST
 
 /* A short run's HDF5 file reopens with the library's reader and holds every
- * dataset of SPEC section 5 with the right shapes. */
+ * dataset of docs/design.md section 5 with the right shapes. */
 START_TEST(results_read_back)
 {
   sphsoil_sim *s = column(0.02);

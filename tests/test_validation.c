@@ -22,7 +22,7 @@
 START_TEST(gravity_column)
 {
   feenableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW);
-  /* material of cases/gravity_column.json (SPEC section 4) */
+  /* material of cases/gravity_column.json (docs/design.md section 4) */
   const double rho = 1800.0, g = 9.81, nu = 0.3, top = 2.0, k0 = nu / (1.0 - nu);
   sphsoil_case *c = tu_case_file("cases/gravity_column.json");
   sphsoil_sim *s = tu_sim(c);
