@@ -16,9 +16,10 @@ BUILD ?= build
 CC ?= cc
 PKG_CONFIG ?= pkg-config
 
-DEPS_LIB := hdf5 libcjson gsl
+DEPS_LIB := hdf5 libcjson
 DEPS_SVC := libmicrohttpd cairo fontconfig
-DEPS_TEST := check
+# GSL only for the tests (tests/mat_testutil.h: reference eigenvalues); the library does not use it.
+DEPS_TEST := check gsl
 
 PKG_CFLAGS := $(shell $(PKG_CONFIG) --cflags $(DEPS_LIB) $(DEPS_SVC) $(DEPS_TEST) 2>/dev/null)
 LIB_LIBS := $(shell $(PKG_CONFIG) --libs $(DEPS_LIB) 2>/dev/null) -lm
@@ -154,7 +155,7 @@ define write_pc
 	@mkdir -p $(dir $(1))
 	@printf '%s\n' "prefix=$(PREFIX)" 'libdir=$${prefix}/lib' 'includedir=$${prefix}/include' '' \
 	  'Name: sphsoil' 'Description: SPH elasto-plastic soil solver' \
-	  'Version: 0.1.0' 'Requires.private: hdf5 libcjson gsl' \
+	  'Version: 0.1.0' 'Requires.private: hdf5 libcjson' \
 	  'Libs: -L$${libdir} -lsphsoil' 'Libs.private: -fopenmp -lm' \
 	  'Cflags: -I$${includedir}' > $(1)
 endef
