@@ -18,7 +18,6 @@ PKG_CONFIG ?= pkg-config
 
 DEPS_LIB := hdf5 libcjson
 DEPS_SVC := libmicrohttpd cairo fontconfig
-# GSL only for the tests (tests/mat_testutil.h: reference eigenvalues); the library does not use it.
 DEPS_TEST := check gsl
 
 PKG_CFLAGS := $(shell $(PKG_CONFIG) --cflags $(DEPS_LIB) $(DEPS_SVC) $(DEPS_TEST) 2>/dev/null)
