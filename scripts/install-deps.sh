@@ -1,5 +1,6 @@
 #!/bin/sh
-# Install what libsphsoil needs on Debian 12 (run as root, or with sudo).
+# Install what libsphsoil needs on Debian 12 (run as root, or with sudo):
+# the build and test dependencies, and clang-format (14) for `make format-check`.
 set -eu
 SUDO=""
 if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
@@ -16,7 +17,7 @@ for opt in "$@"; do
 done
 $SUDO apt-get update -qq
 $SUDO apt-get install -y -qq --no-install-recommends \
-  build-essential pkg-config \
+  build-essential pkg-config clang-format \
   libgsl-dev libhdf5-dev hdf5-tools libcjson-dev libmicrohttpd-dev check \
   libcairo2-dev libfontconfig-dev fonts-dejavu-core python3 curl ca-certificates $EXTRA >/dev/null
 echo "dependencies installed"
