@@ -55,7 +55,7 @@ STATIC := $(BUILD)/libsphsoil.a
 SHARED := $(BUILD)/libsphsoil.so
 PROGRAM := $(BUILD)/sphsoil
 
-.PHONY: readme-reference all check asan bench validate install clean format format-check tests test-paraview \
+.PHONY: case-reference all check asan bench validate install clean format format-check tests test-paraview \
 	test-web
 
 all: $(STATIC) $(SHARED) $(PROGRAM) $(BUILD)/sphsoil.pc
@@ -177,9 +177,9 @@ format:
 format-check:
 	clang-format --dry-run --Werror include/*.h lib/*.[ch] service/*.[ch] tests/*.[ch] bench/*.c
 
-# Regenerate the README's case reference from lib/schema.c.
-readme-reference: $(PROGRAM)
-	python3 scripts/readme_reference.py
+# Regenerate the case reference in docs/cases.md from lib/schema.c.
+case-reference: $(PROGRAM)
+	python3 scripts/case_reference.py
 
 clean:
 	rm -rf build build-asan

@@ -1255,10 +1255,10 @@ START_TEST(material_from_json)
 }
 END_TEST
 
-/* The README's case reference is the generated one (make readme-reference). */
-START_TEST(readme_reference_is_current)
+/* The case reference in docs/cases.md is the generated one (make case-reference). */
+START_TEST(case_reference_is_current)
 {
-  FILE *f = fopen("README.md", "rb");
+  FILE *f = fopen("docs/cases.md", "rb");
   ck_assert_ptr_nonnull(f);
   fseek(f, 0, SEEK_END);
   long len = ftell(f);
@@ -1274,7 +1274,7 @@ START_TEST(readme_reference_is_current)
   ck_assert_ptr_nonnull(e);
   const char *ref = sphsoil_case_reference_markdown();
   ck_assert_msg((size_t)(e - b) == strlen(ref) && memcmp(b, ref, strlen(ref)) == 0,
-                "README.md's case reference is stale: run make readme-reference");
+                "docs/cases.md's case reference is stale: run make case-reference");
   free(text);
 }
 END_TEST
@@ -1343,7 +1343,7 @@ int main(void)
   tcase_add_test(cases, compression_case1_config);
   tcase_add_test(cases, plate_config);
   tcase_add_test(cases, shipped_cases_validate);
-  tcase_add_test(cases, readme_reference_is_current);
+  tcase_add_test(cases, case_reference_is_current);
 
   suite_add_tcase(s, basics);
   suite_add_tcase(s, rules);
