@@ -1,8 +1,13 @@
 /*
  * run_case.c -- the smallest complete use of the libsphsoil C API: load a
  * case, run it in chunks while reporting progress, write the results, and
- * read a series back.  Build against an installed library with
- *   cc -std=c99 run_case.c $(pkg-config --cflags --libs sphsoil) -o run_case
+ * read a series back.  From the repository root, against an installed
+ * library (make install):
+ *   cc -std=c99 examples/run_case.c $(pkg-config --cflags --libs sphsoil) -o run_case
+ * or against the build tree (make):
+ *   cc -std=c99 examples/run_case.c -Iinclude build/libsphsoil.a \
+ *      $(pkg-config --libs hdf5 libcjson) -fopenmp -lm -o run_case
+ * and run it as ./run_case cases/gravity_column.json gravity_column.h5
  */
 #include <stdio.h>
 #include <stdlib.h>
