@@ -348,6 +348,17 @@ SPHSOIL_API sphsoil_status sphsoil_point_step(sphsoil_point *p, const double dep
                                               const int stress_controlled[4],
                                               const double target_sigma[4], double sigma_out[4]);
 
+/* ------------------------------------------------------------------------
+ * Run-time queries for language bindings (the Python package, python/)
+ * ------------------------------------------------------------------------ */
+
+/** Run-time SPHSOIL_SCHEMA_VERSION of the linked library: the case schema
+ *  version it reads.  A binding checks it on load, as it checks
+ *  sphsoil_version_number. */
+SPHSOIL_API int sphsoil_schema_version(void);
+
+/* ---- end of the binding queries ---- */
+
 #ifdef __cplusplus
 }
 #endif
