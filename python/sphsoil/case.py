@@ -96,8 +96,10 @@ class Case:
             st = lib.sphsoil_case_set_string(h, p, value.encode("utf-8"))
         else:
             try:
+                if isinstance(value, (dict, bytes)):
+                    raise TypeError
                 vals = [float(v) for v in value]
-            except TypeError:
+            except (TypeError, ValueError):
                 raise TypeError(
                     f"{path}: a case value is a number, str, bool or a flat sequence of "
                     f"numbers, not {type(value).__name__}"

@@ -10,7 +10,7 @@ import numpy as np
 
 from ._lib import PROGRESS_FN, Progress, enc, lib, text
 from .case import Case
-from .errors import SphsoilError, Status, check
+from .errors import NotFoundError, SphsoilError, Status, check
 
 #: A snapshot of sphsoil_progress.
 ProgressInfo = collections.namedtuple(
@@ -219,7 +219,7 @@ class Simulation:
         straight into the array (out, when given, is reused: no allocation)."""
         k = self.field_components(name)
         if k == 0:
-            raise SphsoilError(Status.ERR_NOTFOUND, f"no particle field {name!r}")
+            raise NotFoundError(Status.ERR_NOTFOUND, f"no particle field {name!r}")
         shape = (self._particles, k) if k > 1 else (self._particles,)
         buf = _buffer(out, shape, name)
         check(lib.sphsoil_sim_get_field(self._handle(), enc(name), buf.ctypes.data, buf.size),
@@ -231,7 +231,7 @@ class Simulation:
         from values in case order."""
         k = self.field_components(name)
         if k == 0:
-            raise SphsoilError(Status.ERR_NOTFOUND, f"no particle field {name!r}")
+            raise NotFoundError(Status.ERR_NOTFOUND, f"no particle field {name!r}")
         arr = np.ascontiguousarray(values, dtype=np.float64)
         if arr.size != self._particles * k:
             raise ValueError(f"{name}: {self._particles} x {k} values needed, got {arr.size}")
@@ -251,7 +251,7 @@ class Simulation:
         buf = _buffer(out, (n,), name)
         st = lib.sphsoil_sim_get_series(h, enc(name), buf.ctypes.data, buf.size)
         if st == Status.ERR_NOTFOUND:
-            raise SphsoilError(st, f"no series {name!r} (series: {' '.join(self.series_names)})")
+            raise NotFoundError(st, f"no series {name!r} (series: {' '.join(self.series_names)})")
         check(st, self._errmsg)
         return buf
 
@@ -263,7 +263,7 @@ class Simulation:
         v = ctypes.c_double()
         st = lib.sphsoil_sim_series_last(self._handle(), enc(name), ctypes.byref(v))
         if st == Status.ERR_NOTFOUND:
-            raise SphsoilError(st, f"no series {name!r}")
+            raise NotFoundError(st, f"no series {name!r}")
         check(st, self._errmsg)
         return v.value
 

@@ -1,0 +1,54 @@
+"""Shared fixtures: the clone's paths and small cases (a few tenths of a
+second of the compression test of cases/compression_case1.json, so that the
+suite stays fast)."""
+
+import json
+import os
+import shutil
+
+import pytest
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+BUILD = os.environ.get("SPHSOIL_BUILD_DIR") or os.path.join(ROOT, "build")
+SPHSOIL_BIN = os.environ.get("SPHSOIL_BIN") or os.path.join(BUILD, "sphsoil")
+CASES = os.path.join(ROOT, "cases")
+
+
+def compression_case(duration, frame_interval=0.05, series_interval=None):
+    """compression_case1.json shortened to duration seconds of platen
+    travel, as a dict."""
+    with open(os.path.join(CASES, "compression_case1.json"), encoding="utf-8") as f:
+        doc = json.load(f)
+    stage = doc["stages"][0]
+    stage["duration"] = duration
+    stage["output"]["frame_interval"] = frame_interval
+    if series_interval is not None:
+        stage["output"]["series_interval"] = series_interval
+    return doc
+
+
+@pytest.fixture(scope="session")
+def sphsoil_bin():
+    if not os.access(SPHSOIL_BIN, os.X_OK):
+        pytest.fail(f"{SPHSOIL_BIN} is not built (run make first)")
+    return SPHSOIL_BIN
+
+
+@pytest.fixture(scope="session")
+def short_case_file(tmp_path_factory):
+    """0.3 s of compression case 1 (about 1700 steps) as a file."""
+    path = tmp_path_factory.mktemp("cases") / "compression_short.json"
+    path.write_text(json.dumps(compression_case(0.3)))
+    return str(path)
+
+
+@pytest.fixture
+def clean_env():
+    """os.environ without the variables that choose the library."""
+    env = dict(os.environ)
+    env.pop("SPHSOIL_LIBRARY", None)
+    return env
+
+
+def have(executable):
+    return shutil.which(executable) is not None
