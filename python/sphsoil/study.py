@@ -105,7 +105,13 @@ def random_draws(distributions, n, seed):
 def member_id(variant):
     """The key of a member: a hash of its variant (paths and values), so that
     a resumed study recognises members whatever their order."""
-    text = json.dumps(_plain(variant), sort_keys=True, separators=(",", ":"))
+    def norm(v):  # 30 and 30.0 set the same case
+        if isinstance(v, list):
+            return [norm(x) for x in v]
+        return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else v
+
+    plain = {k: norm(v) for k, v in _plain(variant).items()}
+    text = json.dumps(plain, sort_keys=True, separators=(",", ":"))
     return "m" + hashlib.sha256(text.encode()).hexdigest()[:12]
 
 

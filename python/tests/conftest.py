@@ -6,12 +6,23 @@ import json
 import os
 import shutil
 
+import sys
+
 import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 BUILD = os.environ.get("SPHSOIL_BUILD_DIR") or os.path.join(ROOT, "build")
 SPHSOIL_BIN = os.environ.get("SPHSOIL_BIN") or os.path.join(BUILD, "sphsoil")
 CASES = os.path.join(ROOT, "cases")
+PKG = os.path.join(ROOT, "python")
+
+# The package under test is this clone's python/: first on sys.path here and
+# on PYTHONPATH for the processes the tests start (pool and Dask workers).
+if sys.path[:1] != [PKG]:
+    sys.path.insert(0, PKG)
+_pp = os.environ.get("PYTHONPATH", "")
+if PKG not in _pp.split(os.pathsep):
+    os.environ["PYTHONPATH"] = PKG + (os.pathsep + _pp if _pp else "")
 
 
 def compression_case(duration, frame_interval=0.05, series_interval=None):
