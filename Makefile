@@ -1,6 +1,7 @@
 # libsphsoil -- plain Makefile.  Targets:
 #   make            build/libsphsoil.so, build/libsphsoil.a, build/sphsoil
-#   make check      build and run the Check test suites (what CI runs)
+#   make check      build and run the Check test suites, then the Python
+#                   package's pytest suite (what CI runs)
 #   make asan       the test suites under AddressSanitizer + UBSan (build-asan/)
 #   make bench      the benchmark program (not part of check)
 #   make validate   long validation runs (not part of check)
@@ -55,7 +56,7 @@ STATIC := $(BUILD)/libsphsoil.a
 SHARED := $(BUILD)/libsphsoil.so
 PROGRAM := $(BUILD)/sphsoil
 
-.PHONY: readme-reference all check asan bench validate install clean format format-check tests test-paraview \
+.PHONY: readme-reference all check check-python asan bench validate install clean format format-check tests test-paraview \
 	test-web
 
 all: $(STATIC) $(SHARED) $(PROGRAM) $(BUILD)/sphsoil.pc
@@ -117,17 +118,40 @@ tests: $(TEST_BIN) $(PROGRAM)
 
 # Each suite runs from the repository root (cases/ paths are relative).
 # SPHSOIL_BIN lets the service tests start the program under test.
-check: tests
+# The Python suite (check-python) follows the C suites.
+check: tests $(SHARED)
 	@fail=0; for t in $(TEST_BIN); do \
 	  echo "== $$t"; \
 	  SPHSOIL_BIN=$(abspath $(PROGRAM)) $$t || fail=1; \
 	done; \
-	if [ $$fail -ne 0 ]; then echo "FAILED"; exit 1; else echo "ALL TESTS PASSED"; fi
+	if [ $$fail -ne 0 ]; then echo "FAILED"; exit 1; fi
+	@$(MAKE) --no-print-directory check-python
+	@echo "ALL TESTS PASSED"
+
+# The Python package (python/) against this build: pytest with Debian's
+# python3 (never a python3 earlier on PATH) and numpy.  Skipped, saying so,
+# when numpy or pytest is missing, except under CI (CI=true), which installs
+# them (scripts/install-deps.sh) and so must run it.  CHECK_PYTHON=0 skips
+# it (the sanitizer build: an ASan library cannot be loaded into python3).
+PYTHON ?= /usr/bin/python3
+CHECK_PYTHON ?= 1
+check-python: $(SHARED) $(PROGRAM)
+	@echo "== python/tests (pytest, $(PYTHON))"
+	@if [ "$(CHECK_PYTHON)" = 0 ]; then echo "SKIP python tests (CHECK_PYTHON=0)"; exit 0; fi; \
+	if ! $(PYTHON) -c 'import numpy, pytest' 2>/dev/null; then \
+	  if [ -n "$$CI" ]; then echo "FAILED: $(PYTHON) lacks numpy or pytest under CI"; exit 1; fi; \
+	  echo "SKIP python tests: $(PYTHON) lacks numpy or pytest" \
+	    "(apt-get install python3-numpy python3-pytest, or scripts/install-deps.sh)"; \
+	  exit 0; \
+	fi; \
+	SPHSOIL_LIBRARY=$(abspath $(SHARED)) SPHSOIL_BUILD_DIR=$(abspath $(BUILD)) \
+	  SPHSOIL_BIN=$(abspath $(PROGRAM)) PYTHONPATH=$(abspath python) \
+	  $(PYTHON) -m pytest -q -p no:cacheprovider python/tests
 
 asan:
 	$(MAKE) BUILD=build-asan OPT="-O1 -fno-omit-frame-pointer" LTO= \
 	  EXTRA_CFLAGS="-fsanitize=address,undefined -fno-sanitize-recover=undefined" \
-	  EXTRA_LDFLAGS="-fsanitize=address,undefined" check
+	  EXTRA_LDFLAGS="-fsanitize=address,undefined" CHECK_PYTHON=0 check
 
 $(BENCH_BIN): $(BENCH_SRC:%.c=$(BUILD)/obj/%.o) $(STATIC)
 	$(CC) $(LDFLAGS_ALL) -o $@ $(BENCH_SRC:%.c=$(BUILD)/obj/%.o) $(STATIC) $(LIB_LIBS)

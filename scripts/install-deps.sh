@@ -1,5 +1,7 @@
 #!/bin/sh
-# Install what libsphsoil needs on Debian 12 (run as root, or with sudo).
+# Install what libsphsoil needs on Debian 12 (run as root, or with sudo):
+# the C build, the test suites, and the Python package's (python/) numpy,
+# pytest, Dask distributed, matplotlib, venv and pip.
 set -eu
 SUDO=""
 if [ "$(id -u)" -ne 0 ]; then SUDO="sudo"; fi
@@ -18,5 +20,7 @@ $SUDO apt-get update -qq
 $SUDO apt-get install -y -qq --no-install-recommends \
   build-essential pkg-config \
   libgsl-dev libhdf5-dev hdf5-tools libcjson-dev libmicrohttpd-dev check \
-  libcairo2-dev libfontconfig-dev fonts-dejavu-core python3 curl ca-certificates $EXTRA >/dev/null
+  libcairo2-dev libfontconfig-dev fonts-dejavu-core python3 curl ca-certificates \
+  python3-numpy python3-pytest python3-distributed python3-matplotlib python3-venv python3-pip \
+  $EXTRA >/dev/null
 echo "dependencies installed"

@@ -4,7 +4,6 @@ suite stays fast)."""
 
 import json
 import os
-import shutil
 
 import sys
 
@@ -61,5 +60,9 @@ def clean_env():
     return env
 
 
-def have(executable):
-    return shutil.which(executable) is not None
+def need(module):
+    """Import an optional module (distributed, matplotlib): a skip when it is
+    missing, a failure under CI, which installs it."""
+    if os.environ.get("CI"):
+        return __import__(module)
+    return pytest.importorskip(module)

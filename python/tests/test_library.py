@@ -55,6 +55,8 @@ def test_version_and_schema_checks_refuse_a_mismatch():
 
 
 def test_the_build_tree_is_found_in_place(clean_env, tmp_path):
+    if BUILD != os.path.join(ROOT, "build"):
+        pytest.skip(f"the build is in {BUILD}, not the clone's build/")
     clean_env["PYTHONPATH"] = PKG
     p = run_py("import sphsoil; print(sphsoil.library_path)", clean_env, str(tmp_path))
     assert p.returncode == 0, p.stderr

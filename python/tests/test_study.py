@@ -12,7 +12,7 @@ import pytest
 
 import sphsoil
 from sphsoil import study
-from conftest import compression_case
+from conftest import compression_case, need
 import study_helpers
 
 PHI = "materials[0].friction_angle"
@@ -57,7 +57,7 @@ def bits(x):
 
 
 def test_local_pool_and_dask_give_bitwise_the_same_results(tmp_path):
-    distributed = pytest.importorskip("distributed")
+    distributed = need("distributed")
     local = make_study(tmp_path / "local", keep_files=True).run(max_workers=2)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster:
