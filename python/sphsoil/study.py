@@ -127,6 +127,11 @@ _REDUCTIONS = {
 }
 
 
+# ("axial_displacement", "at_max_of:axial_stress"): the value of one series
+# where another is largest (e.g. the platen travel at the peak stress)
+_AT = "at_max_of:"
+
+
 def _output_spec(spec):
     """(series, reduction) | "series:reduction" | callable(series dict) ->
     float, normalised to a tuple or the callable."""
@@ -135,8 +140,9 @@ def _output_spec(spec):
     if isinstance(spec, str):
         spec = tuple(spec.split(":", 1)) if ":" in spec else (spec, "last")
     series, how = spec
-    if how not in _REDUCTIONS:
-        raise ValueError(f"output {spec}: unknown reduction {how!r} (one of {', '.join(_REDUCTIONS)})")
+    if not (how in _REDUCTIONS or (how.startswith(_AT) and len(how) > len(_AT))):
+        raise ValueError(f"output {spec}: unknown reduction {how!r} (one of "
+                         f"{', '.join(_REDUCTIONS)}, {_AT}OTHER_SERIES)")
     return (str(series), str(how))
 
 
@@ -159,8 +165,13 @@ def _gather_values(sim, outputs):
         if callable(spec):
             values[key] = float(spec(_LazySeries(get)))
         else:
-            a = get(spec[0])
-            values[key] = float(_REDUCTIONS[spec[1]](a)) if a.size else math.nan
+            a, how = get(spec[0]), spec[1]
+            if not a.size:
+                values[key] = math.nan
+            elif how.startswith(_AT):
+                values[key] = float(a[int(np.argmax(get(how[len(_AT):])))])
+            else:
+                values[key] = float(_REDUCTIONS[how](a))
     return values
 
 
@@ -277,8 +288,10 @@ class Study:
     """A base case (Case, dict or path), its variants, and what to gather.
 
     outputs: {column: (series, reduction)} with reduction one of max min
-      first last mean absmax, or {column: callable(series_by_name) -> float}
-      (a top-level function, so that worker processes can import it).
+      first last mean absmax, or "at_max_of:OTHER" (the value where series
+      OTHER is largest); "series:reduction" is the same; or {column:
+      callable(series_by_name) -> float} (a top-level function, so that
+      worker processes can import it).
     keep_series: series stored whole in each record (as lists).
     results_dir: where records (and result files) go; makes run() resumable.
     keep_files: also keep each member's HDF5 result (and XDMF sidecar) in

@@ -47,6 +47,7 @@ def make_study(results_dir=None, variants=None, keep_files=False, outputs=None):
     # 0.15 s of platen travel is still elastic: the peak grows with E
     variants = variants or study.one_at_a_time({YOUNG: [0.85e7, 0.95e7, 1.05e7, 1.15e7]})
     outputs = outputs or {"peak": ("axial_stress", "max"), "travel": "axial_displacement:last",
+                          "at_peak": "axial_displacement:at_max_of:axial_stress",
                           "stiffness": study_helpers.peak_over_displacement}
     return study.Study(base, variants, outputs, results_dir=results_dir,
                        keep_series=["axial_stress"], keep_files=keep_files)
@@ -64,7 +65,7 @@ def test_local_pool_and_dask_give_bitwise_the_same_results(tmp_path):
         dask = make_study(tmp_path / "dask", keep_files=True).run(scheduler=cluster.scheduler_address)
     print(f"\n4 members: local pool {local.wall_seconds:.2f} s, Dask {dask.wall_seconds:.2f} s")
     assert local.statuses == dask.statuses == ["ok"] * 4
-    for col in ("peak", "travel", "stiffness"):
+    for col in ("peak", "travel", "at_peak", "stiffness"):
         assert bits(local.values(col)) == bits(dask.values(col)), col
     for a, b in zip(local.records, dask.records):
         assert a["id"] == b["id"] and a["variant"] == b["variant"]
@@ -79,6 +80,8 @@ def test_local_pool_and_dask_give_bitwise_the_same_results(tmp_path):
     sim.run()
     assert bits(local.records[1]["series"]["axial_stress"]) == bits(sim.series("axial_stress"))
     assert bits([local.values("peak")[1]]) == bits([sim.series("axial_stress").max()])
+    at = sim.series("axial_displacement")[sim.series("axial_stress").argmax()]
+    assert bits([local.values("at_peak")[1]]) == bits([at])
     assert np.all(np.diff(local.values("peak")) > 0)
     # result files: written by the pool's workers, sent back by Dask's
     for t, d in ((local, tmp_path / "local"), (dask, tmp_path / "dask")):
