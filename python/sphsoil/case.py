@@ -5,7 +5,6 @@ import json
 import numbers
 import os
 
-from . import _lib
 from ._lib import enc, lib, text
 from .errors import CaseError, SphsoilError, Status
 
@@ -193,9 +192,9 @@ class Case:
         return self._h
 
     def close(self):
-        if self._h:
-            lib.sphsoil_case_destroy(self._h)
-            self._h = None
+        h, self._h = getattr(self, "_h", None), None
+        if h:
+            lib.sphsoil_case_destroy(h)
 
     def __enter__(self):
         return self
@@ -204,8 +203,10 @@ class Case:
         self.close()
 
     def __del__(self):
-        if getattr(self, "_h", None) and _lib is not None:
+        try:
             self.close()
+        except Exception:  # at interpreter exit the module's globals may be gone
+            pass
 
     def __repr__(self):
         state = "closed" if not self._h else ("valid" if self.is_valid else "invalid")

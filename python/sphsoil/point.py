@@ -97,4 +97,7 @@ class MaterialPoint:
         self.close()
 
     def __del__(self):
-        self.close()
+        try:
+            self.close()
+        except Exception:  # at interpreter exit the module's globals may be gone
+            pass

@@ -123,7 +123,10 @@ class Result:
         self.close()
 
     def __del__(self):
-        self.close()
+        try:
+            self.close()
+        except Exception:  # at interpreter exit the module's globals may be gone
+            pass
 
     def __repr__(self):
         return (f"<sphsoil.Result {self.path!r} {self.particle_count} particles "

@@ -4,6 +4,7 @@ import collections
 import ctypes
 import math
 import os
+import signal
 import threading
 
 import numpy as np
@@ -132,20 +133,37 @@ class Simulation:
         Returns Status.OK or Status.STOPPED; raises UnstableError when the run
         blew up (the state at detection is kept)."""
         h = self._handle()
-        # The trampoline is installed for every advance, also without a user
-        # callback, so that Ctrl-C (delivered to Python only when Python code
-        # runs) reaches a long advance within the interval.
+        # Ctrl-C: Python runs its signal handlers only between bytecodes, so
+        # during advance the SIGINT handler (the default one, in the main
+        # thread) is replaced by one that requests a stop, and the trampoline
+        # is installed also without a user callback so that handlers get to
+        # run at least every 0.2 s.  KeyboardInterrupt is raised once advance
+        # has returned after the current step.
         interval = self._progress_interval if self._progress is not None else 0.2
         check(lib.sphsoil_sim_set_progress_callback(h, self._trampoline, None, interval))
         self._callback_error = None
         target = math.inf if t is None else float(t)
+        interrupted = []
+        previous = None
+        if (threading.current_thread() is threading.main_thread()
+                and signal.getsignal(signal.SIGINT) is signal.default_int_handler):
+
+            def on_sigint(signum, frame):
+                interrupted.append(signum)
+                lib.sphsoil_sim_request_stop(h)
+
+            previous = signal.signal(signal.SIGINT, on_sigint)
         try:
             st = lib.sphsoil_sim_advance(h, target, int(max_steps))
         finally:
+            if previous is not None:
+                signal.signal(signal.SIGINT, previous)
             lib.sphsoil_sim_set_progress_callback(h, PROGRESS_FN(), None, 0.0)
         if self._callback_error is not None:
             e, self._callback_error = self._callback_error, None
             raise e
+        if interrupted:
+            raise KeyboardInterrupt
         return check(st, self._errmsg)
 
     def run(self):
@@ -282,8 +300,10 @@ class Simulation:
         self.close()
 
     def __del__(self):
-        if getattr(self, "_h", None):
+        try:
             self.close()
+        except Exception:  # at interpreter exit the module's globals may be gone
+            pass
 
     def __repr__(self):
         if not self._h:

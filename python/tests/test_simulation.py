@@ -200,3 +200,33 @@ def test_simulation_from_a_path_and_open_output_errors(tmp_path, short_case_file
     assert "x.h5" in str(e.value)
     with pytest.raises(TypeError):
         sphsoil.Simulation(42)
+
+
+def test_ctrl_c_stops_a_long_advance_cleanly(tmp_path):
+    # SIGINT reaches Python code only between bytecodes: the progress
+    # trampoline installed for every advance gives it a chance every 0.2 s
+    import signal
+    import sys
+
+    script = tmp_path / "long.py"
+    script.write_text(
+        "import sys, sphsoil\n"
+        "sim = sphsoil.Simulation(sys.argv[1])\n"
+        "sim.set_progress(lambda p: print('running', flush=True), interval=0.05)\n"
+        "try:\n"
+        "    sim.run()\n"
+        "except KeyboardInterrupt:\n"
+        "    print('interrupted', sim.stop_reason, sim.time < 5.0, flush=True)\n"
+        "    sim.set_progress(None)\n"
+        "    sim.advance(sim.time + 0.01)\n"
+        "    print('went on to', round(sim.time, 2))\n")
+    from conftest import CASES
+    p = subprocess.Popen([sys.executable, str(script), os.path.join(CASES, "compression_case1.json")],
+                         stdout=subprocess.PIPE, text=True)
+    assert p.stdout.readline().strip() == "running"
+    p.send_signal(signal.SIGINT)
+    out, _ = p.communicate(timeout=60)
+    assert p.returncode == 0
+    lines = [line for line in out.splitlines() if line != "running"]
+    assert lines[0] == "interrupted stopped True"
+    assert lines[1].startswith("went on to")
