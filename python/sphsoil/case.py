@@ -5,11 +5,12 @@ import json
 import numbers
 import os
 
+from ._handle import Handle
 from ._lib import enc, lib, text
 from .errors import CaseError, SphsoilError, Status
 
 
-class Case:
+class Case(Handle):
     """A case document and its validation state.
 
     Build one with :meth:`from_file`, :meth:`from_dict`, :meth:`from_json` or
@@ -18,6 +19,8 @@ class Case:
     reports, unless ``check=False`` (then the case may be completed with
     :meth:`set` and checked with :meth:`validate`).
     """
+
+    _what, _destroy = "case", "sphsoil_case_destroy"
 
     def __init__(self, handle, source="", json_text=None, base_dir=None):
         # use the constructors below; handle is an owned sphsoil_case *
@@ -184,29 +187,6 @@ class Case:
         for path, value in sets:
             case.set(path, value)
         return case.validate()
-
-    # -- lifetime ---------------------------------------------------------
-    def _handle(self):
-        if not self._h:
-            raise ValueError("the case is closed")
-        return self._h
-
-    def close(self):
-        h, self._h = getattr(self, "_h", None), None
-        if h:
-            lib.sphsoil_case_destroy(h)
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
-    def __del__(self):
-        try:
-            self.close()
-        except Exception:  # at interpreter exit the module's globals may be gone
-            pass
 
     def __repr__(self):
         state = "closed" if not self._h else ("valid" if self.is_valid else "invalid")

@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 
+from ._handle import Handle
 from ._lib import lib, text
 from .errors import SphsoilError, Status, check
 
@@ -17,12 +18,14 @@ def _vec4(values, what):
     return a
 
 
-class MaterialPoint:
+class MaterialPoint(Handle):
     """A material point of one material, given in case syntax as a dict or
     JSON text, e.g. ``{"model": "mohr_coulomb", "young": 1e7, "poisson": 0.3,
     "density": 1800, "cohesion": 1e4, "friction_angle": 30,
     "dilatancy_angle": 15}``.  Tensors are (xx, yy, zz, xy), tension
     positive; strains are tensor components.  The stress starts at zero."""
+
+    _what, _destroy = "material point", "sphsoil_point_destroy"
 
     def __init__(self, material):
         raw = material if isinstance(material, str) else json.dumps(material)
@@ -32,11 +35,6 @@ class MaterialPoint:
         if st != Status.OK:
             raise SphsoilError(st, err.value.decode("utf-8", "replace"))
         self._h = h.value
-
-    def _handle(self):
-        if not self._h:
-            raise ValueError("the material point is closed")
-        return self._h
 
     def _errmsg(self):
         return text(lib.sphsoil_point_errmsg(self._h)) if self._h else ""
@@ -85,19 +83,3 @@ class MaterialPoint:
         check(st, self._errmsg)
         return out
 
-    def close(self):
-        h, self._h = getattr(self, "_h", None), None
-        if h:
-            lib.sphsoil_point_destroy(h)
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
-    def __del__(self):
-        try:
-            self.close()
-        except Exception:  # at interpreter exit the module's globals may be gone
-            pass

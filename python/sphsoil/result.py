@@ -9,14 +9,17 @@ import os
 
 import numpy as np
 
+from ._handle import Handle
 from ._lib import enc, lib, text
 from .errors import SphsoilError, Status, check
 from .simulation import _buffer
 
 
-class Result:
+class Result(Handle):
     """An HDF5 result file written by a Simulation with output (or by
     ``sphsoil run``).  ``Result(path)``; use as a context manager or close()."""
+
+    _what, _destroy = "result", "sphsoil_result_close"
 
     def __init__(self, path):
         self.path = os.fspath(path)
@@ -28,11 +31,6 @@ class Result:
         self._h = h.value
         self.particle_count = int(lib.sphsoil_result_particle_count(self._h))
         self.frame_count = int(lib.sphsoil_result_frame_count(self._h))
-
-    def _handle(self):
-        if not self._h:
-            raise ValueError("the result is closed")
-        return self._h
 
     def _errmsg(self):
         return text(lib.sphsoil_result_errmsg(self._h)) if self._h else ""
@@ -109,24 +107,6 @@ class Result:
 
     def series_dict(self):
         return {n: self.series(n) for n in self.series_names}
-
-    # -- lifetime ----------------------------------------------------------------
-    def close(self):
-        h, self._h = getattr(self, "_h", None), None
-        if h:
-            lib.sphsoil_result_close(h)
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
-    def __del__(self):
-        try:
-            self.close()
-        except Exception:  # at interpreter exit the module's globals may be gone
-            pass
 
     def __repr__(self):
         return (f"<sphsoil.Result {self.path!r} {self.particle_count} particles "

@@ -9,6 +9,7 @@ import threading
 
 import numpy as np
 
+from ._handle import Handle
 from ._lib import PROGRESS_FN, Progress, enc, lib, text
 from .case import Case
 from .errors import NotFoundError, SphsoilError, Status, check
@@ -56,7 +57,7 @@ def _buffer(out, shape, what):
     return out
 
 
-class Simulation:
+class Simulation(Handle):
     """A running simulation of a case.
 
     ``Simulation(case, threads=2, output="out.h5")``: case is a Case, a dict
@@ -66,6 +67,8 @@ class Simulation:
     at most every ``progress_interval`` wall seconds during advance; a true
     return value stops the run (advance then returns Status.STOPPED).
     """
+
+    _what, _destroy = "simulation", "sphsoil_sim_destroy"
 
     def __init__(self, case, threads=1, output=None, progress=None, progress_interval=1.0):
         case = as_case(case)
@@ -92,11 +95,6 @@ class Simulation:
             self.open_output(output)
 
     # -- configuration ---------------------------------------------------
-    def _handle(self):
-        if not self._h:
-            raise ValueError("the simulation is closed")
-        return self._h
-
     def _errmsg(self):
         return text(lib.sphsoil_sim_errmsg(self._h)) if self._h else ""
 
@@ -288,22 +286,11 @@ class Simulation:
     # -- lifetime ----------------------------------------------------------------
     def close(self):
         """Close the output (as close_output) and free the simulation."""
-        with self._lock:
-            h, self._h = self._h, None
-        if h:
-            lib.sphsoil_sim_destroy(h)
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-
-    def __del__(self):
-        try:
-            self.close()
-        except Exception:  # at interpreter exit the module's globals may be gone
-            pass
+        lock = getattr(self, "_lock", None)
+        if lock is None:  # the constructor failed before the handle existed
+            return
+        with lock:  # not while request_stop uses the handle
+            super().close()
 
     def __repr__(self):
         if not self._h:
