@@ -74,8 +74,10 @@ def main():
                       ("density, new array", lambda: sim.field("density"))]:
         best, med = timed(fn, a.repeat)
         print(f"  {label:30s} best {1e3 * best:6.2f} ms  median {1e3 * med:6.2f} ms")
-    copy_best, copy_med = timed(lambda: np.copyto(buf, buf[::-1]), a.repeat)
-    print(f"  {'(numpy copy of the same size)':30s} best {1e3 * copy_best:6.2f} ms  "
+    other = np.empty_like(buf)
+    other[...] = 0.0
+    copy_best, copy_med = timed(lambda: np.copyto(other, buf), a.repeat)
+    print(f"  {'(numpy copy of the 32 MB)':30s} best {1e3 * copy_best:6.2f} ms  "
           f"median {1e3 * copy_med:6.2f} ms")
 
 
