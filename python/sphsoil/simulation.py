@@ -6,6 +6,7 @@ import math
 import os
 import signal
 import threading
+import weakref
 
 import numpy as np
 
@@ -84,8 +85,17 @@ class Simulation(Handle):
         self._progress = progress
         self._progress_interval = float(progress_interval)
         self._callback_error = None
-        # the ctypes trampoline must outlive every call that may invoke it
-        self._trampoline = PROGRESS_FN(self._on_progress)
+        # The ctypes trampoline must outlive every call that may invoke it, so
+        # the simulation holds it; it reaches the simulation through a weak
+        # reference, so that no cycle keeps a dropped simulation (and its
+        # particles) alive until the cyclic collector runs.
+        me = weakref.ref(self)
+
+        def trampoline(p, _user):
+            sim = me()
+            return sim._on_progress(p) if sim is not None else 0
+
+        self._trampoline = PROGRESS_FN(trampoline)
         self.case_name = case.name
         self.output = None
         self._particles = int(lib.sphsoil_sim_particle_count(self._h))
@@ -113,7 +123,7 @@ class Simulation(Handle):
         check(lib.sphsoil_sim_close_output(self._handle()), self._errmsg)
 
     # -- running ---------------------------------------------------------------
-    def _on_progress(self, p, _user):
+    def _on_progress(self, p):
         # Called by the library from inside advance, on the advancing thread.
         # An exception here (KeyboardInterrupt included) stops the run and is
         # raised again when advance returns.

@@ -230,3 +230,18 @@ def test_ctrl_c_stops_a_long_advance_cleanly(tmp_path):
     lines = [line for line in out.splitlines() if line != "running"]
     assert lines[0] == "interrupted stopped True"
     assert lines[1].startswith("went on to")
+
+
+def test_a_dropped_simulation_is_freed_at_once():
+    import gc
+    import weakref
+
+    gc.disable()  # no help from the cyclic collector
+    try:
+        sim = sphsoil.Simulation(compression_case(0.1), progress=lambda p: None)
+        sim.advance(max_steps=3)
+        ref = weakref.ref(sim)
+        del sim
+        assert ref() is None
+    finally:
+        gc.enable()
