@@ -348,6 +348,33 @@ SPHSOIL_API sphsoil_status sphsoil_point_step(sphsoil_point *p, const double dep
                                               const int stress_controlled[4],
                                               const double target_sigma[4], double sigma_out[4]);
 
+/* ------------------------------------------------------------------------
+ * The field table: every name sphsoil_sim_get_field knows, with its units
+ * and meaning.  Static data: thread-safe, no handle needed.
+ * ------------------------------------------------------------------------ */
+
+/** Number of particle fields (sphsoil_field_name(0 .. count - 1)). */
+SPHSOIL_API size_t sphsoil_field_count(void);
+/** Name of field i ("position", "stress", ...), NULL when i >= count.
+ *  The fields a result frame stores come first, in the file's order. */
+SPHSOIL_API const char *sphsoil_field_name(size_t i);
+/** SI units of a field ("m", "Pa", "kg/m^3", "1" for a pure number or an
+ *  index), NULL for an unknown name.  The frame datasets of a result carry
+ *  the same text as their attribute "units". */
+SPHSOIL_API const char *sphsoil_field_units(const char *name);
+/** One-line description of a field ("xx yy zz xy, tension positive"), NULL
+ *  for an unknown name; a frame dataset's attribute "description". */
+SPHSOIL_API const char *sphsoil_field_description(const char *name);
+/** Name of component k of a field with two or more components ("x", "y";
+ *  "xx", "yy", "zz", "xy" for stress); NULL for a scalar field, an unknown
+ *  name or k out of range. */
+SPHSOIL_API const char *sphsoil_field_component_name(const char *name, int k);
+/** 1 when every frame of a result stores the field (so that
+ *  sphsoil_result_read_field reads it), 0 otherwise. */
+SPHSOIL_API int sphsoil_field_stored(const char *name);
+/** 1 when sphsoil_sim_set_field accepts the field, 0 otherwise. */
+SPHSOIL_API int sphsoil_field_settable(const char *name);
+
 #ifdef __cplusplus
 }
 #endif

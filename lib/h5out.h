@@ -1,16 +1,14 @@
 /*
- * h5out.h -- streaming HDF5 result writer and XDMF sidecar (internal).
+ * h5out.h -- streaming HDF5 result writer (internal).
  *
  * Layout (docs/design.md section 5):
  *   /                 attributes sphsoil_version, case (effective JSON),
  *                     stop_reason ("running" until closed), particles,
  *                     schema_version, units
  *   /series/<name>    1-D float64, extendible, one entry per record
- *   /frames/<000000>  attributes time, step, stage; datasets
- *                     position (N x 2), velocity (N x 2), displacement (N x 2),
- *                     stress (N x 4: xx yy zz xy), density (N),
- *                     plastic_strain (N), shear_strain (N), material (N),
- *                     kind (N)
+ *   /frames/<000000>  attributes time, step, stage; one dataset per stored
+ *                     field of fields.h (N x components, N when 1), with
+ *                     attributes units and description
  * The writer knows nothing of the solver: it is handed arrays in case order.
  */
 #ifndef SPHSOIL_H5OUT_H
@@ -20,21 +18,16 @@
 
 typedef struct h5out h5out;
 
-/* One frame, every array in case order, n particles. */
+/* One frame: the fields flagged FIELD_STORED in fields.h, in table order,
+ * one after the other in values, each n x components doubles in case
+ * order (n x field_frame_width() in all).  Integer fields (FIELD_INT32)
+ * hold whole numbers and are stored as int32. */
 typedef struct h5out_frame {
   double time;
   long step;
   int stage;
   size_t n;
-  const double *position;       /* 2n */
-  const double *velocity;       /* 2n */
-  const double *displacement;   /* 2n */
-  const double *stress;         /* 4n */
-  const double *density;        /* n */
-  const double *plastic_strain; /* n */
-  const double *shear_strain;   /* n */
-  const int *material;          /* n */
-  const int *kind;              /* n */
+  const double *values;
 } h5out_frame;
 
 /* Create the file (truncating), write the root attributes and create the
@@ -57,17 +50,8 @@ int h5out_flush(h5out *h, char *err, size_t errlen);
 int h5out_set_root_attr(h5out *h, const char *name, const char *value, char *err, size_t errlen);
 
 /* Set the stop_reason attribute, close the file and write the XDMF
- * sidecar (path with .h5 replaced by .xmf, or .xmf appended).  h is freed
+ * sidecar (xdmf.h: path with .h5 replaced by .xmf, or .xmf appended).  h is freed
  * even on failure.  0 or -1. */
 int h5out_close(h5out *h, const char *stop_reason, char *err, size_t errlen);
-
-/* The sidecar path for an HDF5 path (caller frees). */
-char *h5out_xdmf_path(const char *h5path);
-
-/* Write the XDMF sidecar for an existing result file (also done by
- * h5out_close), from the frames the file holds.  A file without frames
- * gets no sidecar (ParaView cannot open an empty one) and a stale one is
- * removed; h5out_open removes the sidecar of an earlier run too.  0 or -1. */
-int h5out_write_xdmf(const char *h5path, char *err, size_t errlen);
 
 #endif

@@ -4,31 +4,28 @@
  */
 #include "h5util.h"
 
+#include <stdarg.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-const h5util_field h5util_fields[H5UTIL_NFIELDS] = {
-    {"position", 2, 0, "m", "x y"},
-    {"velocity", 2, 0, "m/s", "x y"},
-    {"displacement", 2, 0, "m",
-     "x y, from the start of the run or of the last stage that reset it"},
-    {"stress", 4, 0, "Pa", "xx yy zz xy, tension positive"},
-    {"density", 1, 0, "kg/m^3", "mass density"},
-    {"plastic_strain", 1, 0, "1", "accumulated plastic shear strain kappa"},
-    {"shear_strain", 1, 0, "1", "max shear strain of the accumulated strain"},
-    {"material", 1, 1, "1", "index into the case's materials"},
-    {"kind", 1, 1, "1", "0 soil, 1 fixed, 2 prescribed"},
-};
-
-int h5util_field_index(const char *name)
+void h5util_set_err(char *err, size_t errlen, const char *fmt, ...)
 {
-  int i;
-  if (!name)
-    return -1;
-  for (i = 0; i < H5UTIL_NFIELDS; i++)
-    if (strcmp(h5util_fields[i].name, name) == 0)
-      return i;
-  return -1;
+  va_list ap;
+  if (!err || errlen == 0)
+    return;
+  va_start(ap, fmt);
+  vsnprintf(err, errlen, fmt, ap);
+  va_end(ap);
+}
+
+void h5util_set_h5err(char *err, size_t errlen, const char *what, const char *path,
+                      const char *object)
+{
+  char detail[512];
+  h5util_error_detail(detail, sizeof detail);
+  h5util_set_err(err, errlen, "%s: %s%s%s%s%s", path, what, object ? " " : "", object ? object : "",
+                 detail[0] ? ": " : "", detail);
 }
 
 void h5util_strlcpy(char *dst, const char *src, size_t len)

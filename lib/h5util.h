@@ -25,22 +25,8 @@
 
 /* Layout version of the result file (root attribute schema_version). */
 #define H5UTIL_RESULT_SCHEMA 1
-/* 0 .. N-1, for the XDMF topology (see h5out.c). */
+/* 0 .. N-1, for the XDMF topology (see xdmf.c). */
 #define H5UTIL_CONNECTIVITY "/xdmf_connectivity"
-
-/* Frame datasets: name, components (columns), units. */
-typedef struct h5util_field {
-  const char *name;
-  int components;
-  int is_int; /* stored as int32 */
-  const char *units;
-  const char *description;
-} h5util_field;
-
-#define H5UTIL_NFIELDS 9
-extern const h5util_field h5util_fields[H5UTIL_NFIELDS];
-/* Index of a frame field by name, -1 if unknown. */
-int h5util_field_index(const char *name);
 
 typedef struct h5util_quiet {
   H5E_auto2_t func; /* the handler in force before begin */
@@ -93,6 +79,17 @@ void h5util_free_names(char **names, size_t n);
 /* Drop the names that are not frame names (all digits, 6 or more), keeping
  * the order; returns the new count. */
 size_t h5util_keep_frame_names(char **names, size_t n);
+
+/* printf into err (errlen bytes; err may be NULL). */
+void h5util_set_err(char *err, size_t errlen, const char *fmt, ...)
+#ifdef __GNUC__
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+/* The message of a failed HDF5 call: "PATH: WHAT OBJECT: DETAIL", with the
+ * detail of h5util_error_detail (object may be NULL). */
+void h5util_set_h5err(char *err, size_t errlen, const char *what, const char *path,
+                      const char *object);
 
 /* Copy with truncation, always NUL-terminated (len > 0). */
 void h5util_strlcpy(char *dst, const char *src, size_t len);

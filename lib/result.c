@@ -20,6 +20,7 @@
  */
 #include "sphsoil.h"
 
+#include "fields.h"
 #include "h5util.h"
 
 #include <errno.h>
@@ -442,7 +443,7 @@ sphsoil_status sphsoil_result_read_field(const sphsoil_result *r, size_t frame, 
   h5util_quiet q;
   hsize_t dims[2];
   sphsoil_status st;
-  int fi;
+  const field_def *f;
   size_t need;
   if (!r)
     return SPHSOIL_ERR_ARG;
@@ -451,33 +452,32 @@ sphsoil_status sphsoil_result_read_field(const sphsoil_result *r, size_t frame, 
     set_msg(r, "sphsoil_result_read_field: %s is NULL", name ? "out" : "name");
     return SPHSOIL_ERR_ARG;
   }
-  fi = h5util_field_index(name);
-  if (fi < 0) {
-    set_msg(r,
-            "%s: no frame field \"%s\" (fields: position velocity displacement stress "
-            "density plastic_strain shear_strain material kind)",
-            r->path, name);
+  f = field_find(name);
+  if (!f || !(f->flags & FIELD_STORED)) {
+    char list[512];
+    field_list(FIELD_STORED, list, sizeof list);
+    set_msg(r, "%s: no frame field \"%s\" (fields: %s)", r->path, name, list);
     return SPHSOIL_ERR_NOTFOUND;
   }
   if (frame >= r->nframes) {
     set_msg(r, "%s: frame %zu out of range (the file has %zu frames)", r->path, frame, r->nframes);
     return SPHSOIL_ERR_RANGE;
   }
-  need = r->nparticles * (size_t)h5util_fields[fi].components;
+  need = r->nparticles * (size_t)f->components;
   if (n_values < need) {
     set_msg(r,
             "%s: field %s of frame %zu needs %zu values (%zu particles x %d), the buffer "
             "holds %zu",
-            r->path, name, frame, need, r->nparticles, h5util_fields[fi].components, n_values);
+            r->path, name, frame, need, r->nparticles, f->components, n_values);
     return SPHSOIL_ERR_RANGE;
   }
   if (need == 0)
     return SPHSOIL_OK;
   snprintf(path, sizeof path, "/frames/%s/%s", r->frames[frame], name);
   dims[0] = r->nparticles;
-  dims[1] = (hsize_t)h5util_fields[fi].components;
+  dims[1] = (hsize_t)f->components;
   h5util_quiet_begin(&q);
-  st = read_doubles(r, path, h5util_fields[fi].components > 1 ? 2 : 1, dims, 0, out);
+  st = read_doubles(r, path, f->components > 1 ? 2 : 1, dims, 0, out);
   H5Eclear2(H5E_DEFAULT);
   h5util_quiet_end(&q);
   return st;

@@ -11,6 +11,7 @@
 #include <time.h>
 
 #include "case.h"
+#include "fields.h"
 #include "geometry.h"
 #include "mech_lanes.h"
 #include "sim.h"
@@ -335,30 +336,19 @@ static int write_frame_untimed(sphsoil_sim *s)
   const particles *p = &s->p;
   const size_t n = p->n;
   if (!s->frame_buf) {
-    s->frame_buf = malloc((17 * n + 1) * sizeof *s->frame_buf);
-    s->frame_ibuf = malloc((2 * n + 1) * sizeof *s->frame_ibuf);
-    if (!s->frame_buf || !s->frame_ibuf) {
+    s->frame_buf = malloc((field_frame_width() * n + 1) * sizeof *s->frame_buf);
+    if (!s->frame_buf) {
       sim_set_error(s, "out of memory for a frame of %zu particles", n);
       return -1;
     }
   }
-  double *pos = s->frame_buf, *vel = pos + 2 * n, *dis = vel + 2 * n, *sig = dis + 2 * n;
-  double *rho = sig + 4 * n, *kap = rho + n, *shr = kap + n;
-  int *mat = s->frame_ibuf, *kind = mat + n;
-  for (size_t a = 0; a < n; a++) {
-    const size_t i = p->id[a];
-    memcpy(pos + 2 * i, p->pos + 2 * a, 2 * sizeof(double));
-    memcpy(vel + 2 * i, p->vel + 2 * a, 2 * sizeof(double));
-    memcpy(dis + 2 * i, p->disp + 2 * a, 2 * sizeof(double));
-    memcpy(sig + 4 * i, p->sig + 4 * a, 4 * sizeof(double));
-    rho[i] = p->rho[a];
-    kap[i] = p->kappa[a];
-    const double *e = p->eps + 3 * a;
-    shr[i] = sqrt((e[0] - e[1]) * (e[0] - e[1]) + 4.0 * e[2] * e[2]);
-    mat[i] = p->mat[a];
-    kind[i] = p->kind[a];
-  }
-  h5out_frame f = {s->t, s->step, s->stage, n, pos, vel, dis, sig, rho, kap, shr, mat, kind};
+  double *v = s->frame_buf;
+  for (size_t i = 0; i < field_count; i++)
+    if (field_table[i].flags & FIELD_STORED) {
+      field_get(&field_table[i], p, v);
+      v += (size_t)field_table[i].components * n;
+    }
+  h5out_frame f = {s->t, s->step, s->stage, n, s->frame_buf};
   char err[512];
   if (h5out_write_frame(s->out, &f, err, sizeof err) || h5out_flush(s->out, err, sizeof err)) {
     sim_set_error(s, "%s", err);
@@ -795,77 +785,17 @@ const char *sphsoil_sim_stop_reason(const sphsoil_sim *s)
 
 /* ---- fields and series -------------------------------------------------- */
 
-static const struct {
-  const char *name;
-  int ncomp;
-} field_table[] = {{"position", 2}, {"velocity", 2},       {"displacement", 2},
-                   {"stress", 4},   {"strain", 3},         {"density", 1},
-                   {"mass", 1},     {"plastic_strain", 1}, {"shear_strain", 1},
-                   {"material", 1}, {"kind", 1},           {"body", 1},
-                   {"failed", 1},   {"acceleration", 2},   {"velocity_gradient", 4},
-                   {"cracked", 1}};
-
-int sphsoil_field_components(const char *name)
-{
-  if (!name)
-    return 0;
-  for (size_t i = 0; i < sizeof field_table / sizeof field_table[0]; i++)
-    if (strcmp(field_table[i].name, name) == 0)
-      return field_table[i].ncomp;
-  return 0;
-}
-
 sphsoil_status sphsoil_sim_get_field(const sphsoil_sim *s, const char *name, double *out,
                                      size_t n_values)
 {
   if (!s || !name || !out)
     return SPHSOIL_ERR_ARG;
-  const int k = sphsoil_field_components(name);
-  if (k == 0)
+  const field_def *f = field_find(name);
+  if (!f)
     return SPHSOIL_ERR_NOTFOUND;
-  const particles *p = &s->p;
-  if (n_values < (size_t)k * p->n)
+  if (n_values < (size_t)f->components * s->p.n)
     return SPHSOIL_ERR_RANGE;
-  const double *src = NULL; /* vector fields copied as is */
-  if (!strcmp(name, "position"))
-    src = p->pos;
-  else if (!strcmp(name, "velocity"))
-    src = p->vel;
-  else if (!strcmp(name, "displacement"))
-    src = p->disp;
-  else if (!strcmp(name, "acceleration"))
-    src = p->acc;
-  else if (!strcmp(name, "stress"))
-    src = p->sig;
-  else if (!strcmp(name, "strain"))
-    src = p->eps;
-  else if (!strcmp(name, "density"))
-    src = p->rho;
-  else if (!strcmp(name, "mass"))
-    src = p->mass;
-  else if (!strcmp(name, "plastic_strain"))
-    src = p->kappa;
-  else if (!strcmp(name, "velocity_gradient"))
-    src = p->L;
-  for (size_t a = 0; a < p->n; a++) {
-    double *o = out + (size_t)k * p->id[a];
-    if (src) {
-      memcpy(o, src + (size_t)k * a, (size_t)k * sizeof *o);
-    } else if (!strcmp(name, "shear_strain")) {
-      const double *e = p->eps + 3 * a;
-      o[0] = sqrt((e[0] - e[1]) * (e[0] - e[1]) + 4.0 * e[2] * e[2]);
-    } else if (!strcmp(name, "material")) {
-      o[0] = p->mat[a];
-    } else if (!strcmp(name, "kind")) {
-      o[0] = p->kind[a];
-    } else if (!strcmp(name, "body")) {
-      o[0] = p->body[a];
-    } else if (!strcmp(name, "cracked")) {
-      o[0] = (p->flags[a] & MAT_FLAG_CRACKED) ? 1.0 : 0.0;
-    } else {
-      o[0] = (p->flags[a] & MAT_FLAG_FAILED) ? 1.0 : 0.0;
-    }
-  }
+  field_get(f, &s->p, out);
   return SPHSOIL_OK;
 }
 
@@ -933,37 +863,24 @@ sphsoil_status sphsoil_sim_set_field(sphsoil_sim *s, const char *name, const dou
     return SPHSOIL_ERR_STATE;
   }
   particles *p = &s->p;
-  int k;
-  double *dst;
-  if (!strcmp(name, "velocity")) {
-    k = 2;
-    dst = p->vel;
-  } else if (!strcmp(name, "stress")) {
-    k = 4;
-    dst = p->sig;
-  } else if (!strcmp(name, "plastic_strain")) {
-    k = 1;
-    dst = p->kappa;
-  } else {
-    sim_set_error(s, "field '%s' cannot be set (settable: velocity, stress, plastic_strain)", name);
-    return sphsoil_field_components(name) ? SPHSOIL_ERR_ARG : SPHSOIL_ERR_NOTFOUND;
+  const field_def *f = field_find(name);
+  if (!f || !(f->flags & FIELD_SETTABLE)) {
+    char list[256];
+    field_list(FIELD_SETTABLE, list, sizeof list);
+    sim_set_error(s, "field '%s' cannot be set (settable: %s)", name, list);
+    return f ? SPHSOIL_ERR_ARG : SPHSOIL_ERR_NOTFOUND;
   }
-  if (n_values < (size_t)k * p->n) {
-    sim_set_error(s, "set_field '%s': %zu values given, %zu needed", name, n_values,
-                  (size_t)k * p->n);
+  const size_t k = (size_t)f->components;
+  if (n_values < k * p->n) {
+    sim_set_error(s, "set_field '%s': %zu values given, %zu needed", name, n_values, k * p->n);
     return SPHSOIL_ERR_RANGE;
   }
-  for (size_t i = 0; i < (size_t)k * p->n; i++)
+  for (size_t i = 0; i < k * p->n; i++)
     if (!isfinite(values[i])) {
-      sim_set_error(s, "set_field '%s': value %zu (particle %zu) is not finite", name, i,
-                    i / (size_t)k);
+      sim_set_error(s, "set_field '%s': value %zu (particle %zu) is not finite", name, i, i / k);
       return SPHSOIL_ERR_ARG;
     }
-  for (size_t a = 0; a < p->n; a++) {
-    if (k == 2 && p->kind[a] != KIND_SOIL)
-      continue;
-    memcpy(dst + (size_t)k * a, values + (size_t)k * p->id[a], (size_t)k * sizeof *dst);
-  }
+  field_set(f, p, values);
   s->state_serial++; /* integ_check must look again */
   double sw;
   long bad;

@@ -17,6 +17,7 @@
  * N = 1e5 (not part of CI).
  */
 #include "h5out.h"
+#include "xdmf.h"
 #include "sphsoil.h"
 
 #include <check.h>
@@ -63,12 +64,51 @@ typedef struct frame_data {
   double pos[2 * NP], vel[2 * NP], disp[2 * NP], stress[4 * NP];
   double rho[NP], kappa[NP], gamma[NP];
   int mat[NP], kind[NP];
+  double values[17 * NP]; /* what h5out_write_frame takes: the above, field after field */
   h5out_frame f;
 } frame_data;
 
+/* Frame values as the writer takes them: the stored fields in the order of
+ * the field table (sphsoil_field_name), each n x components. */
+static void pack_values(double *values, size_t n, const double *pos, const double *vel,
+                        const double *disp, const double *stress, const double *rho,
+                        const double *kappa, const double *gamma, const int *mat, const int *kind)
+{
+  const char *nm;
+  for (size_t f = 0; (nm = sphsoil_field_name(f)) != NULL; f++) {
+    const double *src = NULL;
+    const int *isrc = NULL;
+    const size_t k = (size_t)sphsoil_field_components(nm);
+    if (!sphsoil_field_stored(nm))
+      continue;
+    if (!strcmp(nm, "position"))
+      src = pos;
+    else if (!strcmp(nm, "velocity"))
+      src = vel;
+    else if (!strcmp(nm, "displacement"))
+      src = disp;
+    else if (!strcmp(nm, "stress"))
+      src = stress;
+    else if (!strcmp(nm, "density"))
+      src = rho;
+    else if (!strcmp(nm, "plastic_strain"))
+      src = kappa;
+    else if (!strcmp(nm, "shear_strain"))
+      src = gamma;
+    else if (!strcmp(nm, "material"))
+      isrc = mat;
+    else if (!strcmp(nm, "kind"))
+      isrc = kind;
+    ck_assert_msg(src || isrc, "the test has no values for stored field %s", nm);
+    for (size_t i = 0; i < k * n; i++)
+      values[i] = src ? src[i] : (double)isrc[i];
+    values += k * n;
+  }
+}
+
 static void make_frame(frame_data *d, int frame, size_t n, double *pos, double *vel, double *disp,
                        double *stress, double *rho, double *kappa, double *gamma, int *mat,
-                       int *kind)
+                       int *kind, double *values)
 {
   size_t i;
   int c;
@@ -91,21 +131,14 @@ static void make_frame(frame_data *d, int frame, size_t n, double *pos, double *
   d->f.step = 17L * frame + 3;
   d->f.stage = frame > 1 ? 1 : 0;
   d->f.n = n;
-  d->f.position = pos;
-  d->f.velocity = vel;
-  d->f.displacement = disp;
-  d->f.stress = stress;
-  d->f.density = rho;
-  d->f.plastic_strain = kappa;
-  d->f.shear_strain = gamma;
-  d->f.material = mat;
-  d->f.kind = kind;
+  pack_values(values, n, pos, vel, disp, stress, rho, kappa, gamma, mat, kind);
+  d->f.values = values;
 }
 
 static void make_small_frame(frame_data *d, int frame)
 {
   make_frame(d, frame, NP, d->pos, d->vel, d->disp, d->stress, d->rho, d->kappa, d->gamma, d->mat,
-             d->kind);
+             d->kind, d->values);
 }
 
 static double series_value(size_t row, int s)
@@ -644,7 +677,7 @@ static void check_series_via_reader(sphsoil_result *r, size_t nrows)
 
 static void check_xdmf_small(const char *h5, int nframes)
 {
-  char *xmf = h5out_xdmf_path(h5);
+  char *xmf = xdmf_path(h5);
   xdmf_stats st;
   int g;
   ck_assert_ptr_nonnull(xmf);
@@ -712,7 +745,7 @@ START_TEST(test_float32_frames)
   check_series_via_reader(r, nrows); /* series stay float64 */
   sphsoil_result_close(r);
   check_xdmf_small(path, NF);
-  xmf = h5out_xdmf_path(path);
+  xmf = xdmf_path(path);
   text = slurp(xmf, NULL);
   ck_assert_ptr_nonnull(strstr(text, "NumberType=\"Float\" Precision=\"4\""));
   ck_assert_ptr_null(strstr(text, "NumberType=\"Float\" Precision=\"8\""));
@@ -797,14 +830,14 @@ START_TEST(test_no_frames)
   sphsoil_result_close(r);
   /* No frames: no sidecar (ParaView 5.11 crashes on an empty collection),
    * and the stale one made below is gone. */
-  xmf = h5out_xdmf_path(path);
+  xmf = xdmf_path(path);
   ck_assert_int_ne(stat(xmf, &sb), 0);
   {
     FILE *fp = fopen(xmf, "w");
     fputs("<Xdmf/>\n", fp);
     fclose(fp);
   }
-  ck_assert_int_eq(h5out_write_xdmf(path, err, sizeof err), 0);
+  ck_assert_int_eq(xdmf_write(path, err, sizeof err), 0);
   ck_assert_int_ne(stat(xmf, &sb), 0);
   free(xmf);
 }
@@ -900,7 +933,7 @@ START_TEST(test_regenerate_xdmf)
   char err[512];
   path_in_dir(path, sizeof path, "regen.h5");
   write_small(path, 0, "finished");
-  xmf = h5out_xdmf_path(path);
+  xmf = xdmf_path(path);
   {
     /* Reopening the name for writing removes the old sidecar. */
     h5out *h = NULL;
@@ -911,19 +944,19 @@ START_TEST(test_regenerate_xdmf)
   }
   write_small(path, 0, "finished");
   ck_assert_int_eq(unlink(xmf), 0);
-  ck_assert_int_eq(h5out_write_xdmf(path, err, sizeof err), 0);
+  ck_assert_int_eq(xdmf_write(path, err, sizeof err), 0);
   ck_assert_int_eq(stat(xmf, &sb), 0);
   check_xdmf_small(path, NF);
   free(xmf);
   /* Sidecar names. */
-  xmf = h5out_xdmf_path("dir.v2/out.h5");
+  xmf = xdmf_path("dir.v2/out.h5");
   ck_assert_str_eq(xmf, "dir.v2/out.xmf");
   free(xmf);
-  xmf = h5out_xdmf_path("out.hdf");
+  xmf = xdmf_path("out.hdf");
   ck_assert_str_eq(xmf, "out.hdf.xmf");
   free(xmf);
   /* Not a result. */
-  ck_assert_int_eq(h5out_write_xdmf("/nonexistent-dir/x.h5", err, sizeof err), -1);
+  ck_assert_int_eq(xdmf_write("/nonexistent-dir/x.h5", err, sizeof err), -1);
   ck_assert_ptr_nonnull(strstr(err, "/nonexistent-dir/x.h5"));
 }
 END_TEST
@@ -990,9 +1023,9 @@ START_TEST(test_writer_errors)
 
   path_in_dir(path, sizeof path, "errors2.h5");
   ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", NP, 0, NULL, 0, err, sizeof err), 0);
-  d.f.kind = NULL;
+  d.f.values = NULL;
   ck_assert_int_eq(h5out_write_frame(h, &d.f, err, sizeof err), -1);
-  ck_assert_msg(strstr(err, "kind") != NULL, "%s", err);
+  ck_assert_msg(strstr(err, "values") != NULL, "%s", err);
   make_small_frame(&d, 0);
   ck_assert_int_eq(h5out_write_frame(h, &d.f, err, sizeof err), 0);
   ck_assert_int_eq(h5out_close(h, "finished", err, sizeof err), 0);
@@ -1038,7 +1071,7 @@ START_TEST(test_reader_errors)
   ck_assert_int_eq(sphsoil_result_open(path, &r, err, sizeof err), SPHSOIL_ERR_NOTFOUND);
   ck_assert_ptr_null(r);
   ck_assert_msg(strstr(err, path) && strstr(err, "sphsoil_version"), "%s", err);
-  ck_assert_int_eq(h5out_write_xdmf(path, err, sizeof err), -1);
+  ck_assert_int_eq(xdmf_write(path, err, sizeof err), -1);
   ck_assert_msg(strstr(err, "particles"), "%s", err);
 
   /* A result missing a group. */
@@ -1092,9 +1125,9 @@ START_TEST(test_reader_errors)
   ck_assert_int_eq(sphsoil_result_frame_time(r, 1, NULL, NULL), SPHSOIL_OK);
   sphsoil_result_close(r);
   /* The sidecar of the damaged file leaves out what is missing. */
-  ck_assert_int_eq(h5out_write_xdmf(path, err, sizeof err), 0);
+  ck_assert_int_eq(xdmf_write(path, err, sizeof err), 0);
   {
-    char *xmf = h5out_xdmf_path(path);
+    char *xmf = xdmf_path(path);
     xdmf_stats st;
     walk_xdmf(xmf, path, &st);
     ck_assert_int_eq(st.grids, NF);
@@ -1130,7 +1163,7 @@ START_TEST(test_library_never_prints)
     H5Fclose(f);
   }
   sphsoil_result_open(path, &r, err, sizeof err);
-  h5out_write_xdmf(path, err, sizeof err);
+  xdmf_write(path, err, sizeof err);
   path_in_dir(path, sizeof path, "never_prints.h5");
   write_small(path, 0, "finished");
   sphsoil_result_open(path, &r, err, sizeof err);
@@ -1175,12 +1208,13 @@ static void bench_frames(int float32)
   double *rho = malloc(n * sizeof *rho), *kappa = malloc(n * sizeof *kappa);
   double *gamma = malloc(n * sizeof *gamma);
   int *mat = malloc(n * sizeof *mat), *kind = malloc(n * sizeof *kind);
+  double *values = malloc(17 * n * sizeof *values);
   frame_data d;
   h5out *h = NULL;
   double t0, t1, t2, bytes;
   int k;
   snprintf(path, sizeof path, "%s/bench%s.h5", g_dir, float32 ? "32" : "64");
-  make_frame(&d, 0, n, pos, vel, disp, stress, rho, kappa, gamma, mat, kind);
+  make_frame(&d, 0, n, pos, vel, disp, stress, rho, kappa, gamma, mat, kind, values);
   ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", n, 0, NULL, float32, err, sizeof err), 0);
   t0 = now_s();
   for (k = 0; k < nframes; k++) {
@@ -1215,6 +1249,7 @@ static void bench_frames(int float32)
   free(gamma);
   free(mat);
   free(kind);
+  free(values);
 }
 
 START_TEST(test_bench_frames)

@@ -275,6 +275,78 @@ START_TEST(results_read_back)
 }
 END_TEST
 
+/* The field table (sphsoil_field_*): every name has units, a description
+ * and component names; sphsoil_sim_get_field reads every name; the stored
+ * fields come first, and a result frame holds each of them with exactly
+ * the values sphsoil_sim_get_field gives; set_field takes the settable
+ * ones only and names them when refusing another. */
+START_TEST(field_table)
+{
+  const size_t nf = sphsoil_field_count();
+  ck_assert_uint_ge(nf, 9);
+  ck_assert_ptr_null(sphsoil_field_name(nf));
+  ck_assert_ptr_null(sphsoil_field_units("bogus"));
+  ck_assert_ptr_null(sphsoil_field_description("bogus"));
+  ck_assert_int_eq(sphsoil_field_stored("bogus"), 0);
+  ck_assert_str_eq(sphsoil_field_units("stress"), "Pa");
+  ck_assert_str_eq(sphsoil_field_component_name("stress", 3), "xy");
+  ck_assert_ptr_null(sphsoil_field_component_name("stress", 4));
+  ck_assert_ptr_null(sphsoil_field_component_name("density", 0));
+
+  sphsoil_sim *s = column(0.01);
+  char *path = tu_tmpname(".h5");
+  ck_assert_int_eq(sphsoil_sim_open_output(s, path), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_sim_run(s), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_sim_close_output(s), SPHSOIL_OK);
+  sphsoil_result *r = NULL;
+  char err[512];
+  ck_assert_msg(sphsoil_result_open(path, &r, err, sizeof err) == SPHSOIL_OK, "%s", err);
+  const size_t n = sphsoil_sim_particle_count(s), last = sphsoil_result_frame_count(r) - 1;
+  double *a = malloc(4 * n * sizeof *a), *b = malloc(4 * n * sizeof *b);
+  int seen_unstored = 0;
+  for (size_t i = 0; i < nf; i++) {
+    const char *nm = sphsoil_field_name(i);
+    const int k = sphsoil_field_components(nm);
+    ck_assert_msg(k >= 1 && k <= 4, "%s: %d components", nm, k);
+    ck_assert_msg(sphsoil_field_units(nm)[0] && sphsoil_field_description(nm)[0], "%s", nm);
+    for (int c = 0; c < k; c++)
+      ck_assert_msg(k == 1 || sphsoil_field_component_name(nm, c), "%s component %d", nm, c);
+    for (size_t j = 0; j < i; j++)
+      ck_assert_str_ne(sphsoil_field_name(j), nm);
+    ck_assert_int_eq(sphsoil_sim_get_field(s, nm, a, (size_t)k * n - 1), SPHSOIL_ERR_RANGE);
+    ck_assert_int_eq(sphsoil_sim_get_field(s, nm, a, (size_t)k * n), SPHSOIL_OK);
+    if (sphsoil_field_stored(nm)) {
+      ck_assert_msg(!seen_unstored, "stored field %s after an unstored one", nm);
+      ck_assert_int_eq(sphsoil_result_read_field(r, last, nm, b, (size_t)k * n), SPHSOIL_OK);
+      ck_assert_msg(memcmp(a, b, (size_t)k * n * sizeof *a) == 0, "%s: file and sim differ", nm);
+    } else {
+      seen_unstored = 1;
+      ck_assert_int_eq(sphsoil_result_read_field(r, last, nm, b, (size_t)k * n),
+                       SPHSOIL_ERR_NOTFOUND);
+      ck_assert_ptr_nonnull(strstr(sphsoil_result_errmsg(r), "shear_strain"));
+    }
+    sphsoil_status st = sphsoil_sim_set_field(s, nm, a, (size_t)k * n);
+    if (sphsoil_field_settable(nm)) {
+      ck_assert_msg(st == SPHSOIL_OK, "set %s: %s", nm, sphsoil_sim_errmsg(s));
+    } else {
+      ck_assert_int_eq(st, SPHSOIL_ERR_ARG);
+      ck_assert_ptr_nonnull(strstr(sphsoil_sim_errmsg(s), "velocity, stress, plastic_strain"));
+    }
+  }
+  ck_assert_int_eq(sphsoil_sim_set_field(s, "bogus", a, 4 * n), SPHSOIL_ERR_NOTFOUND);
+  sphsoil_result_close(r);
+  char xmf[4096];
+  snprintf(xmf, sizeof xmf, "%s", path);
+  strcpy(xmf + strlen(xmf) - 3, ".xmf");
+  unlink(xmf);
+  unlink(path);
+  free(path);
+  free(a);
+  free(b);
+  sphsoil_sim_destroy(s);
+}
+END_TEST
+
 /* Regularised softening: kappa_r is given for softening_reference_dx and
  * scaled by reference / dx, so halving dx doubles it. */
 START_TEST(softening_regularisation)
@@ -451,6 +523,7 @@ int main(void)
   tcase_add_test(tc, progress_callback_can_stop);
   tcase_add_test(tc, two_simulations_at_once);
   tcase_add_test(tc, results_read_back);
+  tcase_add_test(tc, field_table);
   tcase_add_test(tc, softening_regularisation);
   tcase_add_test(tc, roller_constraint);
   tcase_add_test(tc, program_exit_codes);
