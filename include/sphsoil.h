@@ -375,6 +375,33 @@ SPHSOIL_API int sphsoil_field_stored(const char *name);
 /** 1 when sphsoil_sim_set_field accepts the field, 0 otherwise. */
 SPHSOIL_API int sphsoil_field_settable(const char *name);
 
+/* ------------------------------------------------------------------------
+ * Units and meaning of the recorded series
+ * ------------------------------------------------------------------------ */
+
+/**
+ * SI units of series i of a simulation ("s", "J/m", "m", "N/m", "Pa",
+ * "m^3/m", "1" for a pure number or a count); NULL when i is out of range.
+ * The built-in series have fixed units; a monitor's follow from its type
+ * and options (a reaction is a force per m of thickness, "N/m", and a
+ * stress, "Pa", when divided by a width other than 1 m); a monitor's
+ * scale does not change them.  Static text, valid for the life of sim.
+ */
+SPHSOIL_API const char *sphsoil_sim_series_units(const sphsoil_sim *sim, size_t i);
+/** One-line description of series i ("simulated time", "mean
+ *  displacement of a body, one component", ...); NULL out of range. */
+SPHSOIL_API const char *sphsoil_sim_series_description(const sphsoil_sim *sim, size_t i);
+/**
+ * Units of series i of a result file: its dataset's attribute "units", as
+ * sphsoil_sim_series_units gave it when the file was written; "" when the
+ * dataset has none (files written before libsphsoil recorded them);
+ * NULL when i is out of range.  Owned by r.
+ */
+SPHSOIL_API const char *sphsoil_result_series_units(const sphsoil_result *r, size_t i);
+/** The attribute "description" of series i ("" when missing, NULL out of
+ *  range).  Owned by r. */
+SPHSOIL_API const char *sphsoil_result_series_description(const sphsoil_result *r, size_t i);
+
 #ifdef __cplusplus
 }
 #endif

@@ -142,20 +142,10 @@ static void destroy(h5out *h)
   free(h);
 }
 
-/* Units of the series every run records (docs/design.md section 5); the case's
- * monitors carry theirs in the case JSON. */
-static const char *series_units(const char *name)
-{
-  static const char *const known[][2] = {
-      {"time", "s"}, {"step", "1"}, {"dt", "s"}, {"kinetic_energy", "J/m"}};
-  size_t i;
-  for (i = 0; i < sizeof known / sizeof known[0]; i++)
-    if (strcmp(name, known[i][0]) == 0)
-      return known[i][1];
-  return NULL;
-}
-
-static int create_series(h5out *h, hid_t grp, size_t i, char *err, size_t errlen)
+/* Series dataset i, with its units and description attributes when
+ * given. */
+static int create_series(h5out *h, hid_t grp, size_t i, const char *const *units,
+                         const char *const *descriptions, char *err, size_t errlen)
 {
   hsize_t dims[1] = {0}, maxdims[1] = {H5S_UNLIMITED}, chunk[1] = {SERIES_CHUNK};
   hid_t space = H5Screate_simple(1, dims, maxdims);
@@ -164,10 +154,11 @@ static int create_series(h5out *h, hid_t grp, size_t i, char *err, size_t errlen
   if (space >= 0 && dcpl >= 0 && H5Pset_chunk(dcpl, 1, chunk) >= 0) {
     h->dsets[i] =
         H5Dcreate2(grp, h->names[i], H5T_IEEE_F64LE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
-    if (h->dsets[i] >= 0) {
-      const char *u = series_units(h->names[i]);
-      rc = u ? h5util_write_string_attr(h->dsets[i], "units", u) : 0;
-    }
+    if (h->dsets[i] >= 0 &&
+        (!units || !units[i] || h5util_write_string_attr(h->dsets[i], "units", units[i]) >= 0) &&
+        (!descriptions || !descriptions[i] ||
+         h5util_write_string_attr(h->dsets[i], "description", descriptions[i]) >= 0))
+      rc = 0;
   }
   if (rc < 0) {
     char obj[300];
@@ -269,14 +260,128 @@ static int write_connectivity(h5out *h)
   return rc;
 }
 
+/* Names must be valid HDF5 link names and distinct.  0 or -1. */
+static int check_series_names(const char *path, size_t nseries, const char *const *names, char *err,
+                              size_t errlen)
+{
+  if (nseries > 0 && !names) {
+    h5util_set_err(err, errlen, "%s: series names missing", path);
+    return -1;
+  }
+  for (size_t i = 0; i < nseries; i++) {
+    if (!valid_series_name(names[i])) {
+      h5util_set_err(err, errlen,
+                     "%s: invalid series name \"%s\" (series %zu): names are 1 to 255 "
+                     "characters without '/'",
+                     path, names[i] ? names[i] : "(null)", i);
+      return -1;
+    }
+    for (size_t j = 0; j < i; j++)
+      if (strcmp(names[i], names[j]) == 0) {
+        h5util_set_err(err, errlen, "%s: series name \"%s\" given twice", path, names[i]);
+        return -1;
+      }
+  }
+  return 0;
+}
+
+/* The handle with its buffers and copies of the names, no file yet. */
+static h5out *new_writer(const char *path, size_t nparticles, size_t nseries,
+                         const char *const *names, int float32_frames)
+{
+  h5out *h = calloc(1, sizeof *h);
+  if (!h)
+    return NULL;
+  h->file = h->frames = H5I_INVALID_HID;
+  h->n = nparticles;
+  h->nseries = nseries;
+  h->float32 = float32_frames ? 1 : 0;
+  h->path = dup_str(path);
+  h->names = calloc(nseries ? nseries : 1, sizeof *h->names);
+  h->dsets = malloc((nseries ? nseries : 1) * sizeof *h->dsets);
+  h->buf = malloc((nseries ? nseries : 1) * SERIES_BLOCK * sizeof *h->buf);
+  if (!h->path || !h->names || !h->dsets || !h->buf) {
+    destroy(h);
+    return NULL;
+  }
+  for (size_t i = 0; i < nseries; i++)
+    h->dsets[i] = H5I_INVALID_HID;
+  for (size_t i = 0; i < nseries; i++)
+    if (!(h->names[i] = dup_str(names[i]))) {
+      destroy(h);
+      return NULL;
+    }
+  return h;
+}
+
+/* /series with its datasets, in the order given. */
+static int create_series_group(h5out *h, const char *const *units, const char *const *descriptions,
+                               char *err, size_t errlen)
+{
+  /* Track creation order so that readers list the series in the order the
+   * solver gave them (time, step, dt, ...), not alphabetically. */
+  hid_t gcpl = H5Pcreate(H5P_GROUP_CREATE), grp;
+  int rc = 0;
+  if (gcpl >= 0)
+    H5Pset_link_creation_order(gcpl, H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED);
+  grp = H5Gcreate2(h->file, "/series", H5P_DEFAULT, gcpl >= 0 ? gcpl : H5P_DEFAULT, H5P_DEFAULT);
+  if (gcpl >= 0)
+    H5Pclose(gcpl);
+  if (grp < 0) {
+    h5util_set_h5err(err, errlen, "cannot create group", h->path, "/series");
+    return -1;
+  }
+  for (size_t i = 0; i < h->nseries && rc == 0; i++)
+    rc = create_series(h, grp, i, units, descriptions, err, errlen);
+  H5Gclose(grp);
+  return rc;
+}
+
+/* The file and everything it has before the first record.  0 or -1;
+ * *created says whether the file exists (to be removed on failure). */
+static int create_file(h5out *h, const char *version, const char *case_json,
+                       const char *const *units, const char *const *descriptions, int *created,
+                       char *err, size_t errlen)
+{
+  /* The default file access properties (weak close degree), so that the
+   * same process can open the result read-only while it is being written
+   * (HDF5 shares the open file; differing close degrees would refuse). */
+  h->file = H5Fcreate(h->path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+  if (h->file < 0) {
+    char detail[512];
+    h5util_error_detail(detail, sizeof detail);
+    /* errno from the failed open(2) names the usual causes plainly. */
+    h5util_set_err(err, errlen, "cannot create result file %s%s%s", h->path, detail[0] ? ": " : "",
+                   detail);
+    return -1;
+  }
+  *created = 1;
+  if (write_root(h, version ? version : "", case_json ? case_json : "{}", err, errlen) < 0 ||
+      create_series_group(h, units, descriptions, err, errlen) < 0)
+    return -1;
+  h->frames = H5Gcreate2(h->file, "/frames", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  if (h->frames < 0) {
+    h5util_set_h5err(err, errlen, "cannot create group", h->path, "/frames");
+    return -1;
+  }
+  if (write_connectivity(h) < 0) {
+    h5util_set_h5err(err, errlen, "cannot write dataset", h->path, H5UTIL_CONNECTIVITY);
+    return -1;
+  }
+  if (H5Fflush(h->file, H5F_SCOPE_GLOBAL) < 0) {
+    h5util_set_h5err(err, errlen, "cannot flush", h->path, NULL);
+    return -1;
+  }
+  return 0;
+}
+
 int h5out_open(h5out **out, const char *path, const char *version, const char *case_json,
                size_t nparticles, size_t nseries, const char *const *series_names,
+               const char *const *series_units, const char *const *series_descriptions,
                int float32_frames, char *err, size_t errlen)
 {
   h5out *h;
   h5util_quiet q;
-  hid_t gcpl, grp;
-  size_t i, j;
   int created = 0;
 
   if (err && errlen)
@@ -290,101 +395,23 @@ int h5out_open(h5out **out, const char *path, const char *version, const char *c
     h5util_set_err(err, errlen, "h5out_open: empty output path");
     return -1;
   }
-  if (nseries > 0 && !series_names) {
-    h5util_set_err(err, errlen, "%s: series names missing", path);
+  if (check_series_names(path, nseries, series_names, err, errlen) < 0)
     return -1;
-  }
-  for (i = 0; i < nseries; i++) {
-    if (!valid_series_name(series_names[i])) {
-      h5util_set_err(err, errlen,
-                     "%s: invalid series name \"%s\" (series %zu): names are 1 to 255 "
-                     "characters without '/'",
-                     path, series_names[i] ? series_names[i] : "(null)", i);
-      return -1;
-    }
-    for (j = 0; j < i; j++)
-      if (strcmp(series_names[i], series_names[j]) == 0) {
-        h5util_set_err(err, errlen, "%s: series name \"%s\" given twice", path, series_names[i]);
-        return -1;
-      }
-  }
-
-  h = calloc(1, sizeof *h);
+  h = new_writer(path, nparticles, nseries, series_names, float32_frames);
   if (!h) {
     h5util_set_err(err, errlen, "%s: out of memory", path);
     return -1;
   }
-  h->file = h->frames = H5I_INVALID_HID;
-  h->n = nparticles;
-  h->nseries = nseries;
-  h->float32 = float32_frames ? 1 : 0;
-  h->path = dup_str(path);
-  h->names = calloc(nseries ? nseries : 1, sizeof *h->names);
-  h->dsets = malloc((nseries ? nseries : 1) * sizeof *h->dsets);
-  h->buf = malloc((nseries ? nseries : 1) * SERIES_BLOCK * sizeof *h->buf);
-  if (!h->path || !h->names || !h->dsets || !h->buf) {
-    destroy(h);
-    h5util_set_err(err, errlen, "%s: out of memory", path);
-    return -1;
-  }
-  for (i = 0; i < nseries; i++)
-    h->dsets[i] = H5I_INVALID_HID;
-  for (i = 0; i < nseries; i++) {
-    h->names[i] = dup_str(series_names[i]);
-    if (!h->names[i]) {
-      destroy(h);
-      h5util_set_err(err, errlen, "%s: out of memory", path);
-      return -1;
-    }
-  }
-
   h5util_quiet_begin(&q);
-  /* The default file access properties (weak close degree), so that the
-   * same process can open the result read-only while it is being written
-   * (HDF5 shares the open file; differing close degrees would refuse). */
-  h->file = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  if (h->file < 0) {
-    char detail[512];
-    h5util_error_detail(detail, sizeof detail);
-    /* errno from the failed open(2) names the usual causes plainly. */
-    h5util_set_err(err, errlen, "cannot create result file %s%s%s", path, detail[0] ? ": " : "",
-                   detail);
-    goto fail;
-  }
-  created = 1;
-  if (write_root(h, version ? version : "", case_json ? case_json : "{}", err, errlen) < 0)
-    goto fail;
-
-  /* Track creation order so that readers list the series in the order the
-   * solver gave them (time, step, dt, ...), not alphabetically. */
-  gcpl = H5Pcreate(H5P_GROUP_CREATE);
-  if (gcpl >= 0)
-    H5Pset_link_creation_order(gcpl, H5P_CRT_ORDER_TRACKED | H5P_CRT_ORDER_INDEXED);
-  grp = H5Gcreate2(h->file, "/series", H5P_DEFAULT, gcpl >= 0 ? gcpl : H5P_DEFAULT, H5P_DEFAULT);
-  if (gcpl >= 0)
-    H5Pclose(gcpl);
-  if (grp < 0) {
-    h5util_set_h5err(err, errlen, "cannot create group", path, "/series");
-    goto fail;
-  }
-  for (i = 0; i < nseries; i++)
-    if (create_series(h, grp, i, err, errlen) < 0) {
-      H5Gclose(grp);
-      goto fail;
-    }
-  H5Gclose(grp);
-  h->frames = H5Gcreate2(h->file, "/frames", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  if (h->frames < 0) {
-    h5util_set_h5err(err, errlen, "cannot create group", path, "/frames");
-    goto fail;
-  }
-  if (write_connectivity(h) < 0) {
-    h5util_set_h5err(err, errlen, "cannot write dataset", path, H5UTIL_CONNECTIVITY);
-    goto fail;
-  }
-  if (H5Fflush(h->file, H5F_SCOPE_GLOBAL) < 0) {
-    h5util_set_h5err(err, errlen, "cannot flush", path, NULL);
-    goto fail;
+  if (create_file(h, version, case_json, series_units, series_descriptions, &created, err, errlen) <
+      0) {
+    destroy(h);
+    H5Eclear2(H5E_DEFAULT);
+    h5util_quiet_end(&q);
+    /* Leave no half-written result behind for someone to open later. */
+    if (created)
+      unlink(path);
+    return -1;
   }
   h5util_quiet_end(&q);
   {
@@ -397,15 +424,6 @@ int h5out_open(h5out **out, const char *path, const char *version, const char *c
   }
   *out = h;
   return 0;
-
-fail:
-  destroy(h);
-  H5Eclear2(H5E_DEFAULT);
-  h5util_quiet_end(&q);
-  /* Leave no half-written result behind for someone to open later. */
-  if (created)
-    unlink(path);
-  return -1;
 }
 
 /* Write the buffered series rows: one extend and one write per series. */

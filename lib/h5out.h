@@ -31,10 +31,13 @@ typedef struct h5out_frame {
 } h5out_frame;
 
 /* Create the file (truncating), write the root attributes and create the
- * series datasets.  float32_frames: store frame fields as float32.
- * Returns 0, or -1 with a message in err. */
+ * series datasets: series_names[i] with the attributes units and
+ * description from series_units[i] and series_descriptions[i] (either
+ * array, or an entry, may be NULL: no attribute).  float32_frames: store
+ * frame fields as float32.  Returns 0, or -1 with a message in err. */
 int h5out_open(h5out **out, const char *path, const char *version, const char *case_json,
                size_t nparticles, size_t nseries, const char *const *series_names,
+               const char *const *series_units, const char *const *series_descriptions,
                int float32_frames, char *err, size_t errlen);
 
 /* Append one row (nseries values) to the series.  0 or -1. */

@@ -1,6 +1,7 @@
 /*
  * monitors.c -- the recorded series: built-in energies and the case's
- * monitors (docs/design.md section 5).  Sums run in a fixed order (sim_sum), so the
+ * monitors (docs/design.md section 5); their names, units and meaning are
+ * the table in series.c.  Sums run in a fixed order (sim_sum), so the
  * series do not depend on the number of threads.
  */
 #include <float.h>
@@ -9,20 +10,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "series.h"
 #include "sim.h"
-
-static const char *const builtin_names[SER_NBUILTIN] = {"time",
-                                                        "step",
-                                                        "dt",
-                                                        "stage",
-                                                        "kinetic_energy",
-                                                        "strain_energy",
-                                                        "external_work",
-                                                        "boundary_work",
-                                                        "viscous_dissipation",
-                                                        "plastic_dissipation",
-                                                        "damping_dissipation",
-                                                        "energy_error"};
 
 /* Blocked sum with a fixed block size: deterministic and accurate. */
 double sim_sum(const double *v, size_t n)
@@ -213,7 +202,7 @@ int monitors_init(sphsoil_sim *s)
   if (!ss->names || !s->monitor_point || !s->monitor_v0)
     return -1;
   for (size_t i = 0; i < ss->ncols; i++) {
-    const char *nm = i < SER_NBUILTIN ? builtin_names[i] : c->monitors[i - SER_NBUILTIN].name;
+    const char *nm = i < SER_NBUILTIN ? series_builtin[i].name : c->monitors[i - SER_NBUILTIN].name;
     ss->names[i] = malloc(strlen(nm) + 1);
     if (!ss->names[i])
       return -1;

@@ -45,8 +45,10 @@ struct sphsoil_result {
   char **frames; /* group names under /frames, in order */
   size_t nseries;
   char **series;
-  size_t series_len; /* the shortest series (they are equal unless cut short) */
-  int unlocked;      /* opened without the file lock (being written) */
+  char **series_units; /* per series: its "units" attribute, "" when it has none */
+  char **series_descr; /* and its "description" */
+  size_t series_len;   /* the shortest series (they are equal unless cut short) */
+  int unlocked;        /* opened without the file lock (being written) */
 };
 
 static void set_msg(const sphsoil_result *r, const char *fmt, ...)
@@ -80,6 +82,8 @@ void sphsoil_result_close(sphsoil_result *r)
     h5util_quiet_end(&q);
   }
   h5util_free_names(r->frames, r->nframes);
+  h5util_free_names(r->series_units, r->nseries);
+  h5util_free_names(r->series_descr, r->nseries);
   h5util_free_names(r->series, r->nseries);
   free(r->case_json);
   free(r->version);
@@ -109,12 +113,111 @@ static long long series_dataset_length(hid_t file, const char *name)
   return len;
 }
 
+/* A string attribute of /series/name into *out ("" when missing).  0, or
+ * -2 out of memory. */
+static int series_attr(hid_t file, const char *name, const char *attr, char **out)
+{
+  char path[300];
+  hid_t d;
+  int rc = -1;
+  *out = NULL;
+  snprintf(path, sizeof path, "/series/%s", name);
+  d = H5Dopen2(file, path, H5P_DEFAULT);
+  if (d >= 0) {
+    rc = h5util_read_string_attr(d, attr, out);
+    H5Dclose(d);
+  }
+  if (rc == -2)
+    return -2;
+  if (rc < 0) { /* results written before the series carried units */
+    H5Eclear2(H5E_DEFAULT);
+    *out = calloc(1, 1);
+  }
+  return *out ? 0 : -2;
+}
+
+/* Frame names, series names, their lengths, units and descriptions. */
+static sphsoil_status load_lists(sphsoil_result *r)
+{
+  size_t i;
+  int rc = h5util_list_group(r->file, "/frames", 0, &r->frames, &r->nframes);
+  if (rc == -2)
+    goto nomem;
+  if (rc != 0) {
+    set_msg(r, "%s: group /frames is missing or unreadable", r->path);
+    return SPHSOIL_ERR_NOTFOUND;
+  }
+  r->nframes = h5util_keep_frame_names(r->frames, r->nframes);
+
+  rc = h5util_list_group(r->file, "/series", 1, &r->series, &r->nseries);
+  if (rc == -2)
+    goto nomem;
+  if (rc != 0) {
+    set_msg(r, "%s: group /series is missing or unreadable", r->path);
+    return SPHSOIL_ERR_NOTFOUND;
+  }
+  r->series_units = calloc(r->nseries ? r->nseries : 1, sizeof *r->series_units);
+  r->series_descr = calloc(r->nseries ? r->nseries : 1, sizeof *r->series_descr);
+  if (!r->series_units || !r->series_descr)
+    goto nomem;
+  for (i = 0; i < r->nseries; i++) {
+    long long len = series_dataset_length(r->file, r->series[i]);
+    if (len < 0) {
+      set_msg(r, "%s: /series/%s is not a 1-D dataset", r->path, r->series[i]);
+      return SPHSOIL_ERR_NOTFOUND;
+    }
+    if (i == 0 || (size_t)len < r->series_len)
+      r->series_len = (size_t)len;
+    if (series_attr(r->file, r->series[i], "units", &r->series_units[i]) < 0 ||
+        series_attr(r->file, r->series[i], "description", &r->series_descr[i]) < 0)
+      goto nomem;
+  }
+  return SPHSOIL_OK;
+nomem:
+  set_msg(r, "%s: out of memory", r->path);
+  return SPHSOIL_ERR_NOMEM;
+}
+
+/* The case: an attribute, or a dataset when it was too long for one. */
+static sphsoil_status load_case(sphsoil_result *r)
+{
+  char *case_ds = NULL;
+  int rc = h5util_read_string_attr(r->file, "case_dataset", &case_ds);
+  if (rc == -2)
+    goto nomem;
+  if (rc == 0) {
+    rc = h5util_read_string_dataset(r->file, case_ds, &r->case_json);
+    if (rc == -2) {
+      free(case_ds);
+      goto nomem;
+    }
+    if (rc < 0) {
+      set_msg(r, "%s: the case is said to be in dataset %s, which is missing or not a string",
+              r->path, case_ds);
+      free(case_ds);
+      return SPHSOIL_ERR_NOTFOUND;
+    }
+    free(case_ds);
+    return SPHSOIL_OK;
+  }
+  rc = h5util_read_string_attr(r->file, "case", &r->case_json);
+  if (rc == -2)
+    goto nomem;
+  if (rc < 0) {
+    set_msg(r, "%s: root attribute case is missing or not a string", r->path);
+    return SPHSOIL_ERR_NOTFOUND;
+  }
+  return SPHSOIL_OK;
+nomem:
+  set_msg(r, "%s: out of memory", r->path);
+  return SPHSOIL_ERR_NOMEM;
+}
+
 /* Read the root metadata.  SPHSOIL_OK or a status with r->msg set. */
 static sphsoil_status load(sphsoil_result *r)
 {
   long long np;
-  char *case_ds = NULL;
-  size_t i;
+  sphsoil_status st;
   int rc;
 
   rc = h5util_read_string_attr(r->file, "sphsoil_version", &r->version);
@@ -137,60 +240,9 @@ static sphsoil_status load(sphsoil_result *r)
     set_msg(r, "%s: root attribute stop_reason is missing", r->path);
     return SPHSOIL_ERR_NOTFOUND;
   }
-
-  /* The case: an attribute, or a dataset when it was too long for one. */
-  rc = h5util_read_string_attr(r->file, "case_dataset", &case_ds);
-  if (rc == -2)
-    goto nomem;
-  if (rc == 0) {
-    rc = h5util_read_string_dataset(r->file, case_ds, &r->case_json);
-    if (rc == -2) {
-      free(case_ds);
-      goto nomem;
-    }
-    if (rc < 0) {
-      set_msg(r, "%s: the case is said to be in dataset %s, which is missing or not a string",
-              r->path, case_ds);
-      free(case_ds);
-      return SPHSOIL_ERR_NOTFOUND;
-    }
-    free(case_ds);
-  } else {
-    rc = h5util_read_string_attr(r->file, "case", &r->case_json);
-    if (rc == -2)
-      goto nomem;
-    if (rc < 0) {
-      set_msg(r, "%s: root attribute case is missing or not a string", r->path);
-      return SPHSOIL_ERR_NOTFOUND;
-    }
-  }
-
-  rc = h5util_list_group(r->file, "/frames", 0, &r->frames, &r->nframes);
-  if (rc == -2)
-    goto nomem;
-  if (rc != 0) {
-    set_msg(r, "%s: group /frames is missing or unreadable", r->path);
-    return SPHSOIL_ERR_NOTFOUND;
-  }
-  r->nframes = h5util_keep_frame_names(r->frames, r->nframes);
-
-  rc = h5util_list_group(r->file, "/series", 1, &r->series, &r->nseries);
-  if (rc == -2)
-    goto nomem;
-  if (rc != 0) {
-    set_msg(r, "%s: group /series is missing or unreadable", r->path);
-    return SPHSOIL_ERR_NOTFOUND;
-  }
-  for (i = 0; i < r->nseries; i++) {
-    long long len = series_dataset_length(r->file, r->series[i]);
-    if (len < 0) {
-      set_msg(r, "%s: /series/%s is not a 1-D dataset", r->path, r->series[i]);
-      return SPHSOIL_ERR_NOTFOUND;
-    }
-    if (i == 0 || (size_t)len < r->series_len)
-      r->series_len = (size_t)len;
-  }
-  return SPHSOIL_OK;
+  if ((st = load_case(r)) != SPHSOIL_OK)
+    return st;
+  return load_lists(r);
 nomem:
   set_msg(r, "%s: out of memory", r->path);
   return SPHSOIL_ERR_NOMEM;
@@ -493,6 +545,20 @@ const char *sphsoil_result_series_name(const sphsoil_result *r, size_t i)
   if (!r || i >= r->nseries)
     return NULL;
   return r->series[i];
+}
+
+const char *sphsoil_result_series_units(const sphsoil_result *r, size_t i)
+{
+  if (!r || i >= r->nseries)
+    return NULL;
+  return r->series_units[i];
+}
+
+const char *sphsoil_result_series_description(const sphsoil_result *r, size_t i)
+{
+  if (!r || i >= r->nseries)
+    return NULL;
+  return r->series_descr[i];
 }
 
 size_t sphsoil_result_series_length(const sphsoil_result *r)

@@ -14,6 +14,7 @@
 #include "fields.h"
 #include "geometry.h"
 #include "mech_lanes.h"
+#include "series.h"
 #include "sim.h"
 
 /* integrator.c */
@@ -396,8 +397,20 @@ sphsoil_status sphsoil_sim_open_output(sphsoil_sim *s, const char *path)
   }
   char err[512];
   const series_store *ss = &s->series;
-  if (h5out_open(&s->out, path, SPHSOIL_VERSION_STRING, s->cfg->effective_json, s->p.n, ss->ncols,
-                 (const char *const *)ss->names, s->cfg->frames_float32, err, sizeof err)) {
+  const char **units = malloc(2 * (ss->ncols + 1) * sizeof *units), **descr = units + ss->ncols + 1;
+  if (!units) {
+    sim_set_error(s, "out of memory");
+    return SPHSOIL_ERR_NOMEM;
+  }
+  for (size_t i = 0; i < ss->ncols; i++) {
+    units[i] = series_units(s->cfg, i);
+    descr[i] = series_description(s->cfg, i);
+  }
+  const int rc = h5out_open(&s->out, path, SPHSOIL_VERSION_STRING, s->cfg->effective_json, s->p.n,
+                            ss->ncols, (const char *const *)ss->names, units, descr,
+                            s->cfg->frames_float32, err, sizeof err);
+  free(units);
+  if (rc) {
     s->out = NULL;
     sim_set_error(s, "%s", err);
     return SPHSOIL_ERR_HDF5;
@@ -809,6 +822,16 @@ const char *sphsoil_sim_series_name(const sphsoil_sim *s, size_t i)
   if (!s || i >= s->series.ncols)
     return NULL;
   return s->series.names[i];
+}
+
+const char *sphsoil_sim_series_units(const sphsoil_sim *s, size_t i)
+{
+  return s ? series_units(s->cfg, i) : NULL;
+}
+
+const char *sphsoil_sim_series_description(const sphsoil_sim *s, size_t i)
+{
+  return s ? series_description(s->cfg, i) : NULL;
 }
 
 size_t sphsoil_sim_series_length(const sphsoil_sim *s)

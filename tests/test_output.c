@@ -54,6 +54,9 @@ static void path_in_dir(char *buf, size_t len, const char *name)
 
 static const char *const series_names[NS] = {"time", "step", "dt", "kinetic_energy",
                                              "axial_stress"};
+static const char *const series_units[NS] = {"s", "1", "s", "J/m", "Pa"};
+static const char *const series_descr[NS] = {"simulated time", "time steps taken", NULL, "",
+                                             "platen reaction / width, \u00e9"};
 
 static double field_value(int frame, int field, size_t i, int c)
 {
@@ -162,7 +165,7 @@ static size_t write_small(const char *path, int float32, const char *stop_reason
   int frame, s;
 
   ck_assert_msg(h5out_open(&h, path, SPHSOIL_VERSION_STRING, small_case_json, NP, NS, series_names,
-                           float32, err, sizeof err) == 0,
+                           series_units, series_descr, float32, err, sizeof err) == 0,
                 "open: %s", err);
   ck_assert_ptr_nonnull(h);
   for (frame = 0; frame < NF; frame++) {
@@ -242,9 +245,8 @@ static void check_raw_layout(const char *path, int float32, size_t nrows)
   ck_assert(H5Aexists(file, "schema_version") > 0);
   ck_assert(H5Aexists(file, "units") > 0);
   for (k = 0; k < NS; k++) {
-    static const char *const su[NS] = {"s", "1", "s", "J/m", NULL};
     snprintf(p, sizeof p, "/series/%s", series_names[k]);
-    check_dataset(file, p, 1, nrows, 0, H5T_FLOAT, 8, su[k]);
+    check_dataset(file, p, 1, nrows, 0, H5T_FLOAT, 8, series_units[k]);
   }
   check_dataset(file, "/xdmf_connectivity", 1, NP, 0, H5T_INTEGER, 4, NULL);
   {
@@ -666,6 +668,9 @@ static void check_series_via_reader(sphsoil_result *r, size_t nrows)
   for (s = 0; s < NS; s++) {
     /* Creation order, not alphabetical. */
     ck_assert_str_eq(sphsoil_result_series_name(r, (size_t)s), series_names[s]);
+    ck_assert_str_eq(sphsoil_result_series_units(r, (size_t)s), series_units[s]);
+    ck_assert_str_eq(sphsoil_result_series_description(r, (size_t)s),
+                     series_descr[s] ? series_descr[s] : "");
     ck_assert_msg(sphsoil_result_read_series(r, series_names[s], buf, nrows) == SPHSOIL_OK, "%s",
                   sphsoil_result_errmsg(r));
     for (i = 0; i < nrows; i++)
@@ -778,8 +783,9 @@ static void case_roundtrip(size_t len, int expect_dataset)
   sphsoil_result *r = NULL;
   hid_t f;
   snprintf(path, sizeof path, "%s/case_%zu.h5", g_dir, len);
-  ck_assert_msg(h5out_open(&h, path, "0.1.0", json, 3, 0, NULL, 0, err, sizeof err) == 0, "%s",
-                err);
+  ck_assert_msg(h5out_open(&h, path, "0.1.0", json, 3, 0, NULL, NULL, NULL, 0, err, sizeof err) ==
+                    0,
+                "%s", err);
   ck_assert_int_eq(h5out_close(h, "finished", err, sizeof err), 0);
   f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
   ck_assert_int_ge(f, 0);
@@ -814,7 +820,8 @@ START_TEST(test_no_frames)
   char *xmf;
   int k;
   path_in_dir(path, sizeof path, "noframes.h5");
-  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", 4, NS, series_names, 0, err, sizeof err), 0);
+  ck_assert_int_eq(
+      h5out_open(&h, path, "0.1.0", "{}", 4, NS, series_names, NULL, NULL, 0, err, sizeof err), 0);
   for (k = 0; k < 3; k++)
     ck_assert_int_eq(h5out_append_series(h, row, err, sizeof err), 0);
   ck_assert_int_eq(h5out_close(h, "unstable: NaN in the velocity of particle 3", err, sizeof err),
@@ -853,7 +860,8 @@ START_TEST(test_series_blocks)
   double row[2], *buf;
   size_t i, n = 2600;
   path_in_dir(path, sizeof path, "blocks.h5");
-  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", 1, 2, names, 0, err, sizeof err), 0);
+  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", 1, 2, names, NULL, NULL, 0, err, sizeof err),
+                   0);
   for (i = 0; i < n; i++) {
     row[0] = 1e-4 * (double)i;
     row[1] = 3.75 * (double)i + 0.5;
@@ -865,6 +873,11 @@ START_TEST(test_series_blocks)
   ck_assert_int_eq(sphsoil_result_open(path, &r, err, sizeof err), SPHSOIL_OK);
   ck_assert_str_eq(sphsoil_result_stop_reason(r), "finished");
   ck_assert_int_eq(sphsoil_result_series_length(r), n);
+  /* written without units or descriptions: "" (as files from before them) */
+  ck_assert_str_eq(sphsoil_result_series_units(r, 1), "");
+  ck_assert_str_eq(sphsoil_result_series_description(r, 0), "");
+  ck_assert_ptr_null(sphsoil_result_series_units(r, 2));
+  ck_assert_ptr_null(sphsoil_result_series_units(NULL, 0));
   buf = malloc(n * sizeof *buf);
   ck_assert_int_eq(sphsoil_result_read_series(r, "kinetic_energy", buf, n), SPHSOIL_OK);
   for (i = 0; i < n; i++)
@@ -905,8 +918,9 @@ START_TEST(test_read_while_writing)
   pid_t pid;
   int status;
   path_in_dir(path, sizeof path, "running.h5");
-  ck_assert_int_eq(
-      h5out_open(&h, path, "0.1.0", "{\"a\": 1}", NP, NS, series_names, 0, err, sizeof err), 0);
+  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{\"a\": 1}", NP, NS, series_names, NULL, NULL, 0,
+                              err, sizeof err),
+                   0);
   ck_assert_int_eq(h5out_append_series(h, row, err, sizeof err), 0);
   make_small_frame(&d, 0);
   ck_assert_int_eq(h5out_write_frame(h, &d.f, err, sizeof err), 0);
@@ -938,7 +952,8 @@ START_TEST(test_regenerate_xdmf)
     /* Reopening the name for writing removes the old sidecar. */
     h5out *h = NULL;
     ck_assert_int_eq(stat(xmf, &sb), 0);
-    ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", NP, 0, NULL, 0, err, sizeof err), 0);
+    ck_assert_int_eq(
+        h5out_open(&h, path, "0.1.0", "{}", NP, 0, NULL, NULL, NULL, 0, err, sizeof err), 0);
     ck_assert_int_ne(stat(xmf, &sb), 0);
     ck_assert_int_eq(h5out_close(h, "stopped", err, sizeof err), 0);
   }
@@ -971,9 +986,9 @@ START_TEST(test_writer_errors)
   struct stat sb;
 
   /* A directory that does not exist, and one that is a file. */
-  ck_assert_int_eq(
-      h5out_open(&h, "/nonexistent-dir/sub/out.h5", "0.1.0", "{}", 1, 0, NULL, 0, err, sizeof err),
-      -1);
+  ck_assert_int_eq(h5out_open(&h, "/nonexistent-dir/sub/out.h5", "0.1.0", "{}", 1, 0, NULL, NULL,
+                              NULL, 0, err, sizeof err),
+                   -1);
   ck_assert_ptr_null(h);
   ck_assert_msg(strstr(err, "/nonexistent-dir/sub/out.h5") != NULL, "%s", err);
   ck_assert_int_ne(stat("/nonexistent-dir/sub/out.h5", &sb), 0);
@@ -986,7 +1001,8 @@ START_TEST(test_writer_errors)
   } else {
     snprintf(path, sizeof path, "/sys/sphsoil-test-out.h5");
   }
-  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", 1, 0, NULL, 0, err, sizeof err), -1);
+  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", 1, 0, NULL, NULL, NULL, 0, err, sizeof err),
+                   -1);
   ck_assert_ptr_null(h);
   ck_assert_msg(strstr(err, path) != NULL && (strstr(err, "Permission denied") != NULL ||
                                               strstr(err, "Read-only file system") != NULL),
@@ -998,21 +1014,26 @@ START_TEST(test_writer_errors)
     fclose(fp);
   }
   strcat(path, "/out.h5");
-  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", 1, 0, NULL, 0, err, sizeof err), -1);
+  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", 1, 0, NULL, NULL, NULL, 0, err, sizeof err),
+                   -1);
   ck_assert_msg(strstr(err, path) != NULL, "%s", err);
   ck_assert_msg(strstr(err, "Not a directory") != NULL, "%s", err);
 
   path_in_dir(path, sizeof path, "errors.h5");
-  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", 3, 2, dup, 0, err, sizeof err), -1);
+  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", 3, 2, dup, NULL, NULL, 0, err, sizeof err),
+                   -1);
   ck_assert_ptr_nonnull(strstr(err, "twice"));
   ck_assert_int_ne(stat(path, &sb), 0); /* nothing created */
-  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", 3, 1, bad, 0, err, sizeof err), -1);
+  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", 3, 1, bad, NULL, NULL, 0, err, sizeof err),
+                   -1);
   ck_assert_ptr_nonnull(strstr(err, "a/b"));
-  ck_assert_int_eq(h5out_open(NULL, path, "0.1.0", "{}", 3, 0, NULL, 0, err, sizeof err), -1);
+  ck_assert_int_eq(
+      h5out_open(NULL, path, "0.1.0", "{}", 3, 0, NULL, NULL, NULL, 0, err, sizeof err), -1);
 
   /* Frames of the wrong size or with missing fields are refused, and the
    * file stays usable. */
-  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", NP + 1, 0, NULL, 0, err, sizeof err), 0);
+  ck_assert_int_eq(
+      h5out_open(&h, path, "0.1.0", "{}", NP + 1, 0, NULL, NULL, NULL, 0, err, sizeof err), 0);
   make_small_frame(&d, 0);
   ck_assert_int_eq(h5out_write_frame(h, &d.f, err, sizeof err), -1);
   ck_assert_msg(strstr(err, "7 particles") && strstr(err, "8"), "%s", err);
@@ -1022,7 +1043,8 @@ START_TEST(test_writer_errors)
   ck_assert_int_eq(h5out_close(NULL, "stopped", err, sizeof err), 0);
 
   path_in_dir(path, sizeof path, "errors2.h5");
-  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", NP, 0, NULL, 0, err, sizeof err), 0);
+  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", NP, 0, NULL, NULL, NULL, 0, err, sizeof err),
+                   0);
   d.f.values = NULL;
   ck_assert_int_eq(h5out_write_frame(h, &d.f, err, sizeof err), -1);
   ck_assert_msg(strstr(err, "values") != NULL, "%s", err);
@@ -1156,7 +1178,8 @@ START_TEST(test_library_never_prints)
   ck_assert_int_ge(fd, 0);
   dup2(fd, 2);
   close(fd);
-  h5out_open(&h, "/nonexistent-dir/a.h5", "0.1.0", "{}", 1, 0, NULL, 0, err, sizeof err);
+  h5out_open(&h, "/nonexistent-dir/a.h5", "0.1.0", "{}", 1, 0, NULL, NULL, NULL, 0, err,
+             sizeof err);
   path_in_dir(path, sizeof path, "foreign2.h5");
   {
     hid_t f = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
@@ -1215,7 +1238,8 @@ static void bench_frames(int float32)
   int k;
   snprintf(path, sizeof path, "%s/bench%s.h5", g_dir, float32 ? "32" : "64");
   make_frame(&d, 0, n, pos, vel, disp, stress, rho, kappa, gamma, mat, kind, values);
-  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", n, 0, NULL, float32, err, sizeof err), 0);
+  ck_assert_int_eq(
+      h5out_open(&h, path, "0.1.0", "{}", n, 0, NULL, NULL, NULL, float32, err, sizeof err), 0);
   t0 = now_s();
   for (k = 0; k < nframes; k++) {
     d.f.time = 0.01 * k;

@@ -347,6 +347,82 @@ START_TEST(field_table)
 }
 END_TEST
 
+/* Series units: fixed for the built-ins, from type and options for the
+ * monitors; the result file carries the same as attributes. */
+START_TEST(series_units)
+{
+  static const char json[] =
+      "{\"schema_version\": 1, \"name\": \"column\", \"lattice\": {\"dx\": 0.05},"
+      " \"materials\": [{\"name\": \"m\", \"model\": \"elastic\", \"density\": 1800,"
+      "   \"young\": 1.0e7, \"poisson\": 0.3}],"
+      " \"bodies\": [{\"name\": \"soil\", \"material\": \"m\","
+      "    \"shape\": {\"type\": \"rectangle\", \"min\": [0, 0], \"max\": [0.2, 0.2]}},"
+      "   {\"name\": \"base\", \"material\": \"m\", \"kind\": \"fixed\","
+      "    \"shape\": {\"type\": \"rectangle\", \"min\": [0, -0.15], \"max\": [0.2, 0]}}],"
+      " \"monitors\": ["
+      "   {\"name\": \"u\", \"type\": \"displacement\", \"body\": \"soil\", \"component\": \"y\"},"
+      "   {\"name\": \"p\", \"type\": \"point_displacement\", \"point\": [0.1, 0.2],"
+      "    \"component\": \"y\", \"scale\": -1},"
+      "   {\"name\": \"f\", \"type\": \"reaction\", \"body\": \"base\", \"component\": \"y\"},"
+      "   {\"name\": \"q\", \"type\": \"reaction\", \"body\": \"base\", \"component\": \"y\","
+      "    \"width\": 0.2},"
+      "   {\"name\": \"dv\", \"type\": \"volume_change\", \"body\": \"soil\"},"
+      "   {\"name\": \"nf\", \"type\": \"failed_count\"},"
+      "   {\"name\": \"um\", \"type\": \"max_displacement\"}],"
+      " \"stages\": [{\"name\": \"settle\", \"duration\": 0.002, \"gravity\": [0, -9.81]}]}";
+  static const char *const want[][2] = {{"time", "s"},
+                                        {"step", "1"},
+                                        {"dt", "s"},
+                                        {"stage", "1"},
+                                        {"kinetic_energy", "J/m"},
+                                        {"energy_error", "J/m"},
+                                        {"u", "m"},
+                                        {"p", "m"},
+                                        {"f", "N/m"},
+                                        {"q", "Pa"},
+                                        {"dv", "m^3/m"},
+                                        {"nf", "1"},
+                                        {"um", "m"}};
+  sphsoil_case *c = tu_case_json(json);
+  sphsoil_sim *s = tu_sim(c);
+  sphsoil_case_destroy(c);
+  const size_t ns = sphsoil_sim_series_count(s);
+  ck_assert_uint_eq(ns, 12 + 7);
+  ck_assert_ptr_null(sphsoil_sim_series_units(s, ns));
+  ck_assert_ptr_null(sphsoil_sim_series_description(s, ns));
+  ck_assert_ptr_null(sphsoil_sim_series_units(NULL, 0));
+  for (size_t w = 0; w < sizeof want / sizeof want[0]; w++) {
+    size_t i = 0;
+    while (i < ns && strcmp(sphsoil_sim_series_name(s, i), want[w][0]))
+      i++;
+    ck_assert_msg(i < ns, "no series %s", want[w][0]);
+    ck_assert_str_eq(sphsoil_sim_series_units(s, i), want[w][1]);
+  }
+  char *path = tu_tmpname(".h5");
+  ck_assert_int_eq(sphsoil_sim_open_output(s, path), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_sim_run(s), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_sim_close_output(s), SPHSOIL_OK);
+  sphsoil_result *r = NULL;
+  char err[512];
+  ck_assert_msg(sphsoil_result_open(path, &r, err, sizeof err) == SPHSOIL_OK, "%s", err);
+  ck_assert_uint_eq(sphsoil_result_series_count(r), ns);
+  for (size_t i = 0; i < ns; i++) {
+    ck_assert_str_eq(sphsoil_result_series_name(r, i), sphsoil_sim_series_name(s, i));
+    ck_assert_str_eq(sphsoil_result_series_units(r, i), sphsoil_sim_series_units(s, i));
+    ck_assert_str_eq(sphsoil_result_series_description(r, i), sphsoil_sim_series_description(s, i));
+    ck_assert_msg(sphsoil_sim_series_description(s, i)[0], "series %zu: no description", i);
+  }
+  sphsoil_result_close(r);
+  char xmf[4096];
+  snprintf(xmf, sizeof xmf, "%s", path);
+  strcpy(xmf + strlen(xmf) - 3, ".xmf");
+  unlink(xmf);
+  unlink(path);
+  free(path);
+  sphsoil_sim_destroy(s);
+}
+END_TEST
+
 /* Regularised softening: kappa_r is given for softening_reference_dx and
  * scaled by reference / dx, so halving dx doubles it. */
 START_TEST(softening_regularisation)
@@ -524,6 +600,7 @@ int main(void)
   tcase_add_test(tc, two_simulations_at_once);
   tcase_add_test(tc, results_read_back);
   tcase_add_test(tc, field_table);
+  tcase_add_test(tc, series_units);
   tcase_add_test(tc, softening_regularisation);
   tcase_add_test(tc, roller_constraint);
   tcase_add_test(tc, program_exit_codes);
