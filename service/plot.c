@@ -148,7 +148,8 @@ static void list_file(const char *path, const sphsoil_result *r)
   printf("\n  series (%zu rows):", len);
   for (size_t i = 0; i < ns; i++) {
     const char *nm = sphsoil_result_series_name(r, i);
-    const char *u = render_series_units(r, nm);
+    char u[64];
+    render_units_label(render_series_units(r, nm), u, sizeof u);
     printf(" %s%s%s%s", nm, u[0] ? " (" : "", u, u[0] ? ")" : "");
   }
   printf("\n");

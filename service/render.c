@@ -1,6 +1,7 @@
 /*
  * render.c -- what the field maps and series plots share: the colour map,
- * nice ticks, units and their display scale, text, the stored case, the
+ * nice ticks, units as labels show them and their display scale, text,
+ * the stored case (name, spacing, material names), the
  * cairo surface and the PNG encoder (to a file or a memory buffer).
  *
  * No static mutable state: every table here is const, every buffer belongs
@@ -10,6 +11,7 @@
 
 #include <fontconfig/fontconfig.h>
 
+#include <ctype.h>
 #include <errno.h>
 #include <math.h>
 #include <stdarg.h>
@@ -245,69 +247,40 @@ const char *rd_case_material(const rd_case *c, size_t i)
   return cJSON_IsString(nm) ? nm->valuestring : NULL;
 }
 
-/* The built-in series (lib/monitors.c) and their units. */
-static const struct {
-  const char *name, *units;
-} builtin_units[] = {
-    {"time", "s"},
-    {"step", ""},
-    {"dt", "s"},
-    {"stage", ""},
-    {"kinetic_energy", "J/m"},
-    {"strain_energy", "J/m"},
-    {"external_work", "J/m"},
-    {"boundary_work", "J/m"},
-    {"viscous_dissipation", "J/m"},
-    {"plastic_dissipation", "J/m"},
-    {"damping_dissipation", "J/m"},
-    {"energy_error", "J/m"},
-};
+/* ---- units -------------------------------------------------------------- */
 
-const char *rd_series_units(const rd_case *c, const char *name)
+void render_units_label(const char *units, char *buf, size_t n)
 {
-  for (size_t i = 0; i < sizeof builtin_units / sizeof builtin_units[0]; i++)
-    if (!strcmp(builtin_units[i].name, name))
-      return builtin_units[i].units;
-  if (!c->root)
-    return "";
-  const cJSON *mons = cJSON_GetObjectItemCaseSensitive(c->root, "monitors");
-  const cJSON *m;
-  cJSON_ArrayForEach(m, mons)
-  {
-    const cJSON *nm = cJSON_GetObjectItemCaseSensitive(m, "name");
-    if (!cJSON_IsString(nm) || strcmp(nm->valuestring, name))
-      continue;
-    const cJSON *ty = cJSON_GetObjectItemCaseSensitive(m, "type");
-    const char *t = cJSON_IsString(ty) ? ty->valuestring : "";
-    if (!strcmp(t, "displacement") || !strcmp(t, "point_displacement") ||
-        !strcmp(t, "max_displacement"))
-      return "m";
-    if (!strcmp(t, "volume_change"))
-      return "m\u00b3/m"; /* area lost, m^3 per m of thickness */
-    if (!strcmp(t, "reaction")) {
-      /* The reaction per m of thickness divided by width: a force per
-       * metre for width 1 (schema: "1: force per m"), a stress otherwise. */
-      const cJSON *w = cJSON_GetObjectItemCaseSensitive(m, "width");
-      return cJSON_IsNumber(w) && w->valuedouble != 1.0 ? "Pa" : "N/m";
+  size_t len = 0;
+  if (!buf || n == 0)
+    return;
+  buf[0] = '\0';
+  if (!units || !strcmp(units, "1"))
+    return;
+  for (const char *p = units; *p && len + 1 < n;) {
+    if (p[0] == '^' &&
+        (isdigit((unsigned char)p[1]) || (p[1] == '-' && isdigit((unsigned char)p[2])))) {
+      char sup[32], *end;
+      superscript_int((int)strtol(p + 1, &end, 10), sup, sizeof sup);
+      if (len + strlen(sup) >= n)
+        break; /* no half character */
+      memcpy(buf + len, sup, strlen(sup) + 1);
+      len += strlen(sup);
+      p = end;
+    } else {
+      buf[len++] = *p++;
+      buf[len] = '\0';
     }
-    return ""; /* failed_count and anything new: a count or unknown */
   }
-  return "";
 }
 
 const char *render_series_units(const sphsoil_result *r, const char *name)
 {
-  /* Built-ins without parsing; monitors need the case.  The string is a
-   * static literal either way, so the parsed case can be freed. */
-  rd_case c;
-  const char *u;
-  if (!r || !name)
-    return "";
-  if (rd_case_load(r, &c, NULL, 0) != SPHSOIL_OK)
-    return "";
-  u = rd_series_units(&c, name);
-  rd_case_free(&c);
-  return u;
+  const size_t ns = sphsoil_result_series_count(r);
+  for (size_t i = 0; name && i < ns; i++)
+    if (!strcmp(sphsoil_result_series_name(r, i), name))
+      return sphsoil_result_series_units(r, i);
+  return "";
 }
 
 /* ---- text -------------------------------------------------------------- */

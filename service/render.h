@@ -89,8 +89,14 @@ size_t render_field_count(void);
 const char *render_field_name(size_t i);
 /** 1 when name is a field of render_field_name. */
 int render_field_known(const char *name);
-/** The field's units ("" for dimensionless and material). */
+/** The SI units of the field a map shows (sphsoil_field_units of the
+ *  frame field it comes from: "Pa", "m", "1", ...); "" for an unknown
+ *  name. */
 const char *render_field_units(const char *name);
+/** Units as a label shows them: powers as superscripts ("kg/m^3" ->
+ *  "kg/m\u00b3", UTF-8), nothing for "1" (a pure number or a count), the
+ *  rest as given.  Into buf (n bytes, always terminated). */
+void render_units_label(const char *units, char *buf, size_t n);
 
 typedef enum render_kind_filter {
   RENDER_KIND_ALL = 0, /**< soil coloured, fixed and prescribed particles grey */
@@ -166,8 +172,9 @@ typedef struct render_series_info {
   double xticks[RENDER_MAX_TICKS], yticks[RENDER_MAX_TICKS];
 } render_series_info;
 
-/** Known units of a series of result r ("s", "J/m", "m", "Pa", ...; "" when
- *  unitless or unknown).  Built-in series and the case's monitors. */
+/** Units of series name of result r, as the file records them
+ *  (sphsoil_result_series_units: "s", "J/m", "m^3/m", "1", ...); "" for an
+ *  unknown series or a file that does not record them.  Owned by r. */
 const char *render_series_units(const sphsoil_result *r, const char *name);
 
 /**

@@ -31,8 +31,6 @@ sphsoil_status rd_case_load(const sphsoil_result *r, rd_case *c, char *err, size
 void rd_case_free(rd_case *c);
 /* Name of material i (NULL when the case does not say). */
 const char *rd_case_material(const rd_case *c, size_t i);
-/* Units of a series: the built-ins and the case's monitors ("" unknown). */
-const char *rd_series_units(const rd_case *c, const char *name);
 
 /* Display scale of a quantity: values are divided by factor and the axis
  * or bar is labelled with label ("kPa", "x10^-3 J/m" in UTF-8, ...). */

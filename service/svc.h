@@ -220,7 +220,8 @@ cJSON *svc_examples_list(const char *dir);
 /* Open the example name of dir: JOBS_OK (f set), JOBS_NOTFOUND (also for
  * an invalid name or dir NULL), JOBS_IO. */
 jobs_rc svc_example_open(const char *dir, const char *name, jobs_file *f);
-/* {"fields": [{"name", "units"}, ...]}: what a field map can show. */
+/* {"fields": [{"name", "units"}, ...]}: what a field map can show, the units
+ * as its colour bar writes them ("kg/m³"; "" for a pure number). */
 cJSON *svc_fields_list(void);
 
 /* One query parameter (value NULL for "?key" without "="). */

@@ -213,8 +213,10 @@ cJSON *svc_fields_list(void)
       cJSON_Delete(e);
       break;
     }
+    char units[64];
+    render_units_label(render_field_units(render_field_name(i)), units, sizeof units);
     cJSON_AddStringToObject(e, "name", render_field_name(i));
-    cJSON_AddStringToObject(e, "units", render_field_units(render_field_name(i)));
+    cJSON_AddStringToObject(e, "units", units);
   }
   return o;
 }

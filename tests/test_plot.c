@@ -587,6 +587,51 @@ START_TEST(magnify_geometry)
 }
 END_TEST
 
+/* The map's fields and the units labels come from the library's tables:
+ * the named views in their order, then any other stored field of one or
+ * two components; units as the file records them, shown with powers as
+ * superscripts and nothing for a pure number. */
+START_TEST(fields_and_units)
+{
+  static const char *const named[] = {
+      "shear_strain", "plastic_strain", "stress_xx", "stress_yy", "stress_zz", "stress_xy",
+      "mean_stress",  "displacement",   "velocity",  "material",  "density"};
+  const size_t nv = render_field_count();
+  ck_assert_uint_ge(nv, sizeof named / sizeof named[0]);
+  for (size_t i = 0; i < sizeof named / sizeof named[0]; i++)
+    ck_assert_str_eq(render_field_name(i), named[i]);
+  ck_assert_ptr_null(render_field_name(nv));
+  for (size_t i = 0; i < nv; i++)
+    ck_assert(render_field_known(render_field_name(i)));
+  ck_assert(!render_field_known("position") && !render_field_known("kind"));
+  ck_assert(!render_field_known("strain")); /* not in the frames */
+  ck_assert_str_eq(render_field_units("stress_xy"), "Pa");
+  ck_assert_str_eq(render_field_units("mean_stress"), "Pa");
+  ck_assert_str_eq(render_field_units("shear_strain"), "1");
+  ck_assert_str_eq(render_field_units("density"), sphsoil_field_units("density"));
+  ck_assert_str_eq(render_field_units("nope"), "");
+
+  static const char *const labels[][2] = {{"kg/m^3", "kg/m\u00b3"},
+                                          {"m^3/m", "m\u00b3/m"},
+                                          {"m/s^2", "m/s\u00b2"},
+                                          {"1", ""},
+                                          {"", ""},
+                                          {"1/s", "1/s"},
+                                          {"m^-1", "m\u207b\u00b9"},
+                                          {"J/m", "J/m"},
+                                          {"x^", "x^"}};
+  char buf[64];
+  for (size_t i = 0; i < sizeof labels / sizeof labels[0]; i++) {
+    render_units_label(labels[i][0], buf, sizeof buf);
+    ck_assert_str_eq(buf, labels[i][1]);
+  }
+  render_units_label(NULL, buf, sizeof buf);
+  ck_assert_str_eq(buf, "");
+  render_units_label("kg/m^3", buf, 5); /* truncated, terminated */
+  ck_assert_uint_lt(strlen(buf), 5);
+}
+END_TEST
+
 START_TEST(series_plots)
 {
   sphsoil_result *r = open_probe();
@@ -904,6 +949,7 @@ static Suite *plot_suite(void)
   tcase_add_test(tc, colorbar_spans_range);
   tcase_add_test(tc, map_kind_and_material);
   tcase_add_test(tc, magnify_geometry);
+  tcase_add_test(tc, fields_and_units);
   tcase_add_test(tc, series_plots);
   tcase_add_test(tc, errors_name_the_problem);
   tcase_add_test(tc, threads_draw_alike);
