@@ -61,6 +61,7 @@ typedef enum route_kind {
   RT_JOB,
   RT_RESULT,
   RT_SERIES,
+  RT_SERIES_LIST, /* /jobs/ID/series/list */
   RT_CASE,
   RT_PLOT,       /* /jobs/ID/plot.png */
   RT_SERIES_PNG, /* /jobs/ID/series.png */
@@ -286,7 +287,7 @@ static enum MHD_Result send_jobs_error(req *r, struct MHD_Connection *c, jobs_rc
              r->route == RT_RESULT
                  ? "its result can be downloaded once it has succeeded, failed or been "
                    "cancelled"
-             : r->route == RT_SERIES
+             : r->route == RT_SERIES || r->route == RT_SERIES_LIST
                  ? "its series are available once it has started computing"
                  : "its pictures can be drawn once it has succeeded, failed or been "
                    "cancelled");
@@ -667,6 +668,16 @@ static enum MHD_Result dispatch(svc_http *h, req *r, struct MHD_Connection *c)
     snprintf(f.filename, sizeof f.filename, "series-%.8s.json", r->id);
     return send_file(r, c, &f, "application/json", hh);
   }
+  case RT_SERIES_LIST: {
+    cJSON *list = NULL;
+    char err[512] = "";
+    int partial = 0;
+    rc = jobs_series_list(h->J, r->id, &list, &partial, err, sizeof err);
+    if (rc != JOBS_OK)
+      return send_jobs_error(r, c, rc, h);
+    const hdr hh[] = {{"Sphsoil-Series", partial ? "partial" : "complete"}, {NULL, NULL}};
+    return send_json(r, c, MHD_HTTP_OK, list, NULL, hh);
+  }
   default: return send_problem(r, c, "not-found", NULL, NULL, NULL);
   }
 }
@@ -716,6 +727,8 @@ static route_kind route(const char *url, req *r)
     return RT_RESULT;
   if (!strcmp(slash, "/series"))
     return RT_SERIES;
+  if (!strcmp(slash, "/series/list"))
+    return RT_SERIES_LIST;
   if (!strcmp(slash, "/case"))
     return RT_CASE;
   if (!strcmp(slash, "/plot.png"))

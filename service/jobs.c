@@ -1323,3 +1323,34 @@ jobs_rc jobs_series(jobs *J, const char *id, jobs_file *f, char **json, size_t *
   put_job(J, jb);
   return rc;
 }
+
+jobs_rc jobs_series_list(jobs *J, const char *id, cJSON **list, int *partial, char *err,
+                         size_t errlen)
+{
+  *list = NULL;
+  *partial = 0;
+  pthread_mutex_lock(&J->mu);
+  job *jb = find_locked(J, id);
+  if (!jb) {
+    pthread_mutex_unlock(&J->mu);
+    return JOBS_NOTFOUND;
+  }
+  if (jb->status == ST_QUEUED || (jb->status == ST_RUNNING && !jb->snap.ncols)) {
+    pthread_mutex_unlock(&J->mu);
+    return JOBS_CONFLICT;
+  }
+  if (jb->status == ST_RUNNING) {
+    *partial = 1;
+    *list = svc_series_list(&jb->snap); /* a few hundred bytes: under the lock */
+    pthread_mutex_unlock(&J->mu);
+    return *list ? JOBS_OK : JOBS_NOMEM;
+  }
+  pthread_mutex_unlock(&J->mu);
+  sphsoil_result *res = NULL;
+  jobs_rc rc = jobs_open_result_handle(J, id, &res, err, errlen);
+  if (rc != JOBS_OK)
+    return rc;
+  *list = svc_series_list_result(res);
+  sphsoil_result_close(res);
+  return *list ? JOBS_OK : JOBS_NOMEM;
+}

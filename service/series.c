@@ -2,7 +2,8 @@
  * series.c -- the series of a run as columns in memory and as JSON,
  * {"time": [...], "step": [...], ...}: from a running simulation (the
  * partial series of a running job), from a result file (series.json of a
- * finished one).
+ * finished one); and what the series are, {"series": [{"name", "units",
+ * "description"}]}, units as the library gives them.
  */
 #include <math.h>
 #include <stdio.h>
@@ -12,11 +13,18 @@
 #include "sphsoil.h"
 #include "svc.h"
 
+static void free_names(char **v, size_t n)
+{
+  for (size_t c = 0; v && c < n; c++)
+    free(v[c]);
+  free(v);
+}
+
 void svc_series_free(svc_series *s)
 {
-  for (size_t c = 0; c < s->ncols; c++)
-    free(s->names ? s->names[c] : NULL);
-  free(s->names);
+  free_names(s->names, s->ncols);
+  free_names(s->units, s->ncols);
+  free_names(s->descriptions, s->ncols);
   free(s->data);
   memset(s, 0, sizeof *s);
 }
@@ -24,18 +32,28 @@ void svc_series_free(svc_series *s)
 int svc_series_alloc(svc_series *s, size_t ncols, size_t len)
 {
   memset(s, 0, sizeof *s);
-  s->names = calloc(ncols ? ncols : 1, sizeof *s->names);
-  const size_t nval = ncols * len;
-  s->data = malloc((nval ? nval : 1) * sizeof *s->data);
-  if (!s->names || !s->data) {
-    free(s->names);
-    free(s->data);
-    memset(s, 0, sizeof *s);
-    return -1;
-  }
   s->ncols = ncols;
   s->len = len;
+  s->names = calloc(ncols ? ncols : 1, sizeof *s->names);
+  s->units = calloc(ncols ? ncols : 1, sizeof *s->units);
+  s->descriptions = calloc(ncols ? ncols : 1, sizeof *s->descriptions);
+  const size_t nval = ncols * len;
+  s->data = malloc((nval ? nval : 1) * sizeof *s->data);
+  if (!s->names || !s->units || !s->descriptions || !s->data) {
+    svc_series_free(s);
+    return -1;
+  }
   return 0;
+}
+
+/* Column c's name, units and description (NULL counts as ""). */
+static int set_column(svc_series *s, size_t c, const char *name, const char *units,
+                      const char *descr)
+{
+  s->names[c] = strdup(name ? name : "");
+  s->units[c] = strdup(units ? units : "");
+  s->descriptions[c] = strdup(descr ? descr : "");
+  return s->names[c] && s->units[c] && s->descriptions[c] ? 0 : -1;
 }
 
 int svc_series_copy(svc_series *dst, const svc_series *src)
@@ -43,7 +61,7 @@ int svc_series_copy(svc_series *dst, const svc_series *src)
   if (svc_series_alloc(dst, src->ncols, src->len))
     return -1;
   for (size_t c = 0; c < src->ncols; c++)
-    if (!(dst->names[c] = strdup(src->names[c]))) {
+    if (set_column(dst, c, src->names[c], src->units[c], src->descriptions[c])) {
       svc_series_free(dst);
       return -1;
     }
@@ -58,8 +76,9 @@ int svc_series_from_sim(const sphsoil_sim *sim, svc_series *s)
     return -1;
   for (size_t c = 0; c < nc; c++) {
     const char *nm = sphsoil_sim_series_name(sim, c);
-    s->names[c] = strdup(nm ? nm : "");
-    if (!s->names[c] || (len && sphsoil_sim_get_series(sim, nm, s->data + c * len, len))) {
+    if (set_column(s, c, nm, sphsoil_sim_series_units(sim, c),
+                   sphsoil_sim_series_description(sim, c)) ||
+        (len && sphsoil_sim_get_series(sim, nm, s->data + c * len, len))) {
       svc_series_free(s);
       return -1;
     }
@@ -80,8 +99,8 @@ int svc_series_from_result(const char *path, svc_series *s, char *err, size_t er
   }
   for (size_t c = 0; !rc && c < nc; c++) {
     const char *nm = sphsoil_result_series_name(r, c);
-    s->names[c] = strdup(nm ? nm : "");
-    if (!s->names[c]) {
+    if (set_column(s, c, nm, sphsoil_result_series_units(r, c),
+                   sphsoil_result_series_description(r, c))) {
       snprintf(err, errlen, "out of memory");
       rc = -1;
     } else if (len && sphsoil_result_read_series(r, nm, s->data + c * len, len) != SPHSOIL_OK) {
@@ -93,6 +112,59 @@ int svc_series_from_result(const char *path, svc_series *s, char *err, size_t er
     svc_series_free(s);
   sphsoil_result_close(r);
   return rc;
+}
+
+/* {"series": [], "count": n}, the array in *arr; NULL when out of memory. */
+static cJSON *list_new(size_t n, cJSON **arr)
+{
+  cJSON *o = cJSON_CreateObject();
+  *arr = o ? cJSON_AddArrayToObject(o, "series") : NULL;
+  if (!*arr || !cJSON_AddNumberToObject(o, "count", (double)n)) {
+    cJSON_Delete(o);
+    return NULL;
+  }
+  return o;
+}
+
+/* Append {"name", "units", "description"} to a.  0 or -1. */
+static int list_add(cJSON *a, const char *name, const char *units, const char *descr)
+{
+  cJSON *e = cJSON_CreateObject();
+  if (!e)
+    return -1;
+  if (!cJSON_AddItemToArray(a, e)) {
+    cJSON_Delete(e);
+    return -1;
+  }
+  return cJSON_AddStringToObject(e, "name", name ? name : "") &&
+                 cJSON_AddStringToObject(e, "units", units ? units : "") &&
+                 cJSON_AddStringToObject(e, "description", descr ? descr : "")
+             ? 0
+             : -1;
+}
+
+cJSON *svc_series_list(const svc_series *s)
+{
+  cJSON *a, *o = list_new(s->ncols, &a);
+  for (size_t i = 0; o && i < s->ncols; i++)
+    if (list_add(a, s->names[i], s->units[i], s->descriptions[i])) {
+      cJSON_Delete(o);
+      o = NULL;
+    }
+  return o;
+}
+
+cJSON *svc_series_list_result(const sphsoil_result *r)
+{
+  const size_t n = sphsoil_result_series_count(r);
+  cJSON *a, *o = list_new(n, &a);
+  for (size_t i = 0; o && i < n; i++)
+    if (list_add(a, sphsoil_result_series_name(r, i), sphsoil_result_series_units(r, i),
+                 sphsoil_result_series_description(r, i))) {
+      cJSON_Delete(o);
+      o = NULL;
+    }
+  return o;
 }
 
 /* A growing text buffer. */

@@ -77,6 +77,8 @@ static const char help_endpoints[] =
     "  GET    /jobs/ID/series    the series as JSON columns {\"time\": [...], ...}; while\n"
     "                            the job runs, those recorded so far (header\n"
     "                            Sphsoil-Series: partial); 409 while queued\n"
+    "  GET    /jobs/ID/series/list  the series' names, units and descriptions\n"
+    "                            {\"series\": [{\"name\", \"units\", \"description\"}]}\n"
     "  GET    /jobs/ID/case      the case as submitted\n"
     "  GET    /jobs/ID/plot.png  a field map of the result (image/png); query: field,\n"
     "                            frame (-1: last), magnify, width, height, kind\n"

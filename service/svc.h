@@ -91,14 +91,19 @@ int svc_case_file_policy(const cJSON *doc, const char *allow_dir, cJSON *errors)
 
 /* ---- series (series.c) ----------------------------------------------- */
 
-/* Series in memory, column-major: data[c * len + r]. */
+/* Series in memory, column-major: data[c * len + r]; with each column's
+ * units and description as the library gives them
+ * (sphsoil_sim_series_units, sphsoil_result_series_units). */
 typedef struct svc_series {
   size_t ncols, len;
   char **names;
+  char **units;
+  char **descriptions;
   double *data;
 } svc_series;
 
-/* Allocate ncols x len (names NULL), free (also of a zeroed struct), copy:
+/* Allocate ncols x len (names, units, descriptions NULL), free (also of a
+ * zeroed struct), copy:
  * 0 or -1 when out of memory (then *s is zeroed). */
 int svc_series_alloc(svc_series *s, size_t ncols, size_t len);
 void svc_series_free(svc_series *s);
@@ -112,6 +117,11 @@ int svc_series_from_result(const char *path, svc_series *s, char *err, size_t er
  * form that reads back exactly, NaN and infinities as null, and a
  * newline; malloc'd, NULL when out of memory. */
 char *svc_series_to_json(const svc_series *s, size_t *len);
+/* {"series": [{"name", "units", "description"}, ...], "count"}: what the
+ * series are, without their values, from a snapshot or a result file.
+ * NULL when out of memory. */
+cJSON *svc_series_list(const svc_series *s);
+cJSON *svc_series_list_result(const sphsoil_result *r);
 
 /* ---- the job store (jobs.c) ------------------------------------------- */
 
@@ -186,6 +196,13 @@ jobs_rc jobs_open_result_handle(jobs *J, const char *id, sphsoil_result **res, c
  * queued. */
 jobs_rc jobs_series(jobs *J, const char *id, jobs_file *f, char **json, size_t *json_len,
                     int *partial);
+/* The names, units and descriptions of the series (svc_series_list): a
+ * running job's from its latest snapshot (*partial = 1), a finished one's
+ * from its result file.  JOBS_CONFLICT while queued or before the first
+ * record, JOBS_NORESULT when there is no result, JOBS_IO (message in err)
+ * when it cannot be read. */
+jobs_rc jobs_series_list(jobs *J, const char *id, cJSON **list, int *partial, char *err,
+                         size_t errlen);
 
 /* ---- the web page, examples and pictures (web.c) ---------------------- */
 

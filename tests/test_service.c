@@ -590,6 +590,29 @@ START_TEST(submit_poll_download)
   free(v);
   cJSON_Delete(ser);
   http_response_free(&r);
+  /* the series list: names, units and descriptions of the file */
+  snprintf(path, sizeof path, "/jobs/%s/series/list", id);
+  r = req(&s, "GET", path, NULL);
+  CHECK(r.status == 200, "GET series/list: %d", r.status);
+  sh = http_header_get(&r, "Sphsoil-Series");
+  CHECK(sh && !strcmp(sh, "complete"), "Sphsoil-Series %s", sh ? sh : "(none)");
+  ser = json_of(&r);
+  const cJSON *list = cJSON_GetObjectItemCaseSensitive(ser, "series");
+  CHECK((size_t)cJSON_GetArraySize(list) == ns && jnum(ser, "count") == (double)ns,
+        "%d series listed, %zu in the file", cJSON_GetArraySize(list), ns);
+  i = 0;
+  int saw_volume = 0;
+  for (const cJSON *e = list ? list->child : NULL; e; e = e->next, i++) {
+    CHECK(!strcmp(jstr(e, "name"), sphsoil_result_series_name(res, i)) &&
+              !strcmp(jstr(e, "units"), sphsoil_result_series_units(res, i)) &&
+              !strcmp(jstr(e, "description"), sphsoil_result_series_description(res, i)),
+          "series %zu: %s (%s) listed", i, jstr(e, "name"), jstr(e, "units"));
+    CHECK(jstr(e, "units")[0], "series %s has no units", jstr(e, "name"));
+    saw_volume |= !strcmp(jstr(e, "name"), "volume_change") && !strcmp(jstr(e, "units"), "m^3/m");
+  }
+  CHECK(saw_volume, "volume_change in m^3/m not listed: %s", r.body);
+  cJSON_Delete(ser);
+  http_response_free(&r);
   sphsoil_result_close(res);
 
   /* listed; deleted: 204, then 404 and no folder */
@@ -755,6 +778,10 @@ START_TEST(error_queue_full)
   r = req(&s, "GET", path, NULL);
   cJSON_Delete(expect_problem(&r, 409, "job-not-finished"));
   http_response_free(&r);
+  snprintf(path, sizeof path, "/jobs/%s/series/list", c);
+  r = req(&s, "GET", path, NULL);
+  cJSON_Delete(expect_problem(&r, 409, "job-not-finished"));
+  http_response_free(&r);
   stop_clean(&s);
   free(a);
   free(b);
@@ -771,6 +798,7 @@ START_TEST(error_not_found)
   start_service(&s, NULL, NULL);
   static const char *const job_paths[] = {"/jobs/0123456789abcdef0123456789abcdef",
                                           "/jobs/0123456789abcdef0123456789abcdef/result",
+                                          "/jobs/0123456789abcdef0123456789abcdef/series/list",
                                           "/jobs/0123456789ABCDEF0123456789ABCDEF",
                                           "/jobs/xyz",
                                           "/jobs/0123456789abcdef0123456789abcde",
@@ -1038,6 +1066,17 @@ START_TEST(cancel_running_job)
   CHECK(sh && !strcmp(sh, "partial"), "Sphsoil-Series %s", sh ? sh : "(none)");
   cJSON *ser = json_of(&r);
   CHECK(cJSON_GetArraySize(cJSON_GetObjectItemCaseSensitive(ser, "time")) >= 1, "partial series");
+  cJSON_Delete(ser);
+  http_response_free(&r);
+  snprintf(path, sizeof path, "/jobs/%s/series/list", id);
+  r = req(&s, "GET", path, NULL);
+  sh = http_header_get(&r, "Sphsoil-Series");
+  CHECK(r.status == 200 && sh && !strcmp(sh, "partial"), "series/list of a running job: %d %s",
+        r.status, sh ? sh : "(none)");
+  ser = json_of(&r);
+  const cJSON *first = cJSON_GetArrayItem(cJSON_GetObjectItemCaseSensitive(ser, "series"), 0);
+  CHECK(!strcmp(jstr(first, "name"), "time") && !strcmp(jstr(first, "units"), "s"),
+        "first listed series: %s", r.body);
   cJSON_Delete(ser);
   http_response_free(&r);
   snprintf(path, sizeof path, "/jobs/%s/result", id);

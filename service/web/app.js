@@ -308,10 +308,25 @@
     }
   }
 
-  function fillSelect(sel, names, preferred) {
+  // Units as the pictures label them: powers as superscripts, nothing for "1".
+  function unitsLabel(u) {
+    if (!u || u === '1') return '';
+    const sup = { '-': '\u207b', 0: '\u2070', 1: '\u00b9', 2: '\u00b2', 3: '\u00b3', 4: '\u2074',
+      5: '\u2075', 6: '\u2076', 7: '\u2077', 8: '\u2078', 9: '\u2079' };
+    return u.replace(/\^(-?[0-9]+)/g, (m, e) => [...e].map((ch) => sup[ch]).join(''));
+  }
+
+  // series: [{name, units, description}] (GET /jobs/ID/series/list)
+  function fillSelect(sel, series, preferred) {
     const keep = sel.value;
+    const names = series.map((x) => x.name);
     sel.textContent = '';
-    for (const n of names) sel.append(new Option(n, n));
+    for (const x of series) {
+      const u = unitsLabel(x.units);
+      const o = new Option(x.name + (u ? ' (' + u + ')' : ''), x.name);
+      if (x.description) o.title = x.description;
+      sel.append(o);
+    }
     const want = [keep].concat(preferred).find((n) => names.indexOf(n) >= 0);
     if (want) sel.value = want;
   }
@@ -331,17 +346,17 @@
     $('plots').hidden = false;
     clearPicture('map');
     clearPicture('series');
-    let names = [];
+    let series = [];
     try {
-      names = Object.keys(await (await api('/jobs/' + j.id + '/series')).json());
+      series = (await (await api('/jobs/' + j.id + '/series/list')).json()).series;
     } catch (e) {
       showProblem($('series-error'), e);
     }
     if (state.shown !== j.id) return; // another job was selected meanwhile
-    fillSelect($('series-x'), names, ['axial_displacement', 'time']);
-    fillSelect($('series-y'), names, ['volume_change', 'crest_settlement', 'kinetic_energy']);
+    fillSelect($('series-x'), series, ['axial_displacement', 'time']);
+    fillSelect($('series-y'), series, ['volume_change', 'crest_settlement', 'kinetic_energy']);
     draw('map');
-    if (names.length) draw('series');
+    if (series.length) draw('series');
   }
 
   async function draw(which) {
