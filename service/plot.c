@@ -22,15 +22,13 @@
 enum { EXIT_USAGE = 1, EXIT_IO = 4, EXIT_INTERNAL = 6 };
 enum { MAX_FILES = 16 };
 
-static const char plot_usage[] =
+static const char usage_head[] =
     "usage: sphsoil plot OUT.h5 [-o FILE.png] [map options]\n"
     "       sphsoil plot OUT.h5 [MORE.h5 ...] --series X:Y [-o FILE.png] [series options]\n"
     "\n"
     "Field map of one frame (the particles as squares of the lattice spacing):\n"
-    "  --field NAME     colour by NAME (default shear_strain): shear_strain,\n"
-    "                   plastic_strain, stress_xx, stress_yy, stress_zz, stress_xy,\n"
-    "                   mean_stress ((xx+yy+zz)/3), displacement (magnitude), velocity\n"
-    "                   (magnitude), material, density\n"
+    "  --field NAME     colour by NAME (default shear_strain):\n";
+static const char usage_tail[] =
     "  --frame N        frame index (default -1: the last; negative counts from the end)\n"
     "  --magnify K      draw particles at initial + K * displacement (default 1;\n"
     "                   the paper's compression figure uses 30)\n"
@@ -48,11 +46,25 @@ static const char plot_usage[] =
     "Both:\n"
     "  -o FILE.png      output (default: OUT_<field>.png or OUT_<Y>_vs_<X>.png)\n"
     "  --size WxH       picture size in pixels (default 900x700)\n"
-    "  --list           print each file's frames, fields and series, draw nothing\n"
+    "  --list           print each file's frames, fields and series (with units),\n"
+    "                   draw nothing\n"
     "\n"
     "exit codes: 0 ok, 1 usage (bad option, unknown field or series, frame out of\n"
     "range), 4 a result that cannot be read or a PNG that cannot be written,\n"
     "6 out of memory or internal error\n";
+
+/* The usage, with the renderer's fields and their labels. */
+static void print_usage(FILE *fp)
+{
+  const char *nm;
+  fputs(usage_head, fp);
+  for (size_t i = 0; (nm = render_field_name(i)) != NULL; i++) {
+    char label[128];
+    render_field_label(nm, label, sizeof label);
+    fprintf(fp, "                     %-16s %s\n", nm, label);
+  }
+  fputs(usage_tail, fp);
+}
 
 static int usage_error(const char *fmt, const char *arg)
 {
@@ -155,115 +167,225 @@ static void list_file(const char *path, const sphsoil_result *r)
   printf("\n");
 }
 
-int plot_main(int argc, char **argv)
-{
+/* What the command line asked for. */
+typedef struct plot_args {
   const char *files[MAX_FILES], *labels[MAX_FILES];
-  size_t nfiles = 0, nlabels = 0;
-  const char *out = NULL, *series = NULL, *field = NULL, *kind = NULL;
-  int list = 0, have_frame = 0, have_magnify = 0, have_range = 0, w = RENDER_DEFAULT_WIDTH,
-      h = RENDER_DEFAULT_HEIGHT;
-  long frame = -1;
-  double magnify = 1.0, rmin = 0.0, rmax = 0.0;
+  size_t nfiles, nlabels;
+  const char *out, *series, *field, *kind;
+  int list, have_frame, have_magnify, have_range, w, h;
+  long frame;
+  double magnify, rmin, rmax;
+} plot_args;
 
+/* "unknown field" with the renderer's list.  Returns the exit code. */
+static int unknown_field(const char *v)
+{
+  char names[512];
+  size_t len = 0;
+  for (size_t k = 0; k < render_field_count() && len + 1 < sizeof names; k++)
+    len += (size_t)snprintf(names + len, sizeof names - len, "%s%s", k ? ", " : "",
+                            render_field_name(k));
+  fprintf(stderr, "sphsoil plot: unknown field \"%s\" (fields: %s)\n", v, names);
+  return EXIT_USAGE;
+}
+
+/* Option opt with its value v.  -1 when taken, else the exit code. */
+static int take_value(plot_args *a, const char *opt, const char *v)
+{
+  if (!strcmp(opt, "-o")) {
+    a->out = v;
+  } else if (!strcmp(opt, "--field")) {
+    if (!render_field_known(v))
+      return unknown_field(v);
+    a->field = v;
+  } else if (!strcmp(opt, "--frame")) {
+    char *end;
+    errno = 0;
+    a->frame = strtol(v, &end, 10);
+    if (end == v || *end || errno)
+      return usage_error("--frame needs an integer frame index, got \"%s\"", v);
+    a->have_frame = 1;
+  } else if (!strcmp(opt, "--magnify")) {
+    if (!parse_double(v, &a->magnify) || a->magnify < 0.0)
+      return usage_error("--magnify needs a number >= 0, got \"%s\"", v);
+    a->have_magnify = 1;
+  } else if (!strcmp(opt, "--range")) {
+    if (!parse_range(v, &a->rmin, &a->rmax))
+      return usage_error("--range needs MIN:MAX with MIN < MAX, got \"%s\"", v);
+    a->have_range = 1;
+  } else if (!strcmp(opt, "--kind")) {
+    if (strcmp(v, "soil") && strcmp(v, "all"))
+      return usage_error("--kind is soil or all, got \"%s\"", v);
+    a->kind = v;
+  } else if (!strcmp(opt, "--size")) {
+    if (!parse_size(v, &a->w, &a->h)) {
+      fprintf(stderr, "sphsoil plot: --size needs WxH in pixels, each %d to %d, got \"%s\"\n",
+              RENDER_MIN_SIDE, RENDER_MAX_SIDE, v);
+      return EXIT_USAGE;
+    }
+  } else if (!strcmp(opt, "--series")) {
+    const char *colon = strchr(v, ':');
+    if (!colon || colon == v || !colon[1])
+      return usage_error("--series needs X:Y (e.g. axial_displacement:volume_change), "
+                         "got \"%s\"",
+                         v);
+    a->series = v;
+  } else {
+    if (a->nlabels == MAX_FILES)
+      return usage_error("at most 16 labels%s", "");
+    a->labels[a->nlabels++] = v;
+  }
+  return -1;
+}
+
+static int takes_value(const char *a)
+{
+  static const char *const opts[] = {"-o",     "--field", "--frame",  "--magnify", "--range",
+                                     "--kind", "--size",  "--series", "--label"};
+  for (size_t i = 0; i < sizeof opts / sizeof opts[0]; i++)
+    if (!strcmp(a, opts[i]))
+      return 1;
+  return 0;
+}
+
+/* The command line into *a.  -1 to go on, else the exit code (0 after
+ * --help). */
+static int parse_args(int argc, char **argv, plot_args *a)
+{
+  memset(a, 0, sizeof *a);
+  a->w = RENDER_DEFAULT_WIDTH;
+  a->h = RENDER_DEFAULT_HEIGHT;
+  a->frame = -1;
+  a->magnify = 1.0;
   for (int i = 0; i < argc; i++) {
-    const char *a = argv[i];
-    const int has_val = i + 1 < argc;
-    if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
-      fputs(plot_usage, stdout);
+    const char *arg = argv[i];
+    if (!strcmp(arg, "-h") || !strcmp(arg, "--help")) {
+      print_usage(stdout);
       return 0;
-    } else if (!strcmp(a, "--list")) {
-      list = 1;
-    } else if (!strcmp(a, "-o") || !strcmp(a, "--field") || !strcmp(a, "--frame") ||
-               !strcmp(a, "--magnify") || !strcmp(a, "--range") || !strcmp(a, "--kind") ||
-               !strcmp(a, "--size") || !strcmp(a, "--series") || !strcmp(a, "--label")) {
-      if (!has_val)
-        return usage_error("%s needs a value", a);
-      const char *v = argv[++i];
-      if (!strcmp(a, "-o")) {
-        out = v;
-      } else if (!strcmp(a, "--field")) {
-        if (!render_field_known(v)) {
-          char names[512];
-          size_t len = 0;
-          for (size_t k = 0; k < render_field_count() && len + 1 < sizeof names; k++)
-            len += (size_t)snprintf(names + len, sizeof names - len, "%s%s", k ? ", " : "",
-                                    render_field_name(k));
-          fprintf(stderr, "sphsoil plot: unknown field \"%s\" (fields: %s)\n", v, names);
-          return EXIT_USAGE;
-        }
-        field = v;
-      } else if (!strcmp(a, "--frame")) {
-        char *end;
-        errno = 0;
-        frame = strtol(v, &end, 10);
-        if (end == v || *end || errno)
-          return usage_error("--frame needs an integer frame index, got \"%s\"", v);
-        have_frame = 1;
-      } else if (!strcmp(a, "--magnify")) {
-        if (!parse_double(v, &magnify) || magnify < 0.0)
-          return usage_error("--magnify needs a number >= 0, got \"%s\"", v);
-        have_magnify = 1;
-      } else if (!strcmp(a, "--range")) {
-        if (!parse_range(v, &rmin, &rmax))
-          return usage_error("--range needs MIN:MAX with MIN < MAX, got \"%s\"", v);
-        have_range = 1;
-      } else if (!strcmp(a, "--kind")) {
-        if (strcmp(v, "soil") && strcmp(v, "all"))
-          return usage_error("--kind is soil or all, got \"%s\"", v);
-        kind = v;
-      } else if (!strcmp(a, "--size")) {
-        if (!parse_size(v, &w, &h)) {
-          fprintf(stderr, "sphsoil plot: --size needs WxH in pixels, each %d to %d, got \"%s\"\n",
-                  RENDER_MIN_SIDE, RENDER_MAX_SIDE, v);
-          return EXIT_USAGE;
-        }
-      } else if (!strcmp(a, "--series")) {
-        const char *colon = strchr(v, ':');
-        if (!colon || colon == v || !colon[1])
-          return usage_error("--series needs X:Y (e.g. axial_displacement:volume_change), "
-                             "got \"%s\"",
-                             v);
-        series = v;
-      } else {
-        if (nlabels == MAX_FILES)
-          return usage_error("at most 16 labels%s", "");
-        labels[nlabels++] = v;
-      }
-    } else if (a[0] == '-' && a[1]) {
-      return usage_error("unknown option \"%s\"", a);
+    } else if (!strcmp(arg, "--list")) {
+      a->list = 1;
+    } else if (takes_value(arg)) {
+      if (i + 1 >= argc)
+        return usage_error("%s needs a value", arg);
+      const int rc = take_value(a, arg, argv[++i]);
+      if (rc >= 0)
+        return rc;
+    } else if (arg[0] == '-' && arg[1]) {
+      return usage_error("unknown option \"%s\"", arg);
     } else {
-      if (nfiles == MAX_FILES)
-        return usage_error("at most 16 result files, \"%s\" is one more", a);
-      files[nfiles++] = a;
+      if (a->nfiles == MAX_FILES)
+        return usage_error("at most 16 result files, \"%s\" is one more", arg);
+      a->files[a->nfiles++] = arg;
     }
   }
-  if (nfiles == 0) {
-    fputs(plot_usage, stderr);
+  return -1;
+}
+
+/* Options that do not go together.  -1 when fine, else the exit code. */
+static int check_args(const plot_args *a)
+{
+  if (a->nfiles == 0) {
+    print_usage(stderr);
     return EXIT_USAGE;
   }
-  if (!series && !list) {
-    if (nfiles > 1)
+  if (!a->series && !a->list) {
+    if (a->nfiles > 1)
       return usage_error("a field map draws one file; several files need --series X:Y "
                          "(got %s and more)",
-                         files[0]);
-    if (nlabels)
+                         a->files[0]);
+    if (a->nlabels)
       return usage_error("--label is for --series plots%s", "");
   }
-  if (series) {
-    if (field || have_frame || have_magnify || kind)
+  if (a->series) {
+    if (a->field || a->have_frame || a->have_magnify || a->kind)
       return usage_error("--field, --frame, --magnify and --kind are for field maps, not "
                          "with --series %s",
-                         series);
-    if (nlabels > nfiles)
+                         a->series);
+    if (a->nlabels > a->nfiles)
       return usage_error("more --label options than result files%s", "");
   }
+  return -1;
+}
 
+/* A series plot of every file.  *out is set to the PNG's path (*def_out
+ * when it is the default, for the caller to free). */
+static sphsoil_status draw_series(const plot_args *a, sphsoil_result **res, const char **out,
+                                  char **def_out, char *err, size_t n)
+{
+  render_series_opts so;
+  render_series_info si;
+  char spec[512];
+  snprintf(spec, sizeof spec, "%s", a->series);
+  char *colon = strchr(spec, ':');
+  *colon = '\0';
+  render_series_opts_init(&so);
+  so.x = spec;
+  so.y = colon + 1;
+  so.width = a->w;
+  so.height = a->h;
+  so.have_yrange = a->have_range;
+  so.ymin = a->rmin;
+  so.ymax = a->rmax;
+  const char *lab[MAX_FILES];
+  for (size_t i = 0; i < a->nfiles; i++)
+    lab[i] = i < a->nlabels ? a->labels[i] : NULL;
+  so.labels = a->nlabels ? lab : NULL;
+  if (!*out) {
+    char what[600];
+    snprintf(what, sizeof what, "%s_vs_%s", so.y, so.x);
+    *out = *def_out = default_png(a->files[0], what);
+  }
+  if (!*out) {
+    snprintf(err, n, "out of memory");
+    return SPHSOIL_ERR_NOMEM;
+  }
+  sphsoil_status st =
+      render_series_to_file((const sphsoil_result *const *)res, a->nfiles, &so, *out, &si, err, n);
+  if (st == SPHSOIL_OK)
+    printf("%s: %d x %d, %s against %s, %zu curve%s\n", *out, a->w, a->h, so.y, so.x, si.curves,
+           si.curves == 1 ? "" : "s");
+  return st;
+}
+
+/* A field map of the first file; *out as for draw_series. */
+static sphsoil_status draw_map(const plot_args *a, const sphsoil_result *res, const char **out,
+                               char **def_out, char *err, size_t n)
+{
+  render_map_opts mo;
+  render_map_info mi;
+  render_map_opts_init(&mo);
+  if (a->field)
+    mo.field = a->field;
+  mo.frame = a->frame;
+  mo.magnify = a->magnify;
+  mo.width = a->w;
+  mo.height = a->h;
+  mo.have_range = a->have_range;
+  mo.range_min = a->rmin;
+  mo.range_max = a->rmax;
+  mo.kind = a->kind && !strcmp(a->kind, "soil") ? RENDER_KIND_SOIL : RENDER_KIND_ALL;
+  if (!*out)
+    *out = *def_out = default_png(a->files[0], mo.field);
+  if (!*out) {
+    snprintf(err, n, "out of memory");
+    return SPHSOIL_ERR_NOMEM;
+  }
+  sphsoil_status st = render_map_to_file(res, &mo, *out, &mi, err, n);
+  if (st == SPHSOIL_OK)
+    printf("%s: %d x %d, frame %zu (t = %g s), %s %g to %g, %zu particles\n", *out, a->w, a->h,
+           mi.frame, mi.time, mo.field, mi.vmin, mi.vmax, mi.drawn);
+  return st;
+}
+
+/* Open every file, then list or draw.  Returns the exit code. */
+static int plot_files(const plot_args *a)
+{
   sphsoil_result *res[MAX_FILES];
   int rc = 0;
   size_t nopen = 0;
-  for (size_t i = 0; i < nfiles; i++) {
+  for (size_t i = 0; i < a->nfiles; i++) {
     char errbuf[1024];
-    sphsoil_status st = sphsoil_result_open(files[i], &res[i], errbuf, sizeof errbuf);
+    sphsoil_status st = sphsoil_result_open(a->files[i], &res[i], errbuf, sizeof errbuf);
     if (st != SPHSOIL_OK) {
       fprintf(stderr, "sphsoil plot: %s\n", errbuf);
       rc = st == SPHSOIL_ERR_NOMEM ? EXIT_INTERNAL : EXIT_IO;
@@ -271,85 +393,37 @@ int plot_main(int argc, char **argv)
     }
     nopen++;
   }
-  if (list) {
-    for (size_t i = 0; i < nfiles; i++)
-      list_file(files[i], res[i]);
+  if (a->list) {
+    for (size_t i = 0; i < a->nfiles; i++)
+      list_file(a->files[i], res[i]);
     goto done;
   }
-
   char err[1024];
   char *def_out = NULL;
-  sphsoil_status st;
-  if (series) {
-    render_series_opts so;
-    render_series_info si;
-    char spec[512];
-    snprintf(spec, sizeof spec, "%s", series);
-    char *colon = strchr(spec, ':');
-    *colon = '\0';
-    render_series_opts_init(&so);
-    so.x = spec;
-    so.y = colon + 1;
-    so.width = w;
-    so.height = h;
-    so.have_yrange = have_range;
-    so.ymin = rmin;
-    so.ymax = rmax;
-    const char *lab[MAX_FILES];
-    for (size_t i = 0; i < nfiles; i++)
-      lab[i] = i < nlabels ? labels[i] : NULL;
-    so.labels = nlabels ? lab : NULL;
-    if (!out) {
-      char what[600];
-      snprintf(what, sizeof what, "%s_vs_%s", so.y, so.x);
-      out = def_out = default_png(files[0], what);
-    }
-    if (!out) {
-      fputs("sphsoil plot: out of memory\n", stderr);
-      rc = EXIT_INTERNAL;
-      goto done;
-    }
-    st = render_series_to_file((const sphsoil_result *const *)res, nfiles, &so, out, &si, err,
-                               sizeof err);
-    if (st == SPHSOIL_OK)
-      printf("%s: %d x %d, %s against %s, %zu curve%s\n", out, w, h, so.y, so.x, si.curves,
-             si.curves == 1 ? "" : "s");
-  } else {
-    render_map_opts mo;
-    render_map_info mi;
-    render_map_opts_init(&mo);
-    if (field)
-      mo.field = field;
-    mo.frame = frame;
-    mo.magnify = magnify;
-    mo.width = w;
-    mo.height = h;
-    mo.have_range = have_range;
-    mo.range_min = rmin;
-    mo.range_max = rmax;
-    mo.kind = kind && !strcmp(kind, "soil") ? RENDER_KIND_SOIL : RENDER_KIND_ALL;
-    if (!out)
-      out = def_out = default_png(files[0], mo.field);
-    if (!out) {
-      fputs("sphsoil plot: out of memory\n", stderr);
-      rc = EXIT_INTERNAL;
-      goto done;
-    }
-    st = render_map_to_file(res[0], &mo, out, &mi, err, sizeof err);
-    if (st == SPHSOIL_OK)
-      printf("%s: %d x %d, frame %zu (t = %g s), %s %g to %g, %zu particles\n", out, w, h, mi.frame,
-             mi.time, mo.field, mi.vmin, mi.vmax, mi.drawn);
-  }
+  const char *out = a->out;
+  const sphsoil_status st = a->series ? draw_series(a, res, &out, &def_out, err, sizeof err)
+                                      : draw_map(a, res[0], &out, &def_out, err, sizeof err);
   if (st != SPHSOIL_OK) {
-    fprintf(stderr, "sphsoil plot: %s%s%s\n", nfiles == 1 || !series ? files[0] : "",
-            nfiles == 1 || !series ? ": " : "", err);
+    const int one = a->nfiles == 1 || !a->series;
+    fprintf(stderr, "sphsoil plot: %s%s%s\n", one ? a->files[0] : "", one ? ": " : "", err);
     rc = exit_for(st);
   }
   free(def_out);
-
 done:
   for (size_t i = 0; i < nopen; i++)
     sphsoil_result_close(res[i]);
+  return rc;
+}
+
+int plot_main(int argc, char **argv)
+{
+  plot_args a;
+  int rc = parse_args(argc, argv, &a);
+  if (rc < 0)
+    rc = check_args(&a);
+  if (rc >= 0)
+    return rc;
+  rc = plot_files(&a);
   render_release_caches(); /* a one-shot command: leave no caches behind */
   return rc;
 }

@@ -89,6 +89,9 @@ size_t render_field_count(void);
 const char *render_field_name(size_t i);
 /** 1 when name is a field of render_field_name. */
 int render_field_known(const char *name);
+/** The colour bar label of a field ("\u03c3xx (tension +)", "displacement
+ *  |u|") into buf (n bytes).  0, or -1 for an unknown name (buf ""). */
+int render_field_label(const char *name, char *buf, size_t n);
 /** The SI units of the field a map shows (sphsoil_field_units of the
  *  frame field it comes from: "Pa", "m", "1", ...); "" for an unknown
  *  name. */

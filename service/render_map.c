@@ -140,6 +140,19 @@ int render_field_known(const char *name)
   return view_find(name, &v);
 }
 
+int render_field_label(const char *name, char *buf, size_t n)
+{
+  field_view v;
+  if (!view_find(name, &v)) {
+    if (buf && n)
+      buf[0] = '\0';
+    return -1;
+  }
+  if (buf && n)
+    snprintf(buf, n, "%s", v.label);
+  return 0;
+}
+
 const char *render_field_units(const char *name)
 {
   field_view v;

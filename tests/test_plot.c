@@ -927,6 +927,13 @@ START_TEST(cli_exit_codes)
   snprintf(args, sizeof args, "'%s' --bogus", g_h5);
   ck_assert_int_eq(run_cli(args, msg, sizeof msg), 1);
   ck_assert_int_eq(run_cli("", msg, sizeof msg), 1);
+  /* the usage lists every field a map can show, with its label */
+  for (size_t i = 0; i < render_field_count(); i++) {
+    char label[128];
+    ck_assert_int_eq(render_field_label(render_field_name(i), label, sizeof label), 0);
+    ck_assert_msg(strstr(msg, render_field_name(i)) && strstr(msg, label), "%s", msg);
+  }
+  ck_assert_int_eq(render_field_label("nope", args, sizeof args), -1);
 }
 END_TEST
 
