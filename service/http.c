@@ -360,104 +360,129 @@ static enum MHD_Result malformed(svc_http *h, req *r, struct MHD_Connection *c, 
   return send_problem(r, c, "malformed-json", detail, extra, NULL);
 }
 
-static enum MHD_Result post_job(svc_http *h, req *r, struct MHD_Connection *c)
+/* The phases of POST /jobs.  Each returns 1 when it has answered the
+ * request (a refusal; *res is MHD's result), 0 to go on. */
+
+static int refuse_large_body(req *r, struct MHD_Connection *c, const svc_config *cfg,
+                             enum MHD_Result *res)
 {
-  const svc_config *cfg = h->cfg;
-  if (r->too_large) {
-    char detail[160];
-    snprintf(detail, sizeof detail,
-             "the request body is larger than %zu bytes, the most this service accepts "
-             "(--max-body)",
-             cfg->max_body);
-    cJSON *extra = cJSON_CreateObject();
-    if (extra)
-      cJSON_AddNumberToObject(extra, "limit", (double)cfg->max_body);
-    return send_problem(r, c, "body-too-large", detail, extra, NULL);
-  }
+  if (!r->too_large)
+    return 0;
+  char detail[160];
+  snprintf(detail, sizeof detail,
+           "the request body is larger than %zu bytes, the most this service accepts "
+           "(--max-body)",
+           cfg->max_body);
+  cJSON *extra = cJSON_CreateObject();
+  if (extra)
+    cJSON_AddNumberToObject(extra, "limit", (double)cfg->max_body);
+  *res = send_problem(r, c, "body-too-large", detail, extra, NULL);
+  return 1;
+}
+
+/* The body parses as JSON and names no file the service does not allow. */
+static int refuse_json_or_files(svc_http *h, req *r, struct MHD_Connection *c, enum MHD_Result *res)
+{
   const char *body = r->body ? r->body : "";
   const char *end = NULL;
   cJSON *doc = cJSON_ParseWithLengthOpts(body, r->body_len, &end, 0);
-  if (!doc)
-    return malformed(h, r, c, end && end >= body ? (size_t)(end - body) : 0);
-
+  if (!doc) {
+    *res = malformed(h, r, c, end && end >= body ? (size_t)(end - body) : 0);
+    return 1;
+  }
   cJSON *errors = cJSON_CreateArray();
-  int nbad = errors ? svc_case_file_policy(doc, cfg->allow_files, errors) : -1;
+  int nbad = errors ? svc_case_file_policy(doc, h->cfg->allow_files, errors) : -1;
   cJSON_Delete(doc);
-  if (nbad < 0) {
+  if (nbad == 0) {
     cJSON_Delete(errors);
-    return send_oom(r, c);
+    return 0;
   }
-  if (nbad > 0) {
-    const cJSON *e0 = cJSON_GetArrayItem(errors, 0);
-    const cJSON *p0 = cJSON_GetObjectItemCaseSensitive(e0, "path");
-    const cJSON *m0 = cJSON_GetObjectItemCaseSensitive(e0, "message");
-    char detail[1024];
-    snprintf(detail, sizeof detail, "%s: %s", cJSON_IsString(p0) ? p0->valuestring : "",
-             cJSON_IsString(m0) ? m0->valuestring : "");
-    cJSON *extra = cJSON_CreateObject();
-    if (!extra) {
-      cJSON_Delete(errors);
-      return send_oom(r, c);
-    }
-    cJSON_AddItemToObject(extra, "errors", errors);
-    return send_problem(r, c, "files-not-allowed", detail, extra, NULL);
+  cJSON *extra = nbad > 0 ? cJSON_CreateObject() : NULL;
+  if (!extra) {
+    cJSON_Delete(errors);
+    *res = send_oom(r, c);
+    return 1;
   }
-  cJSON_Delete(errors);
+  const cJSON *e0 = cJSON_GetArrayItem(errors, 0);
+  const cJSON *p0 = cJSON_GetObjectItemCaseSensitive(e0, "path");
+  const cJSON *m0 = cJSON_GetObjectItemCaseSensitive(e0, "message");
+  char detail[1024];
+  snprintf(detail, sizeof detail, "%s: %s", cJSON_IsString(p0) ? p0->valuestring : "",
+           cJSON_IsString(m0) ? m0->valuestring : "");
+  cJSON_AddItemToObject(extra, "errors", errors);
+  *res = send_problem(r, c, "files-not-allowed", detail, extra, NULL);
+  return 1;
+}
 
+/* The case validates (as `sphsoil check`); *cs gets it. */
+static int refuse_invalid_case(svc_http *h, req *r, struct MHD_Connection *c, sphsoil_case **cs,
+                               enum MHD_Result *res)
+{
   sem_wait(&h->validations);
-  sphsoil_case *cs = NULL;
-  sphsoil_status st = sphsoil_case_from_json(body, r->body_len, cfg->allow_files, &cs);
+  sphsoil_status st =
+      sphsoil_case_from_json(r->body ? r->body : "", r->body_len, h->cfg->allow_files, cs);
   sem_post(&h->validations);
-  if (!cs)
-    return send_oom(r, c);
-  if (st != SPHSOIL_OK) {
-    const size_t n = sphsoil_case_error_count(cs);
-    const char *p0 = "", *m0 = "";
-    if (n)
-      sphsoil_case_error(cs, 0, &p0, &m0);
-    char detail[1024];
-    snprintf(detail, sizeof detail, "the case has %zu error%s; the first: %s%s%s", n,
-             n == 1 ? "" : "s", p0 && p0[0] ? p0 : "", p0 && p0[0] ? ": " : "", m0 ? m0 : "");
-    cJSON *extra = cJSON_CreateObject();
-    if (extra)
-      cJSON_AddItemToObject(extra, "errors", case_errors(cs));
-    sphsoil_case_destroy(cs);
-    return send_problem(r, c, "invalid-case", detail, extra, NULL);
+  if (!*cs) {
+    *res = send_oom(r, c);
+    return 1;
   }
+  if (st == SPHSOIL_OK)
+    return 0;
+  const size_t n = sphsoil_case_error_count(*cs);
+  const char *p0 = "", *m0 = "";
+  if (n)
+    sphsoil_case_error(*cs, 0, &p0, &m0);
+  char detail[1024];
+  snprintf(detail, sizeof detail, "the case has %zu error%s; the first: %s%s%s", n,
+           n == 1 ? "" : "s", p0 && p0[0] ? p0 : "", p0 && p0[0] ? ": " : "", m0 ? m0 : "");
+  cJSON *extra = cJSON_CreateObject();
+  if (extra)
+    cJSON_AddItemToObject(extra, "errors", case_errors(*cs));
+  sphsoil_case_destroy(*cs);
+  *cs = NULL;
+  *res = send_problem(r, c, "invalid-case", detail, extra, NULL);
+  return 1;
+}
 
-  jobs_case_info info = {sphsoil_case_name(cs), sphsoil_case_particle_count(cs),
-                         sphsoil_case_estimated_steps(cs), sphsoil_case_end_time(cs)};
-  const double work = (double)info.particles * info.estimated_steps;
+/* The job is within --max-particles and --max-particle-steps. */
+static int refuse_too_big(req *r, struct MHD_Connection *c, const svc_config *cfg,
+                          const jobs_case_info *info, enum MHD_Result *res)
+{
+  const double work = (double)info->particles * info->estimated_steps;
+  const int too_many = (double)info->particles > cfg->max_particles;
+  if (!too_many && work <= cfg->max_particle_steps)
+    return 0;
   char detail[512];
-  if ((double)info.particles > cfg->max_particles || work > cfg->max_particle_steps) {
-    const int too_many = (double)info.particles > cfg->max_particles;
-    if (too_many)
-      snprintf(detail, sizeof detail,
-               "the case generates %zu particles; this service runs at most %.0f per job "
-               "(--max-particles)",
-               info.particles, cfg->max_particles);
-    else
-      snprintf(detail, sizeof detail,
-               "the case needs about %.3g particle-steps (%zu particles x %.3g steps); this "
-               "service runs at most %.3g per job (--max-particle-steps)",
-               work, info.particles, info.estimated_steps, cfg->max_particle_steps);
-    cJSON *extra = cJSON_CreateObject();
-    if (extra) {
-      cJSON_AddNumberToObject(extra, "particles", (double)info.particles);
-      cJSON_AddNumberToObject(extra, "estimated_steps", info.estimated_steps);
-      cJSON_AddNumberToObject(extra, "limit",
-                              too_many ? cfg->max_particles : cfg->max_particle_steps);
-    }
-    sphsoil_case_destroy(cs);
-    return send_problem(r, c, too_many ? "too-many-particles" : "too-much-work", detail, extra,
-                        NULL);
+  if (too_many)
+    snprintf(detail, sizeof detail,
+             "the case generates %zu particles; this service runs at most %.0f per job "
+             "(--max-particles)",
+             info->particles, cfg->max_particles);
+  else
+    snprintf(detail, sizeof detail,
+             "the case needs about %.3g particle-steps (%zu particles x %.3g steps); this "
+             "service runs at most %.3g per job (--max-particle-steps)",
+             work, info->particles, info->estimated_steps, cfg->max_particle_steps);
+  cJSON *extra = cJSON_CreateObject();
+  if (extra) {
+    cJSON_AddNumberToObject(extra, "particles", (double)info->particles);
+    cJSON_AddNumberToObject(extra, "estimated_steps", info->estimated_steps);
+    cJSON_AddNumberToObject(extra, "limit",
+                            too_many ? cfg->max_particles : cfg->max_particle_steps);
   }
+  *res = send_problem(r, c, too_many ? "too-many-particles" : "too-much-work", detail, extra, NULL);
+  return 1;
+}
 
+/* Queue the job: 201 with its description, or why not. */
+static enum MHD_Result submit_job(svc_http *h, req *r, struct MHD_Connection *c,
+                                  const jobs_case_info *info)
+{
   cJSON *desc = NULL;
   int retry = 0;
   char err[512];
-  jobs_rc rc = jobs_submit(h->J, body, r->body_len, &info, &desc, &retry, err, sizeof err);
-  sphsoil_case_destroy(cs);
+  jobs_rc rc =
+      jobs_submit(h->J, r->body ? r->body : "", r->body_len, info, &desc, &retry, err, sizeof err);
   if (rc == JOBS_FULL) {
     char ra[24];
     snprintf(ra, sizeof ra, "%d", retry);
@@ -465,7 +490,7 @@ static enum MHD_Result post_job(svc_http *h, req *r, struct MHD_Connection *c)
     cJSON *extra = cJSON_CreateObject();
     if (extra) {
       cJSON_AddNumberToObject(extra, "retry_after", retry);
-      cJSON_AddNumberToObject(extra, "max_queue", cfg->max_queue);
+      cJSON_AddNumberToObject(extra, "max_queue", h->cfg->max_queue);
     }
     return send_problem(r, c, "queue-full", err, extra, hh);
   }
@@ -478,6 +503,21 @@ static enum MHD_Result post_job(svc_http *h, req *r, struct MHD_Connection *c)
   snprintf(loc, sizeof loc, "/jobs/%s", cJSON_IsString(id) ? id->valuestring : "");
   const hdr hh[] = {{MHD_HTTP_HEADER_LOCATION, loc}, {NULL, NULL}};
   return send_json(r, c, MHD_HTTP_CREATED, desc, NULL, hh);
+}
+
+static enum MHD_Result post_job(svc_http *h, req *r, struct MHD_Connection *c)
+{
+  enum MHD_Result res = MHD_NO;
+  sphsoil_case *cs = NULL;
+  if (refuse_large_body(r, c, h->cfg, &res) || refuse_json_or_files(h, r, c, &res) ||
+      refuse_invalid_case(h, r, c, &cs, &res))
+    return res;
+  jobs_case_info info = {sphsoil_case_name(cs), sphsoil_case_particle_count(cs),
+                         sphsoil_case_estimated_steps(cs), sphsoil_case_end_time(cs)};
+  if (!refuse_too_big(r, c, h->cfg, &info, &res))
+    res = submit_job(h, r, c, &info);
+  sphsoil_case_destroy(cs); /* after the submission: info.name points into it */
+  return res;
 }
 
 /* ---- the other endpoints -------------------------------------------------------- */

@@ -682,90 +682,109 @@ static int write_series_file(jobs *J, const job *jb, char *err, size_t errlen)
   return rc;
 }
 
-static void run_job(jobs *J, job *jb)
-{
-  char err[2048] = "";
-  job_status final = ST_FAILED;
+/* What a run ended with, for the job's record. */
+typedef struct run_outcome {
+  job_status final;
+  char err[2048];
+  char stop_reason[512];
   sphsoil_progress pr;
-  memset(&pr, 0, sizeof pr);
-  char *result = job_path(J, jb, RESULT_FILE);
-  char stop_reason[512] = "";
-  int have_result = 0;
+  int have_result; /* result.h5 was created */
+} run_outcome;
 
-  sphsoil_case *c = result ? load_case(J, jb, err, sizeof err) : NULL;
+/* The job's sim, writing result: NULL with out->err set when it cannot be
+ * made (out->have_result says whether a file was left). */
+static sphsoil_sim *start_sim(jobs *J, job *jb, const char *result, run_outcome *out)
+{
+  sphsoil_case *c = result ? load_case(J, jb, out->err, sizeof out->err) : NULL;
   sphsoil_sim *sim = NULL;
   if (c) {
-    if (sphsoil_sim_create(c, &sim, err, sizeof err) != SPHSOIL_OK)
+    if (sphsoil_sim_create(c, &sim, out->err, sizeof out->err) != SPHSOIL_OK)
       sim = NULL;
     sphsoil_case_destroy(c);
   } else if (!result) {
-    snprintf(err, sizeof err, "out of memory");
+    snprintf(out->err, sizeof out->err, "out of memory");
   }
   if (sim && (sphsoil_sim_set_threads(sim, J->cfg->threads) != SPHSOIL_OK ||
               sphsoil_sim_open_output(sim, result) != SPHSOIL_OK)) {
-    snprintf(err, sizeof err, "%s", sphsoil_sim_errmsg(sim));
+    snprintf(out->err, sizeof out->err, "%s", sphsoil_sim_errmsg(sim));
     sphsoil_sim_destroy(sim);
     sim = NULL;
-    have_result = access(result, F_OK) == 0;
+    out->have_result = access(result, F_OK) == 0;
   }
-  if (sim) {
-    have_result = 1;
-    take_snapshot(J, jb, sim);
-    pthread_mutex_lock(&J->mu);
-    jb->sim = sim;
-    jb->particles = sphsoil_sim_particle_count(sim);
-    if (jb->cancel_requested || J->stopping)
-      sphsoil_sim_request_stop(sim);
-    pthread_mutex_unlock(&J->mu);
+  return sim;
+}
 
-    /* Chunks of steps sized to about 0.2 s: between them the worker owns
-     * the sim and may copy its series. */
-    long chunk = 16;
-    double last_snap = svc_mono_now();
-    sphsoil_status st;
-    for (;;) {
-      const double t0 = svc_mono_now();
-      st = sphsoil_sim_advance(sim, HUGE_VAL, chunk);
-      const double now = svc_mono_now(), el = now - t0;
-      if (st != SPHSOIL_OK || sphsoil_sim_finished(sim))
-        break;
-      if (el < 0.1 && chunk < 1L << 24)
-        chunk *= 2;
-      else if (el > 0.4 && chunk > 1)
-        chunk /= 2;
-      if (now - last_snap >= 0.5) {
-        take_snapshot(J, jb, sim);
-        last_snap = now;
-      }
+/* Advance to the end in chunks of steps sized to about 0.2 s: between
+ * them the worker owns the sim and may copy its series. */
+static sphsoil_status advance_sim(jobs *J, job *jb, sphsoil_sim *sim)
+{
+  long chunk = 16;
+  double last_snap = svc_mono_now();
+  sphsoil_status st;
+  for (;;) {
+    const double t0 = svc_mono_now();
+    st = sphsoil_sim_advance(sim, HUGE_VAL, chunk);
+    const double now = svc_mono_now(), el = now - t0;
+    if (st != SPHSOIL_OK || sphsoil_sim_finished(sim))
+      break;
+    if (el < 0.1 && chunk < 1L << 24)
+      chunk *= 2;
+    else if (el > 0.4 && chunk > 1)
+      chunk /= 2;
+    if (now - last_snap >= 0.5) {
+      take_snapshot(J, jb, sim);
+      last_snap = now;
     }
-    sphsoil_sim_progress(sim, &pr);
-    snprintf(stop_reason, sizeof stop_reason, "%s", sphsoil_sim_stop_reason(sim));
-    pthread_mutex_lock(&J->mu);
-    jb->sim = NULL; /* from here on the HTTP threads see the stored values */
-    jb->progress = pr.fraction;
-    jb->sim_time = pr.time;
-    jb->step = pr.step;
-    if (st == SPHSOIL_OK)
-      final = ST_SUCCEEDED;
-    else if (st == SPHSOIL_STOPPED)
-      final = !jb->cancel_requested && J->stopping ? ST_QUEUED : ST_CANCELLED;
-    pthread_mutex_unlock(&J->mu);
-    if (final == ST_FAILED)
-      snprintf(err, sizeof err, "%s",
-               sphsoil_sim_errmsg(sim)[0] ? sphsoil_sim_errmsg(sim) : sphsoil_status_string(st));
-    if (sphsoil_sim_close_output(sim) != SPHSOIL_OK && final != ST_QUEUED) {
-      if (final != ST_FAILED)
-        snprintf(err, sizeof err, "%s", sphsoil_sim_errmsg(sim));
-      final = ST_FAILED;
-    }
-    if (!stop_reason[0])
-      snprintf(stop_reason, sizeof stop_reason, "%s", sphsoil_sim_stop_reason(sim));
-    sphsoil_sim_destroy(sim);
   }
+  return st;
+}
 
+/* Run the sim, close its output, destroy it; the outcome into out. */
+static void run_sim(jobs *J, job *jb, sphsoil_sim *sim, run_outcome *out)
+{
+  out->have_result = 1;
+  take_snapshot(J, jb, sim);
+  pthread_mutex_lock(&J->mu);
+  jb->sim = sim;
+  jb->particles = sphsoil_sim_particle_count(sim);
+  if (jb->cancel_requested || J->stopping)
+    sphsoil_sim_request_stop(sim);
+  pthread_mutex_unlock(&J->mu);
+
+  const sphsoil_status st = advance_sim(J, jb, sim);
+  sphsoil_sim_progress(sim, &out->pr);
+  snprintf(out->stop_reason, sizeof out->stop_reason, "%s", sphsoil_sim_stop_reason(sim));
+  pthread_mutex_lock(&J->mu);
+  jb->sim = NULL; /* from here on the HTTP threads see the stored values */
+  jb->progress = out->pr.fraction;
+  jb->sim_time = out->pr.time;
+  jb->step = out->pr.step;
+  if (st == SPHSOIL_OK)
+    out->final = ST_SUCCEEDED;
+  else if (st == SPHSOIL_STOPPED)
+    out->final = !jb->cancel_requested && J->stopping ? ST_QUEUED : ST_CANCELLED;
+  pthread_mutex_unlock(&J->mu);
+  if (out->final == ST_FAILED)
+    snprintf(out->err, sizeof out->err, "%s",
+             sphsoil_sim_errmsg(sim)[0] ? sphsoil_sim_errmsg(sim) : sphsoil_status_string(st));
+  if (sphsoil_sim_close_output(sim) != SPHSOIL_OK && out->final != ST_QUEUED) {
+    if (out->final != ST_FAILED)
+      snprintf(out->err, sizeof out->err, "%s", sphsoil_sim_errmsg(sim));
+    out->final = ST_FAILED;
+  }
+  if (!out->stop_reason[0])
+    snprintf(out->stop_reason, sizeof out->stop_reason, "%s", sphsoil_sim_stop_reason(sim));
+  sphsoil_sim_destroy(sim);
+}
+
+/* The job's files and record after the run: series.json (or, for a job
+ * queued again, no files), the status, the log line. */
+static void end_job(jobs *J, job *jb, const run_outcome *out)
+{
+  const job_status final = out->final;
   if (final == ST_QUEUED) {
     remove_results(J, jb);
-  } else if (have_result) {
+  } else if (out->have_result) {
     char serr[512];
     pthread_mutex_lock(&jb->file_mu);
     if (write_series_file(J, jb, serr, sizeof serr))
@@ -779,8 +798,8 @@ static void run_job(jobs *J, job *jb)
   svc_series_free(&jb->snap);
   free(jb->snap_json);
   jb->snap_json = NULL;
-  set_str(&jb->stop_reason, stop_reason);
-  set_str(&jb->error, final == ST_FAILED ? (err[0] ? err : "failed") : NULL);
+  set_str(&jb->stop_reason, out->stop_reason);
+  set_str(&jb->error, final == ST_FAILED ? (out->err[0] ? out->err : "failed") : NULL);
   if (final == ST_QUEUED) {
     jb->started[0] = '\0';
     jb->progress = jb->sim_time = 0;
@@ -793,11 +812,23 @@ static void run_job(jobs *J, job *jb)
   pthread_mutex_unlock(&J->mu);
   job_persist(J, jb);
   if (final == ST_FAILED)
-    svc_log("job %s %s after %.2f s: %s", jb->id, status_names[final], wall, err);
+    svc_log("job %s %s after %.2f s: %s", jb->id, status_names[final], wall, out->err);
   else
     svc_log("job %s %s after %.2f s (step %ld, t = %.6g s)", jb->id,
             final == ST_QUEUED ? "stopped for shutdown, queued again" : status_names[final], wall,
-            pr.step, pr.time);
+            out->pr.step, out->pr.time);
+}
+
+static void run_job(jobs *J, job *jb)
+{
+  run_outcome out;
+  memset(&out, 0, sizeof out);
+  out.final = ST_FAILED;
+  char *result = job_path(J, jb, RESULT_FILE);
+  sphsoil_sim *sim = start_sim(J, jb, result, &out);
+  if (sim)
+    run_sim(J, jb, sim, &out);
+  end_job(J, jb, &out);
   free(result);
 }
 

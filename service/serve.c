@@ -166,6 +166,170 @@ static int parse_size(const char *s, size_t *out)
   return 0;
 }
 
+/* One option and its value into cfg (--allow-files and --cases into
+ * *allow_arg, *cases_arg).  -1 when taken, else the exit code. */
+static int take_option(svc_config *cfg, const char *name, const char *val, const char **allow_arg,
+                       const char **cases_arg)
+{
+  long l;
+  if (!strcmp(name, "--listen")) {
+    cfg->listen_addr = val;
+  } else if (!strcmp(name, "--port")) {
+    if (parse_long(val, 0, 65535, &l))
+      return usage_error("--port: '%s' is not a port number (0..65535)", val);
+    cfg->port = (int)l;
+  } else if (!strcmp(name, "--data")) {
+    if (!val[0])
+      return usage_error("--data: empty folder name");
+    cfg->data_dir = val;
+  } else if (!strcmp(name, "--workers")) {
+    if (parse_long(val, 1, 256, &l))
+      return usage_error("--workers: '%s' is not an integer in 1..256", val);
+    cfg->workers = (int)l;
+  } else if (!strcmp(name, "--threads")) {
+    if (parse_long(val, 1, 1024, &l))
+      return usage_error("--threads: '%s' is not an integer in 1..1024", val);
+    cfg->threads = (int)l;
+  } else if (!strcmp(name, "--max-body")) {
+    if (parse_size(val, &cfg->max_body))
+      return usage_error("--max-body: '%s' is not a size (bytes, or with K, M, G)", val);
+  } else if (!strcmp(name, "--max-particles")) {
+    if (parse_count(val, &cfg->max_particles))
+      return usage_error("--max-particles: '%s' is not a number >= 1", val);
+  } else if (!strcmp(name, "--max-particle-steps")) {
+    if (parse_count(val, &cfg->max_particle_steps))
+      return usage_error("--max-particle-steps: '%s' is not a number >= 1", val);
+  } else if (!strcmp(name, "--max-queue")) {
+    if (parse_long(val, 1, 1000000, &l))
+      return usage_error("--max-queue: '%s' is not an integer in 1..1000000", val);
+    cfg->max_queue = (int)l;
+  } else if (!strcmp(name, "--max-connections")) {
+    if (parse_long(val, 1, 10000, &l))
+      return usage_error("--max-connections: '%s' is not an integer in 1..10000", val);
+    cfg->max_connections = (unsigned)l;
+  } else if (!strcmp(name, "--allow-files")) {
+    *allow_arg = val;
+  } else if (!strcmp(name, "--cases")) {
+    *cases_arg = val;
+  } else {
+    return usage_error("unknown option '%s'", name);
+  }
+  return -1;
+}
+
+/* The command line (--opt VALUE or --opt=VALUE).  -1 to go on, else the
+ * exit code (0 after --help). */
+static int parse_options(int argc, char **argv, svc_config *cfg, const char **allow_arg,
+                         const char **cases_arg)
+{
+  for (int i = 0; i < argc; i++) {
+    const char *opt = argv[i];
+    if (!strcmp(opt, "-h") || !strcmp(opt, "--help")) {
+      fputs(help_text, stdout);
+      fputs(help_endpoints, stdout);
+      return 0;
+    }
+    char name[32];
+    const char *val = NULL, *eq = strchr(opt, '=');
+    if (strncmp(opt, "--", 2) || (eq && (size_t)(eq - opt) >= sizeof name))
+      return usage_error("unexpected argument '%s'", opt);
+    if (eq) {
+      memcpy(name, opt, (size_t)(eq - opt));
+      name[eq - opt] = '\0';
+      val = eq + 1;
+    } else {
+      snprintf(name, sizeof name, "%s", opt);
+      if (i + 1 >= argc)
+        return usage_error("%s needs a value", opt);
+      val = argv[++i];
+    }
+    const int rc = take_option(cfg, name, val, allow_arg, cases_arg);
+    if (rc >= 0)
+      return rc;
+  }
+  return -1;
+}
+
+/* The token from the environment, the folders of --allow-files and
+ * --cases (resolved into allow_real and cases_real, PATH_MAX each).  -1
+ * when fine, else the exit code. */
+static int resolve_config(svc_config *cfg, const char *allow_arg, const char *cases_arg,
+                          char *allow_real, char *cases_real)
+{
+  const char *tok = getenv("SPHSOIL_TOKEN");
+  if (tok && !tok[0]) {
+    fputs("sphsoil serve: SPHSOIL_TOKEN is set but empty; unset it or give a token\n", stderr);
+    return SERVE_EXIT_USAGE;
+  }
+  cfg->token = tok;
+  if (allow_arg) {
+    struct stat st;
+    if (!realpath(allow_arg, allow_real) || stat(allow_real, &st) || !S_ISDIR(st.st_mode))
+      return usage_error("--allow-files: '%s' is not a folder", allow_arg);
+    cfg->allow_files = allow_real;
+  }
+  /* The examples: --cases DIR must be a folder; without it ./cases is used
+   * when it is one, else there are none. */
+  struct stat st;
+  const char *dir = cases_arg ? cases_arg : "./cases";
+  const int ok = realpath(dir, cases_real) && !stat(cases_real, &st) && S_ISDIR(st.st_mode);
+  if (!ok && cases_arg)
+    return usage_error("--cases: '%s' is not a folder", cases_arg);
+  cfg->cases_dir = ok ? cases_real : NULL;
+  return -1;
+}
+
+/* Start the store, the HTTP server and the workers; wait for SIGTERM or
+ * SIGINT (blocked in stop_set); stop.  Returns the exit code. */
+static int run_service(const svc_config *cfg, sigset_t *stop_set)
+{
+  char err[1024];
+  jobs *J = NULL;
+  if (jobs_open(&J, cfg, err, sizeof err)) {
+    fprintf(stderr, "sphsoil serve: %s\n", err);
+    return SERVE_EXIT_IO;
+  }
+  svc_http *h = NULL;
+  int port = 0;
+  if (svc_http_start(&h, cfg, J, &port, err, sizeof err)) {
+    fprintf(stderr, "sphsoil serve: %s\n", err);
+    jobs_close(J);
+    return SERVE_EXIT_IO;
+  }
+  if (jobs_start(J, err, sizeof err)) {
+    fprintf(stderr, "sphsoil serve: %s\n", err);
+    svc_http_stop(h);
+    jobs_shutdown(J);
+    jobs_close(J);
+    return SERVE_EXIT_INTERNAL;
+  }
+  const int v6 = strchr(cfg->listen_addr, ':') != NULL;
+  printf("listening on http://%s%s%s:%d\n", v6 ? "[" : "", cfg->listen_addr, v6 ? "]" : "", port);
+  fflush(stdout);
+  size_t loaded, requeued;
+  jobs_counts(J, &loaded, &requeued);
+  svc_log("version %s, data %s, %zu job%s loaded (%zu to run again), %d worker%s x %d "
+          "thread%s, token %s, files %s, examples %s",
+          sphsoil_version_string(), cfg->data_dir, loaded, loaded == 1 ? "" : "s", requeued,
+          cfg->workers, cfg->workers == 1 ? "" : "s", cfg->threads, cfg->threads == 1 ? "" : "s",
+          cfg->token ? "required" : "not required", cfg->allow_files ? cfg->allow_files : "refused",
+          cfg->cases_dir ? cfg->cases_dir : "none");
+
+  int sig = 0;
+  while (sigwait(stop_set, &sig) != 0)
+    ;
+  svc_log("%s: stopping; running jobs will run again at the next start",
+          sig == SIGTERM ? "SIGTERM" : "SIGINT");
+  svc_http_stop(h);
+  jobs_shutdown(J);
+  jobs_close(J);
+  /* The connection threads are joined, so nothing draws any more: drop
+   * the font caches of the pictures (leak checkers see a clean exit). */
+  render_release_caches();
+  svc_log("stopped");
+  return 0;
+}
+
 int serve_main(int argc, char **argv)
 {
   svc_config cfg = {.listen_addr = "127.0.0.1",
@@ -182,150 +346,20 @@ int serve_main(int argc, char **argv)
                     .cases_dir = NULL,
                     .token = NULL};
   const char *allow_arg = NULL, *cases_arg = NULL;
-  for (int i = 0; i < argc; i++) {
-    const char *opt = argv[i];
-    if (!strcmp(opt, "-h") || !strcmp(opt, "--help")) {
-      fputs(help_text, stdout);
-      fputs(help_endpoints, stdout);
-      return 0;
-    }
-    /* --opt VALUE or --opt=VALUE */
-    char name[32];
-    const char *val = NULL, *eq = strchr(opt, '=');
-    if (strncmp(opt, "--", 2) || (eq && (size_t)(eq - opt) >= sizeof name))
-      return usage_error("unexpected argument '%s'", opt);
-    if (eq) {
-      memcpy(name, opt, (size_t)(eq - opt));
-      name[eq - opt] = '\0';
-      val = eq + 1;
-    } else {
-      snprintf(name, sizeof name, "%s", opt);
-      if (i + 1 >= argc)
-        return usage_error("%s needs a value", opt);
-      val = argv[++i];
-    }
-    long l;
-    if (!strcmp(name, "--listen")) {
-      cfg.listen_addr = val;
-    } else if (!strcmp(name, "--port")) {
-      if (parse_long(val, 0, 65535, &l))
-        return usage_error("--port: '%s' is not a port number (0..65535)", val);
-      cfg.port = (int)l;
-    } else if (!strcmp(name, "--data")) {
-      if (!val[0])
-        return usage_error("--data: empty folder name");
-      cfg.data_dir = val;
-    } else if (!strcmp(name, "--workers")) {
-      if (parse_long(val, 1, 256, &l))
-        return usage_error("--workers: '%s' is not an integer in 1..256", val);
-      cfg.workers = (int)l;
-    } else if (!strcmp(name, "--threads")) {
-      if (parse_long(val, 1, 1024, &l))
-        return usage_error("--threads: '%s' is not an integer in 1..1024", val);
-      cfg.threads = (int)l;
-    } else if (!strcmp(name, "--max-body")) {
-      if (parse_size(val, &cfg.max_body))
-        return usage_error("--max-body: '%s' is not a size (bytes, or with K, M, G)", val);
-    } else if (!strcmp(name, "--max-particles")) {
-      if (parse_count(val, &cfg.max_particles))
-        return usage_error("--max-particles: '%s' is not a number >= 1", val);
-    } else if (!strcmp(name, "--max-particle-steps")) {
-      if (parse_count(val, &cfg.max_particle_steps))
-        return usage_error("--max-particle-steps: '%s' is not a number >= 1", val);
-    } else if (!strcmp(name, "--max-queue")) {
-      if (parse_long(val, 1, 1000000, &l))
-        return usage_error("--max-queue: '%s' is not an integer in 1..1000000", val);
-      cfg.max_queue = (int)l;
-    } else if (!strcmp(name, "--max-connections")) {
-      if (parse_long(val, 1, 10000, &l))
-        return usage_error("--max-connections: '%s' is not an integer in 1..10000", val);
-      cfg.max_connections = (unsigned)l;
-    } else if (!strcmp(name, "--allow-files")) {
-      allow_arg = val;
-    } else if (!strcmp(name, "--cases")) {
-      cases_arg = val;
-    } else {
-      return usage_error("unknown option '%s'", name);
-    }
-  }
-
-  const char *tok = getenv("SPHSOIL_TOKEN");
-  if (tok && !tok[0]) {
-    fputs("sphsoil serve: SPHSOIL_TOKEN is set but empty; unset it or give a token\n", stderr);
-    return SERVE_EXIT_USAGE;
-  }
-  cfg.token = tok;
-  char allow_real[PATH_MAX];
-  if (allow_arg) {
-    struct stat st;
-    if (!realpath(allow_arg, allow_real) || stat(allow_real, &st) || !S_ISDIR(st.st_mode))
-      return usage_error("--allow-files: '%s' is not a folder", allow_arg);
-    cfg.allow_files = allow_real;
-  }
-  /* The examples: --cases DIR must be a folder; without it ./cases is used
-   * when it is one, else there are none. */
-  char cases_real[PATH_MAX];
-  {
-    struct stat st;
-    const char *dir = cases_arg ? cases_arg : "./cases";
-    const int ok = realpath(dir, cases_real) && !stat(cases_real, &st) && S_ISDIR(st.st_mode);
-    if (!ok && cases_arg)
-      return usage_error("--cases: '%s' is not a folder", cases_arg);
-    cfg.cases_dir = ok ? cases_real : NULL;
-  }
+  char allow_real[PATH_MAX], cases_real[PATH_MAX];
+  int rc = parse_options(argc, argv, &cfg, &allow_arg, &cases_arg);
+  if (rc < 0)
+    rc = resolve_config(&cfg, allow_arg, cases_arg, allow_real, cases_real);
+  if (rc >= 0)
+    return rc;
 
   /* Before any thread exists: every thread inherits the blocked set, and
-   * only the sigwait below receives these signals. */
+   * only the sigwait in run_service receives these signals. */
   sigset_t stop_set;
   sigemptyset(&stop_set);
   sigaddset(&stop_set, SIGTERM);
   sigaddset(&stop_set, SIGINT);
   pthread_sigmask(SIG_BLOCK, &stop_set, NULL);
   signal(SIGPIPE, SIG_IGN);
-
-  char err[1024];
-  jobs *J = NULL;
-  if (jobs_open(&J, &cfg, err, sizeof err)) {
-    fprintf(stderr, "sphsoil serve: %s\n", err);
-    return SERVE_EXIT_IO;
-  }
-  svc_http *h = NULL;
-  int port = 0;
-  if (svc_http_start(&h, &cfg, J, &port, err, sizeof err)) {
-    fprintf(stderr, "sphsoil serve: %s\n", err);
-    jobs_close(J);
-    return SERVE_EXIT_IO;
-  }
-  if (jobs_start(J, err, sizeof err)) {
-    fprintf(stderr, "sphsoil serve: %s\n", err);
-    svc_http_stop(h);
-    jobs_shutdown(J);
-    jobs_close(J);
-    return SERVE_EXIT_INTERNAL;
-  }
-  const int v6 = strchr(cfg.listen_addr, ':') != NULL;
-  printf("listening on http://%s%s%s:%d\n", v6 ? "[" : "", cfg.listen_addr, v6 ? "]" : "", port);
-  fflush(stdout);
-  size_t loaded, requeued;
-  jobs_counts(J, &loaded, &requeued);
-  svc_log("version %s, data %s, %zu job%s loaded (%zu to run again), %d worker%s x %d "
-          "thread%s, token %s, files %s, examples %s",
-          sphsoil_version_string(), cfg.data_dir, loaded, loaded == 1 ? "" : "s", requeued,
-          cfg.workers, cfg.workers == 1 ? "" : "s", cfg.threads, cfg.threads == 1 ? "" : "s",
-          cfg.token ? "required" : "not required", cfg.allow_files ? cfg.allow_files : "refused",
-          cfg.cases_dir ? cfg.cases_dir : "none");
-
-  int sig = 0;
-  while (sigwait(&stop_set, &sig) != 0)
-    ;
-  svc_log("%s: stopping; running jobs will run again at the next start",
-          sig == SIGTERM ? "SIGTERM" : "SIGINT");
-  svc_http_stop(h);
-  jobs_shutdown(J);
-  jobs_close(J);
-  /* The connection threads are joined, so nothing draws any more: drop
-   * the font caches of the pictures (leak checkers see a clean exit). */
-  render_release_caches();
-  svc_log("stopped");
-  return 0;
+  return run_service(&cfg, &stop_set);
 }

@@ -344,6 +344,131 @@ static int parse_side(const svc_param *p, int *out, svc_problem *pb)
   return 0;
 }
 
+/* Every key is a parameter of this picture and none is given twice.  0,
+ * or -1 with the problem in pb. */
+static int check_param_names(const char *const *allowed, const svc_param *params, size_t n,
+                             svc_problem *pb)
+{
+  size_t nallowed = 0;
+  while (allowed[nallowed])
+    nallowed++;
+  /* names first, so that "?field=a&field=b" is reported as repeated */
+  for (size_t i = 0; i < n; i++) {
+    const svc_param *p = &params[i];
+    size_t k = 0;
+    while (k < nallowed && strcmp(allowed[k], p->key))
+      k++;
+    if (k == nallowed) {
+      char list[256];
+      join(list, sizeof list, allowed, nallowed);
+      bad_param(pb, p->key, NULL, "unknown parameter; the parameters are %s", list);
+      add_choices(pb, allowed, nallowed);
+      return -1;
+    }
+    for (size_t j = 0; j < i; j++)
+      if (!strcmp(params[j].key, p->key)) {
+        bad_param(pb, p->key, NULL, "given more than once");
+        return -1;
+      }
+  }
+  return 0;
+}
+
+static int take_field(svc_plot *q, const char *v, svc_problem *pb)
+{
+  if (!v || !render_field_known(v)) {
+    const char *names[64];
+    size_t nf = render_field_count() < 64 ? render_field_count() : 64;
+    for (size_t f = 0; f < nf; f++)
+      names[f] = render_field_name(f);
+    char list[512];
+    join(list, sizeof list, names, nf);
+    bad_param(pb, "field", v, "unknown field; the fields are %s", list);
+    add_choices(pb, names, nf);
+    return -1;
+  }
+  snprintf(q->field, sizeof q->field, "%s", v);
+  return 0;
+}
+
+static int take_frame(svc_plot *q, const char *v, svc_problem *pb)
+{
+  long fr;
+  if (!v || parse_long_strict(v, &fr)) {
+    bad_param(pb, "frame", v,
+              "must be an integer frame index (negative counts from the end, -1 is the "
+              "last)");
+    return -1;
+  }
+  q->map.frame = fr;
+  q->have_frame = 1;
+  return 0;
+}
+
+static int take_magnify(svc_plot *q, const char *v, svc_problem *pb)
+{
+  double m;
+  if (!v || parse_double_strict(v, &m) || m < 0 || m > WEB_MAX_MAGNIFY) {
+    bad_param(pb, "magnify", v, "must be a number from 0 to %g (1: true positions)",
+              WEB_MAX_MAGNIFY);
+    add_range(pb, 0, WEB_MAX_MAGNIFY);
+    return -1;
+  }
+  q->map.magnify = m;
+  return 0;
+}
+
+static int take_kind(svc_plot *q, const char *v, svc_problem *pb)
+{
+  static const char *const kinds[] = {"all", "soil"};
+  if (!v || (strcmp(v, "all") && strcmp(v, "soil"))) {
+    bad_param(pb, "kind", v, "must be all (fixed and prescribed particles grey) or soil");
+    add_choices(pb, kinds, 2);
+    return -1;
+  }
+  q->map.kind = v[0] == 's' ? RENDER_KIND_SOIL : RENDER_KIND_ALL;
+  return 0;
+}
+
+/* x or y: the names are checked against the result in svc_plot_draw. */
+static int take_series(svc_plot *q, const svc_param *p, svc_problem *pb)
+{
+  const char *v = p->value;
+  char *dst = p->key[0] == 'x' ? q->x : q->y;
+  const size_t cap = p->key[0] == 'x' ? sizeof q->x : sizeof q->y;
+  if (!v || !v[0] || strlen(v) >= cap) {
+    bad_param(pb, p->key, v, "must name %s",
+              p->key[0] == 'x' ? "a series" : "series, separated by commas");
+    return -1;
+  }
+  snprintf(dst, cap, "%s", v);
+  return 0;
+}
+
+/* One parameter (its name already checked).  0 or -1 with pb set. */
+static int take_param(svc_plot *q, const svc_param *p, svc_problem *pb)
+{
+  if (!strcmp(p->key, "width") || !strcmp(p->key, "height")) {
+    int side;
+    if (parse_side(p, &side, pb))
+      return -1;
+    if (p->key[0] == 'w')
+      q->map.width = q->series.width = side;
+    else
+      q->map.height = q->series.height = side;
+    return 0;
+  }
+  if (!strcmp(p->key, "field"))
+    return take_field(q, p->value, pb);
+  if (!strcmp(p->key, "frame"))
+    return take_frame(q, p->value, pb);
+  if (!strcmp(p->key, "magnify"))
+    return take_magnify(q, p->value, pb);
+  if (!strcmp(p->key, "kind"))
+    return take_kind(q, p->value, pb);
+  return take_series(q, p, pb);
+}
+
 svc_plot *svc_plot_parse(svc_plot_kind kind, const svc_param *params, size_t n, svc_problem *pb)
 {
   pb->name = NULL;
@@ -358,100 +483,19 @@ svc_plot *svc_plot_parse(svc_plot_kind kind, const svc_param *params, size_t n, 
   snprintf(q->field, sizeof q->field, "%s", q->map.field ? q->map.field : "shear_strain");
   snprintf(q->x, sizeof q->x, "%s", q->series.x);
   snprintf(q->y, sizeof q->y, "%s", q->series.y);
-  const char *const *allowed = kind == SVC_PLOT_MAP ? map_params : series_params;
-  size_t nallowed = 0;
-  while (allowed[nallowed])
-    nallowed++;
-
-  /* names first, so that "?field=a&field=b" is reported as repeated */
-  for (size_t i = 0; i < n; i++) {
-    const svc_param *p = &params[i];
-    size_t k = 0;
-    while (k < nallowed && strcmp(allowed[k], p->key))
-      k++;
-    if (k == nallowed) {
-      char list[256];
-      join(list, sizeof list, allowed, nallowed);
-      bad_param(pb, p->key, NULL, "unknown parameter; the parameters are %s", list);
-      add_choices(pb, allowed, nallowed);
-      goto fail;
-    }
-    for (size_t j = 0; j < i; j++)
-      if (!strcmp(params[j].key, p->key)) {
-        bad_param(pb, p->key, NULL, "given more than once");
-        goto fail;
-      }
+  if (check_param_names(kind == SVC_PLOT_MAP ? map_params : series_params, params, n, pb)) {
+    free(q);
+    return NULL;
   }
-  for (size_t i = 0; i < n; i++) {
-    const svc_param *p = &params[i];
-    const char *v = p->value;
-    if (!strcmp(p->key, "width") || !strcmp(p->key, "height")) {
-      int side;
-      if (parse_side(p, &side, pb))
-        goto fail;
-      if (p->key[0] == 'w')
-        q->map.width = q->series.width = side;
-      else
-        q->map.height = q->series.height = side;
-    } else if (!strcmp(p->key, "field")) {
-      if (!v || !render_field_known(v)) {
-        const char *names[64];
-        size_t nf = render_field_count() < 64 ? render_field_count() : 64;
-        for (size_t f = 0; f < nf; f++)
-          names[f] = render_field_name(f);
-        char list[512];
-        join(list, sizeof list, names, nf);
-        bad_param(pb, "field", v, "unknown field; the fields are %s", list);
-        add_choices(pb, names, nf);
-        goto fail;
-      }
-      snprintf(q->field, sizeof q->field, "%s", v);
-    } else if (!strcmp(p->key, "frame")) {
-      long fr;
-      if (!v || parse_long_strict(v, &fr)) {
-        bad_param(pb, "frame", v,
-                  "must be an integer frame index (negative counts from the end, -1 is the "
-                  "last)");
-        goto fail;
-      }
-      q->map.frame = fr;
-      q->have_frame = 1;
-    } else if (!strcmp(p->key, "magnify")) {
-      double m;
-      if (!v || parse_double_strict(v, &m) || m < 0 || m > WEB_MAX_MAGNIFY) {
-        bad_param(pb, "magnify", v, "must be a number from 0 to %g (1: true positions)",
-                  WEB_MAX_MAGNIFY);
-        add_range(pb, 0, WEB_MAX_MAGNIFY);
-        goto fail;
-      }
-      q->map.magnify = m;
-    } else if (!strcmp(p->key, "kind")) {
-      static const char *const kinds[] = {"all", "soil"};
-      if (!v || (strcmp(v, "all") && strcmp(v, "soil"))) {
-        bad_param(pb, "kind", v, "must be all (fixed and prescribed particles grey) or soil");
-        add_choices(pb, kinds, 2);
-        goto fail;
-      }
-      q->map.kind = v[0] == 's' ? RENDER_KIND_SOIL : RENDER_KIND_ALL;
-    } else { /* x or y: names are checked against the result in svc_plot_draw */
-      char *dst = p->key[0] == 'x' ? q->x : q->y;
-      const size_t cap = p->key[0] == 'x' ? sizeof q->x : sizeof q->y;
-      if (!v || !v[0] || strlen(v) >= cap) {
-        bad_param(pb, p->key, v, "must name %s",
-                  p->key[0] == 'x' ? "a series" : "series, separated by commas");
-        goto fail;
-      }
-      snprintf(dst, cap, "%s", v);
+  for (size_t i = 0; i < n; i++)
+    if (take_param(q, &params[i], pb)) {
+      free(q);
+      return NULL;
     }
-  }
   q->map.field = q->field;
   q->series.x = q->x;
   q->series.y = q->y;
   return q;
-
-fail:
-  free(q);
-  return NULL;
 }
 
 void svc_plot_free(svc_plot *q)
