@@ -48,13 +48,19 @@ static int reaction_is_stress(const cfg_monitor *m)
   return m->type == MONITOR_REACTION && m->width != 1.0;
 }
 
+/* The monitor behind column col, NULL past the end. */
+static const cfg_monitor *monitor_of(const cfg_case *c, size_t col)
+{
+  return c && col - SER_NBUILTIN < c->nmonitors ? &c->monitors[col - SER_NBUILTIN] : NULL;
+}
+
 const char *series_units(const cfg_case *c, size_t col)
 {
   if (col < SER_NBUILTIN)
     return series_builtin[col].units;
-  if (!c || col - SER_NBUILTIN >= c->nmonitors)
+  const cfg_monitor *m = monitor_of(c, col);
+  if (!m)
     return NULL;
-  const cfg_monitor *m = &c->monitors[col - SER_NBUILTIN];
   return reaction_is_stress(m) ? "Pa" : monitor_kinds[m->type].units;
 }
 
@@ -62,9 +68,9 @@ const char *series_description(const cfg_case *c, size_t col)
 {
   if (col < SER_NBUILTIN)
     return series_builtin[col].description;
-  if (!c || col - SER_NBUILTIN >= c->nmonitors)
+  const cfg_monitor *m = monitor_of(c, col);
+  if (!m)
     return NULL;
-  const cfg_monitor *m = &c->monitors[col - SER_NBUILTIN];
   return reaction_is_stress(m) ? "force of the rest of the material on a body, one component, "
                                  "per m of thickness, divided by the loaded width"
                                : monitor_kinds[m->type].description;

@@ -1278,22 +1278,33 @@ jobs_rc jobs_open_result_handle(jobs *J, const char *id, sphsoil_result **res, c
   return rc;
 }
 
+/* Find a job whose series can be given: JOBS_OK with J->mu held and *jb
+ * set, JOBS_NOTFOUND, or JOBS_CONFLICT while it is queued or has recorded
+ * nothing yet (then the lock is released). */
+static jobs_rc lock_series_job(jobs *J, const char *id, job **jb)
+{
+  pthread_mutex_lock(&J->mu);
+  *jb = find_locked(J, id);
+  const jobs_rc rc =
+      !*jb ? JOBS_NOTFOUND
+      : (*jb)->status == ST_QUEUED || ((*jb)->status == ST_RUNNING && !(*jb)->snap.ncols)
+          ? JOBS_CONFLICT
+          : JOBS_OK;
+  if (rc != JOBS_OK)
+    pthread_mutex_unlock(&J->mu);
+  return rc;
+}
+
 jobs_rc jobs_series(jobs *J, const char *id, jobs_file *f, char **json, size_t *json_len,
                     int *partial)
 {
   f->fd = -1;
   *json = NULL;
   *partial = 0;
-  pthread_mutex_lock(&J->mu);
-  job *jb = find_locked(J, id);
-  if (!jb) {
-    pthread_mutex_unlock(&J->mu);
-    return JOBS_NOTFOUND;
-  }
-  if (jb->status == ST_QUEUED || (jb->status == ST_RUNNING && !jb->snap.ncols)) {
-    pthread_mutex_unlock(&J->mu);
-    return JOBS_CONFLICT;
-  }
+  job *jb;
+  const jobs_rc rc0 = lock_series_job(J, id, &jb);
+  if (rc0 != JOBS_OK)
+    return rc0;
   if (jb->status == ST_RUNNING) {
     *partial = 1;
     if (jb->snap_json) {
@@ -1360,16 +1371,10 @@ jobs_rc jobs_series_list(jobs *J, const char *id, cJSON **list, int *partial, ch
 {
   *list = NULL;
   *partial = 0;
-  pthread_mutex_lock(&J->mu);
-  job *jb = find_locked(J, id);
-  if (!jb) {
-    pthread_mutex_unlock(&J->mu);
-    return JOBS_NOTFOUND;
-  }
-  if (jb->status == ST_QUEUED || (jb->status == ST_RUNNING && !jb->snap.ncols)) {
-    pthread_mutex_unlock(&J->mu);
-    return JOBS_CONFLICT;
-  }
+  job *jb;
+  const jobs_rc rc0 = lock_series_job(J, id, &jb);
+  if (rc0 != JOBS_OK)
+    return rc0;
   if (jb->status == ST_RUNNING) {
     *partial = 1;
     *list = svc_series_list(&jb->snap); /* a few hundred bytes: under the lock */

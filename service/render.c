@@ -30,6 +30,17 @@ sphsoil_status rd_err(sphsoil_status st, char *err, size_t n, const char *fmt, .
   return st;
 }
 
+void rd_begin(char *err, size_t n, unsigned char **png, size_t *png_size)
+{
+  if (err && n)
+    err[0] = '\0';
+  if (png) {
+    *png = NULL;
+    if (png_size)
+      *png_size = 0;
+  }
+}
+
 /* ---- geometry ---------------------------------------------------------- */
 
 void render_world_to_pixel(const render_transform *t, double x, double y, double *px, double *py)

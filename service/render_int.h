@@ -18,6 +18,10 @@ sphsoil_status rd_err(sphsoil_status st, char *err, size_t n, const char *fmt, .
 #endif
     ;
 
+/* At the start of a drawing: err empty, *png NULL and *png_size 0 (each
+ * pointer may be NULL). */
+void rd_begin(char *err, size_t n, unsigned char **png, size_t *png_size);
+
 /* The case stored in a result file, parsed. */
 typedef struct rd_case {
   cJSON *root;      /* NULL when the JSON did not parse */

@@ -759,13 +759,7 @@ static sphsoil_status map_render(const sphsoil_result *r, const render_map_opts 
 {
   map_ctx *m;
   sphsoil_status st;
-  if (err && n)
-    err[0] = '\0';
-  if (png) {
-    *png = NULL;
-    if (png_size)
-      *png_size = 0;
-  }
+  rd_begin(err, n, png, png_size);
   if (!r)
     return rd_err(SPHSOIL_ERR_ARG, err, n, "no result to draw");
   if (!path && (!png || !png_size))

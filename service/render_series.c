@@ -554,13 +554,7 @@ static sphsoil_status series_render(const sphsoil_result *const *r, size_t nr,
 {
   series_ctx *c;
   sphsoil_status st;
-  if (err && n)
-    err[0] = '\0';
-  if (png) {
-    *png = NULL;
-    if (png_size)
-      *png_size = 0;
-  }
+  rd_begin(err, n, png, png_size);
   if (!r || nr == 0)
     return rd_err(SPHSOIL_ERR_ARG, err, n, "no result to plot");
   for (size_t i = 0; i < nr; i++)

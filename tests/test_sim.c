@@ -31,6 +31,30 @@ static const char column_case[] =
     " \"stages\": [{\"name\": \"settle\", \"duration\": %g, \"gravity\": [0, -9.81],"
     "   \"output\": {\"frame_interval\": %g}}]}";
 
+/* Remove a result file and its XDMF sidecar; frees path. */
+static void remove_result(char *path)
+{
+  char xmf[4096];
+  snprintf(xmf, sizeof xmf, "%s", path);
+  strcpy(xmf + strlen(xmf) - 3, ".xmf");
+  unlink(xmf);
+  unlink(path);
+  free(path);
+}
+
+/* Run s to its end writing a result file (*path, malloc'd), and open it. */
+static sphsoil_result *run_to_result(sphsoil_sim *s, char **path)
+{
+  sphsoil_result *r = NULL;
+  char err[512];
+  *path = tu_tmpname(".h5");
+  ck_assert_int_eq(sphsoil_sim_open_output(s, *path), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_sim_run(s), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_sim_close_output(s), SPHSOIL_OK);
+  ck_assert_msg(sphsoil_result_open(*path, &r, err, sizeof err) == SPHSOIL_OK, "%s", err);
+  return r;
+}
+
 static sphsoil_sim *column(double duration)
 {
   char json[4096];
@@ -294,13 +318,8 @@ START_TEST(field_table)
   ck_assert_ptr_null(sphsoil_field_component_name("density", 0));
 
   sphsoil_sim *s = column(0.01);
-  char *path = tu_tmpname(".h5");
-  ck_assert_int_eq(sphsoil_sim_open_output(s, path), SPHSOIL_OK);
-  ck_assert_int_eq(sphsoil_sim_run(s), SPHSOIL_OK);
-  ck_assert_int_eq(sphsoil_sim_close_output(s), SPHSOIL_OK);
-  sphsoil_result *r = NULL;
-  char err[512];
-  ck_assert_msg(sphsoil_result_open(path, &r, err, sizeof err) == SPHSOIL_OK, "%s", err);
+  char *path;
+  sphsoil_result *r = run_to_result(s, &path);
   const size_t n = sphsoil_sim_particle_count(s), last = sphsoil_result_frame_count(r) - 1;
   double *a = malloc(4 * n * sizeof *a), *b = malloc(4 * n * sizeof *b);
   int seen_unstored = 0;
@@ -335,12 +354,7 @@ START_TEST(field_table)
   }
   ck_assert_int_eq(sphsoil_sim_set_field(s, "bogus", a, 4 * n), SPHSOIL_ERR_NOTFOUND);
   sphsoil_result_close(r);
-  char xmf[4096];
-  snprintf(xmf, sizeof xmf, "%s", path);
-  strcpy(xmf + strlen(xmf) - 3, ".xmf");
-  unlink(xmf);
-  unlink(path);
-  free(path);
+  remove_result(path);
   free(a);
   free(b);
   sphsoil_sim_destroy(s);
@@ -398,13 +412,8 @@ START_TEST(series_units)
     ck_assert_msg(i < ns, "no series %s", want[w][0]);
     ck_assert_str_eq(sphsoil_sim_series_units(s, i), want[w][1]);
   }
-  char *path = tu_tmpname(".h5");
-  ck_assert_int_eq(sphsoil_sim_open_output(s, path), SPHSOIL_OK);
-  ck_assert_int_eq(sphsoil_sim_run(s), SPHSOIL_OK);
-  ck_assert_int_eq(sphsoil_sim_close_output(s), SPHSOIL_OK);
-  sphsoil_result *r = NULL;
-  char err[512];
-  ck_assert_msg(sphsoil_result_open(path, &r, err, sizeof err) == SPHSOIL_OK, "%s", err);
+  char *path;
+  sphsoil_result *r = run_to_result(s, &path);
   ck_assert_uint_eq(sphsoil_result_series_count(r), ns);
   for (size_t i = 0; i < ns; i++) {
     ck_assert_str_eq(sphsoil_result_series_name(r, i), sphsoil_sim_series_name(s, i));
@@ -413,12 +422,7 @@ START_TEST(series_units)
     ck_assert_msg(sphsoil_sim_series_description(s, i)[0], "series %zu: no description", i);
   }
   sphsoil_result_close(r);
-  char xmf[4096];
-  snprintf(xmf, sizeof xmf, "%s", path);
-  strcpy(xmf + strlen(xmf) - 3, ".xmf");
-  unlink(xmf);
-  unlink(path);
-  free(path);
+  remove_result(path);
   sphsoil_sim_destroy(s);
 }
 END_TEST
