@@ -349,6 +349,60 @@ SPHSOIL_API sphsoil_status sphsoil_point_step(sphsoil_point *p, const double dep
                                               const double target_sigma[4], double sigma_out[4]);
 
 /* ------------------------------------------------------------------------
+ * The field table: every name sphsoil_sim_get_field knows, with its units
+ * and meaning.  Static data: thread-safe, no handle needed.
+ * ------------------------------------------------------------------------ */
+
+/** Number of particle fields (sphsoil_field_name(0 .. count - 1)). */
+SPHSOIL_API size_t sphsoil_field_count(void);
+/** Name of field i ("position", "stress", ...), NULL when i >= count.
+ *  The fields a result frame stores come first, in the file's order. */
+SPHSOIL_API const char *sphsoil_field_name(size_t i);
+/** SI units of a field ("m", "Pa", "kg/m^3", "1" for a pure number or an
+ *  index), NULL for an unknown name.  The frame datasets of a result carry
+ *  the same text as their attribute "units". */
+SPHSOIL_API const char *sphsoil_field_units(const char *name);
+/** One-line description of a field ("xx yy zz xy, tension positive"), NULL
+ *  for an unknown name; a frame dataset's attribute "description". */
+SPHSOIL_API const char *sphsoil_field_description(const char *name);
+/** Name of component k of a field with two or more components ("x", "y";
+ *  "xx", "yy", "zz", "xy" for stress); NULL for a scalar field, an unknown
+ *  name or k out of range. */
+SPHSOIL_API const char *sphsoil_field_component_name(const char *name, int k);
+/** 1 when every frame of a result stores the field (so that
+ *  sphsoil_result_read_field reads it), 0 otherwise. */
+SPHSOIL_API int sphsoil_field_stored(const char *name);
+/** 1 when sphsoil_sim_set_field accepts the field, 0 otherwise. */
+SPHSOIL_API int sphsoil_field_settable(const char *name);
+
+/* ------------------------------------------------------------------------
+ * Units and meaning of the recorded series
+ * ------------------------------------------------------------------------ */
+
+/**
+ * SI units of series i of a simulation ("s", "J/m", "m", "N/m", "Pa",
+ * "m^3/m", "1" for a pure number or a count); NULL when i is out of range.
+ * The built-in series have fixed units; a monitor's follow from its type
+ * and options (a reaction is a force per m of thickness, "N/m", and a
+ * stress, "Pa", when divided by a width other than 1 m); a monitor's
+ * scale does not change them.  Static text, valid for the life of sim.
+ */
+SPHSOIL_API const char *sphsoil_sim_series_units(const sphsoil_sim *sim, size_t i);
+/** One-line description of series i ("simulated time", "mean
+ *  displacement of a body, one component", ...); NULL out of range. */
+SPHSOIL_API const char *sphsoil_sim_series_description(const sphsoil_sim *sim, size_t i);
+/**
+ * Units of series i of a result file: its dataset's attribute "units", as
+ * sphsoil_sim_series_units gave it when the file was written; "" when the
+ * dataset has none (files written before libsphsoil recorded them);
+ * NULL when i is out of range.  Owned by r.
+ */
+SPHSOIL_API const char *sphsoil_result_series_units(const sphsoil_result *r, size_t i);
+/** The attribute "description" of series i ("" when missing, NULL out of
+ *  range).  Owned by r. */
+SPHSOIL_API const char *sphsoil_result_series_description(const sphsoil_result *r, size_t i);
+
+/* ------------------------------------------------------------------------
  * Run-time queries for language bindings (the Python package, python/)
  * ------------------------------------------------------------------------ */
 

@@ -682,90 +682,109 @@ static int write_series_file(jobs *J, const job *jb, char *err, size_t errlen)
   return rc;
 }
 
-static void run_job(jobs *J, job *jb)
-{
-  char err[2048] = "";
-  job_status final = ST_FAILED;
+/* What a run ended with, for the job's record. */
+typedef struct run_outcome {
+  job_status final;
+  char err[2048];
+  char stop_reason[512];
   sphsoil_progress pr;
-  memset(&pr, 0, sizeof pr);
-  char *result = job_path(J, jb, RESULT_FILE);
-  char stop_reason[512] = "";
-  int have_result = 0;
+  int have_result; /* result.h5 was created */
+} run_outcome;
 
-  sphsoil_case *c = result ? load_case(J, jb, err, sizeof err) : NULL;
+/* The job's sim, writing result: NULL with out->err set when it cannot be
+ * made (out->have_result says whether a file was left). */
+static sphsoil_sim *start_sim(jobs *J, job *jb, const char *result, run_outcome *out)
+{
+  sphsoil_case *c = result ? load_case(J, jb, out->err, sizeof out->err) : NULL;
   sphsoil_sim *sim = NULL;
   if (c) {
-    if (sphsoil_sim_create(c, &sim, err, sizeof err) != SPHSOIL_OK)
+    if (sphsoil_sim_create(c, &sim, out->err, sizeof out->err) != SPHSOIL_OK)
       sim = NULL;
     sphsoil_case_destroy(c);
   } else if (!result) {
-    snprintf(err, sizeof err, "out of memory");
+    snprintf(out->err, sizeof out->err, "out of memory");
   }
   if (sim && (sphsoil_sim_set_threads(sim, J->cfg->threads) != SPHSOIL_OK ||
               sphsoil_sim_open_output(sim, result) != SPHSOIL_OK)) {
-    snprintf(err, sizeof err, "%s", sphsoil_sim_errmsg(sim));
+    snprintf(out->err, sizeof out->err, "%s", sphsoil_sim_errmsg(sim));
     sphsoil_sim_destroy(sim);
     sim = NULL;
-    have_result = access(result, F_OK) == 0;
+    out->have_result = access(result, F_OK) == 0;
   }
-  if (sim) {
-    have_result = 1;
-    take_snapshot(J, jb, sim);
-    pthread_mutex_lock(&J->mu);
-    jb->sim = sim;
-    jb->particles = sphsoil_sim_particle_count(sim);
-    if (jb->cancel_requested || J->stopping)
-      sphsoil_sim_request_stop(sim);
-    pthread_mutex_unlock(&J->mu);
+  return sim;
+}
 
-    /* Chunks of steps sized to about 0.2 s: between them the worker owns
-     * the sim and may copy its series. */
-    long chunk = 16;
-    double last_snap = svc_mono_now();
-    sphsoil_status st;
-    for (;;) {
-      const double t0 = svc_mono_now();
-      st = sphsoil_sim_advance(sim, HUGE_VAL, chunk);
-      const double now = svc_mono_now(), el = now - t0;
-      if (st != SPHSOIL_OK || sphsoil_sim_finished(sim))
-        break;
-      if (el < 0.1 && chunk < 1L << 24)
-        chunk *= 2;
-      else if (el > 0.4 && chunk > 1)
-        chunk /= 2;
-      if (now - last_snap >= 0.5) {
-        take_snapshot(J, jb, sim);
-        last_snap = now;
-      }
+/* Advance to the end in chunks of steps sized to about 0.2 s: between
+ * them the worker owns the sim and may copy its series. */
+static sphsoil_status advance_sim(jobs *J, job *jb, sphsoil_sim *sim)
+{
+  long chunk = 16;
+  double last_snap = svc_mono_now();
+  sphsoil_status st;
+  for (;;) {
+    const double t0 = svc_mono_now();
+    st = sphsoil_sim_advance(sim, HUGE_VAL, chunk);
+    const double now = svc_mono_now(), el = now - t0;
+    if (st != SPHSOIL_OK || sphsoil_sim_finished(sim))
+      break;
+    if (el < 0.1 && chunk < 1L << 24)
+      chunk *= 2;
+    else if (el > 0.4 && chunk > 1)
+      chunk /= 2;
+    if (now - last_snap >= 0.5) {
+      take_snapshot(J, jb, sim);
+      last_snap = now;
     }
-    sphsoil_sim_progress(sim, &pr);
-    snprintf(stop_reason, sizeof stop_reason, "%s", sphsoil_sim_stop_reason(sim));
-    pthread_mutex_lock(&J->mu);
-    jb->sim = NULL; /* from here on the HTTP threads see the stored values */
-    jb->progress = pr.fraction;
-    jb->sim_time = pr.time;
-    jb->step = pr.step;
-    if (st == SPHSOIL_OK)
-      final = ST_SUCCEEDED;
-    else if (st == SPHSOIL_STOPPED)
-      final = !jb->cancel_requested && J->stopping ? ST_QUEUED : ST_CANCELLED;
-    pthread_mutex_unlock(&J->mu);
-    if (final == ST_FAILED)
-      snprintf(err, sizeof err, "%s",
-               sphsoil_sim_errmsg(sim)[0] ? sphsoil_sim_errmsg(sim) : sphsoil_status_string(st));
-    if (sphsoil_sim_close_output(sim) != SPHSOIL_OK && final != ST_QUEUED) {
-      if (final != ST_FAILED)
-        snprintf(err, sizeof err, "%s", sphsoil_sim_errmsg(sim));
-      final = ST_FAILED;
-    }
-    if (!stop_reason[0])
-      snprintf(stop_reason, sizeof stop_reason, "%s", sphsoil_sim_stop_reason(sim));
-    sphsoil_sim_destroy(sim);
   }
+  return st;
+}
 
+/* Run the sim, close its output, destroy it; the outcome into out. */
+static void run_sim(jobs *J, job *jb, sphsoil_sim *sim, run_outcome *out)
+{
+  out->have_result = 1;
+  take_snapshot(J, jb, sim);
+  pthread_mutex_lock(&J->mu);
+  jb->sim = sim;
+  jb->particles = sphsoil_sim_particle_count(sim);
+  if (jb->cancel_requested || J->stopping)
+    sphsoil_sim_request_stop(sim);
+  pthread_mutex_unlock(&J->mu);
+
+  const sphsoil_status st = advance_sim(J, jb, sim);
+  sphsoil_sim_progress(sim, &out->pr);
+  snprintf(out->stop_reason, sizeof out->stop_reason, "%s", sphsoil_sim_stop_reason(sim));
+  pthread_mutex_lock(&J->mu);
+  jb->sim = NULL; /* from here on the HTTP threads see the stored values */
+  jb->progress = out->pr.fraction;
+  jb->sim_time = out->pr.time;
+  jb->step = out->pr.step;
+  if (st == SPHSOIL_OK)
+    out->final = ST_SUCCEEDED;
+  else if (st == SPHSOIL_STOPPED)
+    out->final = !jb->cancel_requested && J->stopping ? ST_QUEUED : ST_CANCELLED;
+  pthread_mutex_unlock(&J->mu);
+  if (out->final == ST_FAILED)
+    snprintf(out->err, sizeof out->err, "%s",
+             sphsoil_sim_errmsg(sim)[0] ? sphsoil_sim_errmsg(sim) : sphsoil_status_string(st));
+  if (sphsoil_sim_close_output(sim) != SPHSOIL_OK && out->final != ST_QUEUED) {
+    if (out->final != ST_FAILED)
+      snprintf(out->err, sizeof out->err, "%s", sphsoil_sim_errmsg(sim));
+    out->final = ST_FAILED;
+  }
+  if (!out->stop_reason[0])
+    snprintf(out->stop_reason, sizeof out->stop_reason, "%s", sphsoil_sim_stop_reason(sim));
+  sphsoil_sim_destroy(sim);
+}
+
+/* The job's files and record after the run: series.json (or, for a job
+ * queued again, no files), the status, the log line. */
+static void end_job(jobs *J, job *jb, const run_outcome *out)
+{
+  const job_status final = out->final;
   if (final == ST_QUEUED) {
     remove_results(J, jb);
-  } else if (have_result) {
+  } else if (out->have_result) {
     char serr[512];
     pthread_mutex_lock(&jb->file_mu);
     if (write_series_file(J, jb, serr, sizeof serr))
@@ -779,8 +798,8 @@ static void run_job(jobs *J, job *jb)
   svc_series_free(&jb->snap);
   free(jb->snap_json);
   jb->snap_json = NULL;
-  set_str(&jb->stop_reason, stop_reason);
-  set_str(&jb->error, final == ST_FAILED ? (err[0] ? err : "failed") : NULL);
+  set_str(&jb->stop_reason, out->stop_reason);
+  set_str(&jb->error, final == ST_FAILED ? (out->err[0] ? out->err : "failed") : NULL);
   if (final == ST_QUEUED) {
     jb->started[0] = '\0';
     jb->progress = jb->sim_time = 0;
@@ -793,11 +812,23 @@ static void run_job(jobs *J, job *jb)
   pthread_mutex_unlock(&J->mu);
   job_persist(J, jb);
   if (final == ST_FAILED)
-    svc_log("job %s %s after %.2f s: %s", jb->id, status_names[final], wall, err);
+    svc_log("job %s %s after %.2f s: %s", jb->id, status_names[final], wall, out->err);
   else
     svc_log("job %s %s after %.2f s (step %ld, t = %.6g s)", jb->id,
             final == ST_QUEUED ? "stopped for shutdown, queued again" : status_names[final], wall,
-            pr.step, pr.time);
+            out->pr.step, out->pr.time);
+}
+
+static void run_job(jobs *J, job *jb)
+{
+  run_outcome out;
+  memset(&out, 0, sizeof out);
+  out.final = ST_FAILED;
+  char *result = job_path(J, jb, RESULT_FILE);
+  sphsoil_sim *sim = start_sim(J, jb, result, &out);
+  if (sim)
+    run_sim(J, jb, sim, &out);
+  end_job(J, jb, &out);
   free(result);
 }
 
@@ -1247,22 +1278,33 @@ jobs_rc jobs_open_result_handle(jobs *J, const char *id, sphsoil_result **res, c
   return rc;
 }
 
+/* Find a job whose series can be given: JOBS_OK with J->mu held and *jb
+ * set, JOBS_NOTFOUND, or JOBS_CONFLICT while it is queued or has recorded
+ * nothing yet (then the lock is released). */
+static jobs_rc lock_series_job(jobs *J, const char *id, job **jb)
+{
+  pthread_mutex_lock(&J->mu);
+  *jb = find_locked(J, id);
+  const jobs_rc rc =
+      !*jb ? JOBS_NOTFOUND
+      : (*jb)->status == ST_QUEUED || ((*jb)->status == ST_RUNNING && !(*jb)->snap.ncols)
+          ? JOBS_CONFLICT
+          : JOBS_OK;
+  if (rc != JOBS_OK)
+    pthread_mutex_unlock(&J->mu);
+  return rc;
+}
+
 jobs_rc jobs_series(jobs *J, const char *id, jobs_file *f, char **json, size_t *json_len,
                     int *partial)
 {
   f->fd = -1;
   *json = NULL;
   *partial = 0;
-  pthread_mutex_lock(&J->mu);
-  job *jb = find_locked(J, id);
-  if (!jb) {
-    pthread_mutex_unlock(&J->mu);
-    return JOBS_NOTFOUND;
-  }
-  if (jb->status == ST_QUEUED || (jb->status == ST_RUNNING && !jb->snap.ncols)) {
-    pthread_mutex_unlock(&J->mu);
-    return JOBS_CONFLICT;
-  }
+  job *jb;
+  const jobs_rc rc0 = lock_series_job(J, id, &jb);
+  if (rc0 != JOBS_OK)
+    return rc0;
   if (jb->status == ST_RUNNING) {
     *partial = 1;
     if (jb->snap_json) {
@@ -1322,4 +1364,29 @@ jobs_rc jobs_series(jobs *J, const char *id, jobs_file *f, char **json, size_t *
   free(h5);
   put_job(J, jb);
   return rc;
+}
+
+jobs_rc jobs_series_list(jobs *J, const char *id, cJSON **list, int *partial, char *err,
+                         size_t errlen)
+{
+  *list = NULL;
+  *partial = 0;
+  job *jb;
+  const jobs_rc rc0 = lock_series_job(J, id, &jb);
+  if (rc0 != JOBS_OK)
+    return rc0;
+  if (jb->status == ST_RUNNING) {
+    *partial = 1;
+    *list = svc_series_list(&jb->snap); /* a few hundred bytes: under the lock */
+    pthread_mutex_unlock(&J->mu);
+    return *list ? JOBS_OK : JOBS_NOMEM;
+  }
+  pthread_mutex_unlock(&J->mu);
+  sphsoil_result *res = NULL;
+  jobs_rc rc = jobs_open_result_handle(J, id, &res, err, errlen);
+  if (rc != JOBS_OK)
+    return rc;
+  *list = svc_series_list_result(res);
+  sphsoil_result_close(res);
+  return *list ? JOBS_OK : JOBS_NOMEM;
 }

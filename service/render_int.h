@@ -18,6 +18,10 @@ sphsoil_status rd_err(sphsoil_status st, char *err, size_t n, const char *fmt, .
 #endif
     ;
 
+/* At the start of a drawing: err empty, *png NULL and *png_size 0 (each
+ * pointer may be NULL). */
+void rd_begin(char *err, size_t n, unsigned char **png, size_t *png_size);
+
 /* The case stored in a result file, parsed. */
 typedef struct rd_case {
   cJSON *root;      /* NULL when the JSON did not parse */
@@ -31,8 +35,6 @@ sphsoil_status rd_case_load(const sphsoil_result *r, rd_case *c, char *err, size
 void rd_case_free(rd_case *c);
 /* Name of material i (NULL when the case does not say). */
 const char *rd_case_material(const rd_case *c, size_t i);
-/* Units of a series: the built-ins and the case's monitors ("" unknown). */
-const char *rd_series_units(const rd_case *c, const char *name);
 
 /* Display scale of a quantity: values are divided by factor and the axis
  * or bar is labelled with label ("kPa", "x10^-3 J/m" in UTF-8, ...). */

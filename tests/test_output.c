@@ -17,6 +17,7 @@
  * N = 1e5 (not part of CI).
  */
 #include "h5out.h"
+#include "xdmf.h"
 #include "sphsoil.h"
 
 #include <check.h>
@@ -53,6 +54,9 @@ static void path_in_dir(char *buf, size_t len, const char *name)
 
 static const char *const series_names[NS] = {"time", "step", "dt", "kinetic_energy",
                                              "axial_stress"};
+static const char *const series_units[NS] = {"s", "1", "s", "J/m", "Pa"};
+static const char *const series_descr[NS] = {"simulated time", "time steps taken", NULL, "",
+                                             "platen reaction / width, \u00e9"};
 
 static double field_value(int frame, int field, size_t i, int c)
 {
@@ -63,12 +67,51 @@ typedef struct frame_data {
   double pos[2 * NP], vel[2 * NP], disp[2 * NP], stress[4 * NP];
   double rho[NP], kappa[NP], gamma[NP];
   int mat[NP], kind[NP];
+  double values[17 * NP]; /* what h5out_write_frame takes: the above, field after field */
   h5out_frame f;
 } frame_data;
 
+/* Frame values as the writer takes them: the stored fields in the order of
+ * the field table (sphsoil_field_name), each n x components. */
+static void pack_values(double *values, size_t n, const double *pos, const double *vel,
+                        const double *disp, const double *stress, const double *rho,
+                        const double *kappa, const double *gamma, const int *mat, const int *kind)
+{
+  const char *nm;
+  for (size_t f = 0; (nm = sphsoil_field_name(f)) != NULL; f++) {
+    const double *src = NULL;
+    const int *isrc = NULL;
+    const size_t k = (size_t)sphsoil_field_components(nm);
+    if (!sphsoil_field_stored(nm))
+      continue;
+    if (!strcmp(nm, "position"))
+      src = pos;
+    else if (!strcmp(nm, "velocity"))
+      src = vel;
+    else if (!strcmp(nm, "displacement"))
+      src = disp;
+    else if (!strcmp(nm, "stress"))
+      src = stress;
+    else if (!strcmp(nm, "density"))
+      src = rho;
+    else if (!strcmp(nm, "plastic_strain"))
+      src = kappa;
+    else if (!strcmp(nm, "shear_strain"))
+      src = gamma;
+    else if (!strcmp(nm, "material"))
+      isrc = mat;
+    else if (!strcmp(nm, "kind"))
+      isrc = kind;
+    ck_assert_msg(src || isrc, "the test has no values for stored field %s", nm);
+    for (size_t i = 0; i < k * n; i++)
+      values[i] = src ? src[i] : (double)isrc[i];
+    values += k * n;
+  }
+}
+
 static void make_frame(frame_data *d, int frame, size_t n, double *pos, double *vel, double *disp,
                        double *stress, double *rho, double *kappa, double *gamma, int *mat,
-                       int *kind)
+                       int *kind, double *values)
 {
   size_t i;
   int c;
@@ -91,21 +134,14 @@ static void make_frame(frame_data *d, int frame, size_t n, double *pos, double *
   d->f.step = 17L * frame + 3;
   d->f.stage = frame > 1 ? 1 : 0;
   d->f.n = n;
-  d->f.position = pos;
-  d->f.velocity = vel;
-  d->f.displacement = disp;
-  d->f.stress = stress;
-  d->f.density = rho;
-  d->f.plastic_strain = kappa;
-  d->f.shear_strain = gamma;
-  d->f.material = mat;
-  d->f.kind = kind;
+  pack_values(values, n, pos, vel, disp, stress, rho, kappa, gamma, mat, kind);
+  d->f.values = values;
 }
 
 static void make_small_frame(frame_data *d, int frame)
 {
   make_frame(d, frame, NP, d->pos, d->vel, d->disp, d->stress, d->rho, d->kappa, d->gamma, d->mat,
-             d->kind);
+             d->kind, d->values);
 }
 
 static double series_value(size_t row, int s)
@@ -129,7 +165,7 @@ static size_t write_small(const char *path, int float32, const char *stop_reason
   int frame, s;
 
   ck_assert_msg(h5out_open(&h, path, SPHSOIL_VERSION_STRING, small_case_json, NP, NS, series_names,
-                           float32, err, sizeof err) == 0,
+                           series_units, series_descr, float32, err, sizeof err) == 0,
                 "open: %s", err);
   ck_assert_ptr_nonnull(h);
   for (frame = 0; frame < NF; frame++) {
@@ -209,9 +245,8 @@ static void check_raw_layout(const char *path, int float32, size_t nrows)
   ck_assert(H5Aexists(file, "schema_version") > 0);
   ck_assert(H5Aexists(file, "units") > 0);
   for (k = 0; k < NS; k++) {
-    static const char *const su[NS] = {"s", "1", "s", "J/m", NULL};
     snprintf(p, sizeof p, "/series/%s", series_names[k]);
-    check_dataset(file, p, 1, nrows, 0, H5T_FLOAT, 8, su[k]);
+    check_dataset(file, p, 1, nrows, 0, H5T_FLOAT, 8, series_units[k]);
   }
   check_dataset(file, "/xdmf_connectivity", 1, NP, 0, H5T_INTEGER, 4, NULL);
   {
@@ -633,6 +668,9 @@ static void check_series_via_reader(sphsoil_result *r, size_t nrows)
   for (s = 0; s < NS; s++) {
     /* Creation order, not alphabetical. */
     ck_assert_str_eq(sphsoil_result_series_name(r, (size_t)s), series_names[s]);
+    ck_assert_str_eq(sphsoil_result_series_units(r, (size_t)s), series_units[s]);
+    ck_assert_str_eq(sphsoil_result_series_description(r, (size_t)s),
+                     series_descr[s] ? series_descr[s] : "");
     ck_assert_msg(sphsoil_result_read_series(r, series_names[s], buf, nrows) == SPHSOIL_OK, "%s",
                   sphsoil_result_errmsg(r));
     for (i = 0; i < nrows; i++)
@@ -644,7 +682,7 @@ static void check_series_via_reader(sphsoil_result *r, size_t nrows)
 
 static void check_xdmf_small(const char *h5, int nframes)
 {
-  char *xmf = h5out_xdmf_path(h5);
+  char *xmf = xdmf_path(h5);
   xdmf_stats st;
   int g;
   ck_assert_ptr_nonnull(xmf);
@@ -712,7 +750,7 @@ START_TEST(test_float32_frames)
   check_series_via_reader(r, nrows); /* series stay float64 */
   sphsoil_result_close(r);
   check_xdmf_small(path, NF);
-  xmf = h5out_xdmf_path(path);
+  xmf = xdmf_path(path);
   text = slurp(xmf, NULL);
   ck_assert_ptr_nonnull(strstr(text, "NumberType=\"Float\" Precision=\"4\""));
   ck_assert_ptr_null(strstr(text, "NumberType=\"Float\" Precision=\"8\""));
@@ -745,8 +783,9 @@ static void case_roundtrip(size_t len, int expect_dataset)
   sphsoil_result *r = NULL;
   hid_t f;
   snprintf(path, sizeof path, "%s/case_%zu.h5", g_dir, len);
-  ck_assert_msg(h5out_open(&h, path, "0.1.0", json, 3, 0, NULL, 0, err, sizeof err) == 0, "%s",
-                err);
+  ck_assert_msg(h5out_open(&h, path, "0.1.0", json, 3, 0, NULL, NULL, NULL, 0, err, sizeof err) ==
+                    0,
+                "%s", err);
   ck_assert_int_eq(h5out_close(h, "finished", err, sizeof err), 0);
   f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
   ck_assert_int_ge(f, 0);
@@ -781,7 +820,8 @@ START_TEST(test_no_frames)
   char *xmf;
   int k;
   path_in_dir(path, sizeof path, "noframes.h5");
-  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", 4, NS, series_names, 0, err, sizeof err), 0);
+  ck_assert_int_eq(
+      h5out_open(&h, path, "0.1.0", "{}", 4, NS, series_names, NULL, NULL, 0, err, sizeof err), 0);
   for (k = 0; k < 3; k++)
     ck_assert_int_eq(h5out_append_series(h, row, err, sizeof err), 0);
   ck_assert_int_eq(h5out_close(h, "unstable: NaN in the velocity of particle 3", err, sizeof err),
@@ -797,14 +837,14 @@ START_TEST(test_no_frames)
   sphsoil_result_close(r);
   /* No frames: no sidecar (ParaView 5.11 crashes on an empty collection),
    * and the stale one made below is gone. */
-  xmf = h5out_xdmf_path(path);
+  xmf = xdmf_path(path);
   ck_assert_int_ne(stat(xmf, &sb), 0);
   {
     FILE *fp = fopen(xmf, "w");
     fputs("<Xdmf/>\n", fp);
     fclose(fp);
   }
-  ck_assert_int_eq(h5out_write_xdmf(path, err, sizeof err), 0);
+  ck_assert_int_eq(xdmf_write(path, err, sizeof err), 0);
   ck_assert_int_ne(stat(xmf, &sb), 0);
   free(xmf);
 }
@@ -820,7 +860,8 @@ START_TEST(test_series_blocks)
   double row[2], *buf;
   size_t i, n = 2600;
   path_in_dir(path, sizeof path, "blocks.h5");
-  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", 1, 2, names, 0, err, sizeof err), 0);
+  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", 1, 2, names, NULL, NULL, 0, err, sizeof err),
+                   0);
   for (i = 0; i < n; i++) {
     row[0] = 1e-4 * (double)i;
     row[1] = 3.75 * (double)i + 0.5;
@@ -832,6 +873,11 @@ START_TEST(test_series_blocks)
   ck_assert_int_eq(sphsoil_result_open(path, &r, err, sizeof err), SPHSOIL_OK);
   ck_assert_str_eq(sphsoil_result_stop_reason(r), "finished");
   ck_assert_int_eq(sphsoil_result_series_length(r), n);
+  /* written without units or descriptions: "" (as files from before them) */
+  ck_assert_str_eq(sphsoil_result_series_units(r, 1), "");
+  ck_assert_str_eq(sphsoil_result_series_description(r, 0), "");
+  ck_assert_ptr_null(sphsoil_result_series_units(r, 2));
+  ck_assert_ptr_null(sphsoil_result_series_units(NULL, 0));
   buf = malloc(n * sizeof *buf);
   ck_assert_int_eq(sphsoil_result_read_series(r, "kinetic_energy", buf, n), SPHSOIL_OK);
   for (i = 0; i < n; i++)
@@ -872,8 +918,9 @@ START_TEST(test_read_while_writing)
   pid_t pid;
   int status;
   path_in_dir(path, sizeof path, "running.h5");
-  ck_assert_int_eq(
-      h5out_open(&h, path, "0.1.0", "{\"a\": 1}", NP, NS, series_names, 0, err, sizeof err), 0);
+  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{\"a\": 1}", NP, NS, series_names, NULL, NULL, 0,
+                              err, sizeof err),
+                   0);
   ck_assert_int_eq(h5out_append_series(h, row, err, sizeof err), 0);
   make_small_frame(&d, 0);
   ck_assert_int_eq(h5out_write_frame(h, &d.f, err, sizeof err), 0);
@@ -900,30 +947,31 @@ START_TEST(test_regenerate_xdmf)
   char err[512];
   path_in_dir(path, sizeof path, "regen.h5");
   write_small(path, 0, "finished");
-  xmf = h5out_xdmf_path(path);
+  xmf = xdmf_path(path);
   {
     /* Reopening the name for writing removes the old sidecar. */
     h5out *h = NULL;
     ck_assert_int_eq(stat(xmf, &sb), 0);
-    ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", NP, 0, NULL, 0, err, sizeof err), 0);
+    ck_assert_int_eq(
+        h5out_open(&h, path, "0.1.0", "{}", NP, 0, NULL, NULL, NULL, 0, err, sizeof err), 0);
     ck_assert_int_ne(stat(xmf, &sb), 0);
     ck_assert_int_eq(h5out_close(h, "stopped", err, sizeof err), 0);
   }
   write_small(path, 0, "finished");
   ck_assert_int_eq(unlink(xmf), 0);
-  ck_assert_int_eq(h5out_write_xdmf(path, err, sizeof err), 0);
+  ck_assert_int_eq(xdmf_write(path, err, sizeof err), 0);
   ck_assert_int_eq(stat(xmf, &sb), 0);
   check_xdmf_small(path, NF);
   free(xmf);
   /* Sidecar names. */
-  xmf = h5out_xdmf_path("dir.v2/out.h5");
+  xmf = xdmf_path("dir.v2/out.h5");
   ck_assert_str_eq(xmf, "dir.v2/out.xmf");
   free(xmf);
-  xmf = h5out_xdmf_path("out.hdf");
+  xmf = xdmf_path("out.hdf");
   ck_assert_str_eq(xmf, "out.hdf.xmf");
   free(xmf);
   /* Not a result. */
-  ck_assert_int_eq(h5out_write_xdmf("/nonexistent-dir/x.h5", err, sizeof err), -1);
+  ck_assert_int_eq(xdmf_write("/nonexistent-dir/x.h5", err, sizeof err), -1);
   ck_assert_ptr_nonnull(strstr(err, "/nonexistent-dir/x.h5"));
 }
 END_TEST
@@ -938,9 +986,9 @@ START_TEST(test_writer_errors)
   struct stat sb;
 
   /* A directory that does not exist, and one that is a file. */
-  ck_assert_int_eq(
-      h5out_open(&h, "/nonexistent-dir/sub/out.h5", "0.1.0", "{}", 1, 0, NULL, 0, err, sizeof err),
-      -1);
+  ck_assert_int_eq(h5out_open(&h, "/nonexistent-dir/sub/out.h5", "0.1.0", "{}", 1, 0, NULL, NULL,
+                              NULL, 0, err, sizeof err),
+                   -1);
   ck_assert_ptr_null(h);
   ck_assert_msg(strstr(err, "/nonexistent-dir/sub/out.h5") != NULL, "%s", err);
   ck_assert_int_ne(stat("/nonexistent-dir/sub/out.h5", &sb), 0);
@@ -953,7 +1001,8 @@ START_TEST(test_writer_errors)
   } else {
     snprintf(path, sizeof path, "/sys/sphsoil-test-out.h5");
   }
-  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", 1, 0, NULL, 0, err, sizeof err), -1);
+  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", 1, 0, NULL, NULL, NULL, 0, err, sizeof err),
+                   -1);
   ck_assert_ptr_null(h);
   ck_assert_msg(strstr(err, path) != NULL && (strstr(err, "Permission denied") != NULL ||
                                               strstr(err, "Read-only file system") != NULL),
@@ -965,21 +1014,26 @@ START_TEST(test_writer_errors)
     fclose(fp);
   }
   strcat(path, "/out.h5");
-  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", 1, 0, NULL, 0, err, sizeof err), -1);
+  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", 1, 0, NULL, NULL, NULL, 0, err, sizeof err),
+                   -1);
   ck_assert_msg(strstr(err, path) != NULL, "%s", err);
   ck_assert_msg(strstr(err, "Not a directory") != NULL, "%s", err);
 
   path_in_dir(path, sizeof path, "errors.h5");
-  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", 3, 2, dup, 0, err, sizeof err), -1);
+  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", 3, 2, dup, NULL, NULL, 0, err, sizeof err),
+                   -1);
   ck_assert_ptr_nonnull(strstr(err, "twice"));
   ck_assert_int_ne(stat(path, &sb), 0); /* nothing created */
-  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", 3, 1, bad, 0, err, sizeof err), -1);
+  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", 3, 1, bad, NULL, NULL, 0, err, sizeof err),
+                   -1);
   ck_assert_ptr_nonnull(strstr(err, "a/b"));
-  ck_assert_int_eq(h5out_open(NULL, path, "0.1.0", "{}", 3, 0, NULL, 0, err, sizeof err), -1);
+  ck_assert_int_eq(
+      h5out_open(NULL, path, "0.1.0", "{}", 3, 0, NULL, NULL, NULL, 0, err, sizeof err), -1);
 
   /* Frames of the wrong size or with missing fields are refused, and the
    * file stays usable. */
-  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", NP + 1, 0, NULL, 0, err, sizeof err), 0);
+  ck_assert_int_eq(
+      h5out_open(&h, path, "0.1.0", "{}", NP + 1, 0, NULL, NULL, NULL, 0, err, sizeof err), 0);
   make_small_frame(&d, 0);
   ck_assert_int_eq(h5out_write_frame(h, &d.f, err, sizeof err), -1);
   ck_assert_msg(strstr(err, "7 particles") && strstr(err, "8"), "%s", err);
@@ -989,10 +1043,11 @@ START_TEST(test_writer_errors)
   ck_assert_int_eq(h5out_close(NULL, "stopped", err, sizeof err), 0);
 
   path_in_dir(path, sizeof path, "errors2.h5");
-  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", NP, 0, NULL, 0, err, sizeof err), 0);
-  d.f.kind = NULL;
+  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", NP, 0, NULL, NULL, NULL, 0, err, sizeof err),
+                   0);
+  d.f.values = NULL;
   ck_assert_int_eq(h5out_write_frame(h, &d.f, err, sizeof err), -1);
-  ck_assert_msg(strstr(err, "kind") != NULL, "%s", err);
+  ck_assert_msg(strstr(err, "values") != NULL, "%s", err);
   make_small_frame(&d, 0);
   ck_assert_int_eq(h5out_write_frame(h, &d.f, err, sizeof err), 0);
   ck_assert_int_eq(h5out_close(h, "finished", err, sizeof err), 0);
@@ -1038,7 +1093,7 @@ START_TEST(test_reader_errors)
   ck_assert_int_eq(sphsoil_result_open(path, &r, err, sizeof err), SPHSOIL_ERR_NOTFOUND);
   ck_assert_ptr_null(r);
   ck_assert_msg(strstr(err, path) && strstr(err, "sphsoil_version"), "%s", err);
-  ck_assert_int_eq(h5out_write_xdmf(path, err, sizeof err), -1);
+  ck_assert_int_eq(xdmf_write(path, err, sizeof err), -1);
   ck_assert_msg(strstr(err, "particles"), "%s", err);
 
   /* A result missing a group. */
@@ -1092,9 +1147,9 @@ START_TEST(test_reader_errors)
   ck_assert_int_eq(sphsoil_result_frame_time(r, 1, NULL, NULL), SPHSOIL_OK);
   sphsoil_result_close(r);
   /* The sidecar of the damaged file leaves out what is missing. */
-  ck_assert_int_eq(h5out_write_xdmf(path, err, sizeof err), 0);
+  ck_assert_int_eq(xdmf_write(path, err, sizeof err), 0);
   {
-    char *xmf = h5out_xdmf_path(path);
+    char *xmf = xdmf_path(path);
     xdmf_stats st;
     walk_xdmf(xmf, path, &st);
     ck_assert_int_eq(st.grids, NF);
@@ -1123,14 +1178,15 @@ START_TEST(test_library_never_prints)
   ck_assert_int_ge(fd, 0);
   dup2(fd, 2);
   close(fd);
-  h5out_open(&h, "/nonexistent-dir/a.h5", "0.1.0", "{}", 1, 0, NULL, 0, err, sizeof err);
+  h5out_open(&h, "/nonexistent-dir/a.h5", "0.1.0", "{}", 1, 0, NULL, NULL, NULL, 0, err,
+             sizeof err);
   path_in_dir(path, sizeof path, "foreign2.h5");
   {
     hid_t f = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
     H5Fclose(f);
   }
   sphsoil_result_open(path, &r, err, sizeof err);
-  h5out_write_xdmf(path, err, sizeof err);
+  xdmf_write(path, err, sizeof err);
   path_in_dir(path, sizeof path, "never_prints.h5");
   write_small(path, 0, "finished");
   sphsoil_result_open(path, &r, err, sizeof err);
@@ -1175,13 +1231,15 @@ static void bench_frames(int float32)
   double *rho = malloc(n * sizeof *rho), *kappa = malloc(n * sizeof *kappa);
   double *gamma = malloc(n * sizeof *gamma);
   int *mat = malloc(n * sizeof *mat), *kind = malloc(n * sizeof *kind);
+  double *values = malloc(17 * n * sizeof *values);
   frame_data d;
   h5out *h = NULL;
   double t0, t1, t2, bytes;
   int k;
   snprintf(path, sizeof path, "%s/bench%s.h5", g_dir, float32 ? "32" : "64");
-  make_frame(&d, 0, n, pos, vel, disp, stress, rho, kappa, gamma, mat, kind);
-  ck_assert_int_eq(h5out_open(&h, path, "0.1.0", "{}", n, 0, NULL, float32, err, sizeof err), 0);
+  make_frame(&d, 0, n, pos, vel, disp, stress, rho, kappa, gamma, mat, kind, values);
+  ck_assert_int_eq(
+      h5out_open(&h, path, "0.1.0", "{}", n, 0, NULL, NULL, NULL, float32, err, sizeof err), 0);
   t0 = now_s();
   for (k = 0; k < nframes; k++) {
     d.f.time = 0.01 * k;
@@ -1215,6 +1273,7 @@ static void bench_frames(int float32)
   free(gamma);
   free(mat);
   free(kind);
+  free(values);
 }
 
 START_TEST(test_bench_frames)

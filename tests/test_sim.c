@@ -31,6 +31,30 @@ static const char column_case[] =
     " \"stages\": [{\"name\": \"settle\", \"duration\": %g, \"gravity\": [0, -9.81],"
     "   \"output\": {\"frame_interval\": %g}}]}";
 
+/* Remove a result file and its XDMF sidecar; frees path. */
+static void remove_result(char *path)
+{
+  char xmf[4096];
+  snprintf(xmf, sizeof xmf, "%s", path);
+  strcpy(xmf + strlen(xmf) - 3, ".xmf");
+  unlink(xmf);
+  unlink(path);
+  free(path);
+}
+
+/* Run s to its end writing a result file (*path, malloc'd), and open it. */
+static sphsoil_result *run_to_result(sphsoil_sim *s, char **path)
+{
+  sphsoil_result *r = NULL;
+  char err[512];
+  *path = tu_tmpname(".h5");
+  ck_assert_int_eq(sphsoil_sim_open_output(s, *path), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_sim_run(s), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_sim_close_output(s), SPHSOIL_OK);
+  ck_assert_msg(sphsoil_result_open(*path, &r, err, sizeof err) == SPHSOIL_OK, "%s", err);
+  return r;
+}
+
 static sphsoil_sim *column(double duration)
 {
   char json[4096];
@@ -275,6 +299,134 @@ START_TEST(results_read_back)
 }
 END_TEST
 
+/* The field table (sphsoil_field_*): every name has units, a description
+ * and component names; sphsoil_sim_get_field reads every name; the stored
+ * fields come first, and a result frame holds each of them with exactly
+ * the values sphsoil_sim_get_field gives; set_field takes the settable
+ * ones only and names them when refusing another. */
+START_TEST(field_table)
+{
+  const size_t nf = sphsoil_field_count();
+  ck_assert_uint_ge(nf, 9);
+  ck_assert_ptr_null(sphsoil_field_name(nf));
+  ck_assert_ptr_null(sphsoil_field_units("bogus"));
+  ck_assert_ptr_null(sphsoil_field_description("bogus"));
+  ck_assert_int_eq(sphsoil_field_stored("bogus"), 0);
+  ck_assert_str_eq(sphsoil_field_units("stress"), "Pa");
+  ck_assert_str_eq(sphsoil_field_component_name("stress", 3), "xy");
+  ck_assert_ptr_null(sphsoil_field_component_name("stress", 4));
+  ck_assert_ptr_null(sphsoil_field_component_name("density", 0));
+
+  sphsoil_sim *s = column(0.01);
+  char *path;
+  sphsoil_result *r = run_to_result(s, &path);
+  const size_t n = sphsoil_sim_particle_count(s), last = sphsoil_result_frame_count(r) - 1;
+  double *a = malloc(4 * n * sizeof *a), *b = malloc(4 * n * sizeof *b);
+  int seen_unstored = 0;
+  for (size_t i = 0; i < nf; i++) {
+    const char *nm = sphsoil_field_name(i);
+    const int k = sphsoil_field_components(nm);
+    ck_assert_msg(k >= 1 && k <= 4, "%s: %d components", nm, k);
+    ck_assert_msg(sphsoil_field_units(nm)[0] && sphsoil_field_description(nm)[0], "%s", nm);
+    for (int c = 0; c < k; c++)
+      ck_assert_msg(k == 1 || sphsoil_field_component_name(nm, c), "%s component %d", nm, c);
+    for (size_t j = 0; j < i; j++)
+      ck_assert_str_ne(sphsoil_field_name(j), nm);
+    ck_assert_int_eq(sphsoil_sim_get_field(s, nm, a, (size_t)k * n - 1), SPHSOIL_ERR_RANGE);
+    ck_assert_int_eq(sphsoil_sim_get_field(s, nm, a, (size_t)k * n), SPHSOIL_OK);
+    if (sphsoil_field_stored(nm)) {
+      ck_assert_msg(!seen_unstored, "stored field %s after an unstored one", nm);
+      ck_assert_int_eq(sphsoil_result_read_field(r, last, nm, b, (size_t)k * n), SPHSOIL_OK);
+      ck_assert_msg(memcmp(a, b, (size_t)k * n * sizeof *a) == 0, "%s: file and sim differ", nm);
+    } else {
+      seen_unstored = 1;
+      ck_assert_int_eq(sphsoil_result_read_field(r, last, nm, b, (size_t)k * n),
+                       SPHSOIL_ERR_NOTFOUND);
+      ck_assert_ptr_nonnull(strstr(sphsoil_result_errmsg(r), "shear_strain"));
+    }
+    sphsoil_status st = sphsoil_sim_set_field(s, nm, a, (size_t)k * n);
+    if (sphsoil_field_settable(nm)) {
+      ck_assert_msg(st == SPHSOIL_OK, "set %s: %s", nm, sphsoil_sim_errmsg(s));
+    } else {
+      ck_assert_int_eq(st, SPHSOIL_ERR_ARG);
+      ck_assert_ptr_nonnull(strstr(sphsoil_sim_errmsg(s), "velocity, stress, plastic_strain"));
+    }
+  }
+  ck_assert_int_eq(sphsoil_sim_set_field(s, "bogus", a, 4 * n), SPHSOIL_ERR_NOTFOUND);
+  sphsoil_result_close(r);
+  remove_result(path);
+  free(a);
+  free(b);
+  sphsoil_sim_destroy(s);
+}
+END_TEST
+
+/* Series units: fixed for the built-ins, from type and options for the
+ * monitors; the result file carries the same as attributes. */
+START_TEST(series_units)
+{
+  static const char json[] =
+      "{\"schema_version\": 1, \"name\": \"column\", \"lattice\": {\"dx\": 0.05},"
+      " \"materials\": [{\"name\": \"m\", \"model\": \"elastic\", \"density\": 1800,"
+      "   \"young\": 1.0e7, \"poisson\": 0.3}],"
+      " \"bodies\": [{\"name\": \"soil\", \"material\": \"m\","
+      "    \"shape\": {\"type\": \"rectangle\", \"min\": [0, 0], \"max\": [0.2, 0.2]}},"
+      "   {\"name\": \"base\", \"material\": \"m\", \"kind\": \"fixed\","
+      "    \"shape\": {\"type\": \"rectangle\", \"min\": [0, -0.15], \"max\": [0.2, 0]}}],"
+      " \"monitors\": ["
+      "   {\"name\": \"u\", \"type\": \"displacement\", \"body\": \"soil\", \"component\": \"y\"},"
+      "   {\"name\": \"p\", \"type\": \"point_displacement\", \"point\": [0.1, 0.2],"
+      "    \"component\": \"y\", \"scale\": -1},"
+      "   {\"name\": \"f\", \"type\": \"reaction\", \"body\": \"base\", \"component\": \"y\"},"
+      "   {\"name\": \"q\", \"type\": \"reaction\", \"body\": \"base\", \"component\": \"y\","
+      "    \"width\": 0.2},"
+      "   {\"name\": \"dv\", \"type\": \"volume_change\", \"body\": \"soil\"},"
+      "   {\"name\": \"nf\", \"type\": \"failed_count\"},"
+      "   {\"name\": \"um\", \"type\": \"max_displacement\"}],"
+      " \"stages\": [{\"name\": \"settle\", \"duration\": 0.002, \"gravity\": [0, -9.81]}]}";
+  static const char *const want[][2] = {{"time", "s"},
+                                        {"step", "1"},
+                                        {"dt", "s"},
+                                        {"stage", "1"},
+                                        {"kinetic_energy", "J/m"},
+                                        {"energy_error", "J/m"},
+                                        {"u", "m"},
+                                        {"p", "m"},
+                                        {"f", "N/m"},
+                                        {"q", "Pa"},
+                                        {"dv", "m^3/m"},
+                                        {"nf", "1"},
+                                        {"um", "m"}};
+  sphsoil_case *c = tu_case_json(json);
+  sphsoil_sim *s = tu_sim(c);
+  sphsoil_case_destroy(c);
+  const size_t ns = sphsoil_sim_series_count(s);
+  ck_assert_uint_eq(ns, 12 + 7);
+  ck_assert_ptr_null(sphsoil_sim_series_units(s, ns));
+  ck_assert_ptr_null(sphsoil_sim_series_description(s, ns));
+  ck_assert_ptr_null(sphsoil_sim_series_units(NULL, 0));
+  for (size_t w = 0; w < sizeof want / sizeof want[0]; w++) {
+    size_t i = 0;
+    while (i < ns && strcmp(sphsoil_sim_series_name(s, i), want[w][0]))
+      i++;
+    ck_assert_msg(i < ns, "no series %s", want[w][0]);
+    ck_assert_str_eq(sphsoil_sim_series_units(s, i), want[w][1]);
+  }
+  char *path;
+  sphsoil_result *r = run_to_result(s, &path);
+  ck_assert_uint_eq(sphsoil_result_series_count(r), ns);
+  for (size_t i = 0; i < ns; i++) {
+    ck_assert_str_eq(sphsoil_result_series_name(r, i), sphsoil_sim_series_name(s, i));
+    ck_assert_str_eq(sphsoil_result_series_units(r, i), sphsoil_sim_series_units(s, i));
+    ck_assert_str_eq(sphsoil_result_series_description(r, i), sphsoil_sim_series_description(s, i));
+    ck_assert_msg(sphsoil_sim_series_description(s, i)[0], "series %zu: no description", i);
+  }
+  sphsoil_result_close(r);
+  remove_result(path);
+  sphsoil_sim_destroy(s);
+}
+END_TEST
+
 /* Regularised softening: kappa_r is given for softening_reference_dx and
  * scaled by reference / dx, so halving dx doubles it. */
 START_TEST(softening_regularisation)
@@ -451,6 +603,8 @@ int main(void)
   tcase_add_test(tc, progress_callback_can_stop);
   tcase_add_test(tc, two_simulations_at_once);
   tcase_add_test(tc, results_read_back);
+  tcase_add_test(tc, field_table);
+  tcase_add_test(tc, series_units);
   tcase_add_test(tc, softening_regularisation);
   tcase_add_test(tc, roller_constraint);
   tcase_add_test(tc, program_exit_codes);
