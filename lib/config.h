@@ -1,7 +1,7 @@
 /*
  * config.h -- the compiled form of a case (internal).
  *
- * lib/case.c turns a validated JSON case into a cfg_case; the solver only
+ * lib/case_compile.c turns a validated JSON case into a cfg_case; the solver only
  * ever reads this struct, never JSON.  Every field has a schema entry in
  * lib/schema.c (path, type, default, range, units, help).  Angles are
  * stored in degrees as the user wrote them; the solver converts.

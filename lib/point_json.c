@@ -1,7 +1,7 @@
 /*
  * point_json.c -- sphsoil_point_create: a material point from a material
  * object in case syntax.  Kept apart from lib/point.c so that the driver
- * (and its tests) link without the JSON case parser of lib/case.c.
+ * (and its tests) link without the JSON case parser (lib/case_parse.c).
  */
 #include <stdio.h>
 

@@ -1,7 +1,7 @@
 /*
  * schema.c -- the case schema table (schema_version 1) and its Markdown
  * reference.  See schema.h for what an entry means.  The enum value lists
- * are in the order of the cfg_* enums of lib/config.h: lib/case.c maps a
+ * are in the order of the cfg_* enums of lib/config.h: lib/case_compile.c maps a
  * value to its position in the list.
  */
 #include "schema.h"

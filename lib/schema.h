@@ -4,7 +4,7 @@
  * Each entry names a key by its JSON path pattern, with "[]" standing for
  * any array index ("materials[].young"), and gives its type, whether it is
  * required or has a default, its range, units, help text and the condition
- * under which it is allowed at all.  lib/case.c validates a document, fills
+ * under which it is allowed at all.  lib/case_validate.c validates a document, fills
  * in defaults and writes the effective JSON by walking this table; the
  * Markdown reference (sphsoil_case_reference_markdown) is printed from it.
  *

@@ -1,6 +1,6 @@
 /*
  * test_case.c -- case parsing, validation, defaults, setters, compilation
- * and the shipped cases (lib/case.c, lib/schema.c, lib/config.c).
+ * and the shipped cases (lib/case*.c, lib/schema.c, lib/config.c).
  *
  * Each validation rule of docs/design.md section 7 and of the case format has its own
  * test: it breaks one rule of an otherwise valid case and checks that the

@@ -2,7 +2,7 @@
  * test_point.c -- the single material point driver (lib/point.c):
  * mixed control against closed-form elasticity, bookkeeping, and every
  * error code it can return.  (sphsoil_point_create, which parses JSON with
- * lib/case.c, is exercised once the case parser is on this branch; these
+ * lib/case_parse.c, is exercised once the case parser is on this branch; these
  * tests use point_create_from_cfg.)
  */
 #define _GNU_SOURCE
