@@ -11,18 +11,8 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "schema_table.h"
 #include "sphsoil.h"
-
-#define REQ .presence = SCHEMA_REQUIRED
-#define OPT .presence = SCHEMA_OPTIONAL
-#define DEF(s) .presence = SCHEMA_DEFAULT, .def = (s)
-#define FROM(ref, o, f) .presence = SCHEMA_COMPUTED, .def = (ref), .op = (o), .factor = (f)
-#define GT(a) .lo_kind = SCHEMA_OPEN, .lo = (a)
-#define GE(a) .lo_kind = SCHEMA_CLOSED, .lo = (a)
-#define LT(a) .hi_kind = SCHEMA_OPEN, .hi = (a)
-#define LE(a) .hi_kind = SCHEMA_CLOSED, .hi = (a)
-#define T(t) .type = SCHEMA_##t
-#define VEC(n) .type = SCHEMA_VECTOR, .len = (n)
 
 #define NOT_NONE "type=constant|sinusoid|record"
 
