@@ -33,7 +33,9 @@ struct sphsoil_case {
 const cfg_case *case_config(const sphsoil_case *c);
 
 /* Parse one material object (case syntax) into m, for the material point
- * driver.  Returns 0, or -1 with every error ("path: rule" lines) in err. */
+ * driver.  Returns 0 (m then owns its model's parameter block: release it
+ * with cfg_material_clear), or -1 with every error ("path: rule" lines) in
+ * err. */
 int case_material_from_json(const char *json, cfg_material *m, char *err, size_t errlen);
 
 #endif

@@ -16,6 +16,7 @@
 
 #include "case_int.h"
 #include "geometry.h"
+#include "models.h"
 #include "records.h"
 #include "schema.h"
 
@@ -111,46 +112,71 @@ static void sub_path(char *out, const char *base, const char *key)
   case_join_key(out, base, key);
 }
 
+/* ---- a material: the common constants, then the model's parse reads its
+ * keys through a mat_input on the material's effective object ---- */
+
+typedef struct material_input {
+  case_vctx *v;
+  const cJSON *m;
+  const char *path;
+  const mat_model *model;
+} material_input;
+
+static int input_number(void *ctx, const char *key, double *x)
+{
+  const material_input *in = ctx;
+  const cJSON *j = get(in->m, key);
+  if (!cJSON_IsNumber(j))
+    return 0;
+  *x = j->valuedouble;
+  return 1;
+}
+
+/* The position of the value in the values of the model's own entry. */
+static int input_choice(void *ctx, const char *key)
+{
+  const material_input *in = ctx;
+  const char *s = str(in->m, key);
+  size_t i;
+  for (i = 0; s && i < in->model->nkeys; i++)
+    if (strcmp(in->model->keys[i].path, key) == 0 && in->model->keys[i].values)
+      return schema_enum_index(in->model->keys[i].values, s);
+  return -1;
+}
+
+static void input_error(void *ctx, const char *key, const char *msg)
+{
+  const material_input *in = ctx;
+  char p[CASE_PATH_LEN];
+  sub_path(p, in->path, key);
+  case_add_error_str(in->v, p, msg);
+}
+
 void case_compile_material(case_vctx *v, const cJSON *m, const char *path, cfg_material *out)
 {
-  char p[CASE_PATH_LEN];
+  material_input mi;
+  mat_input in;
+
   memset(out, 0, sizeof *out);
   case_copy_name(out->name, str(m, "name"));
-  out->model = (cfg_model)enum_of(m, "model", "materials[].model", MODEL_ELASTIC);
+  out->model = models_find(str(m, "model"));
   out->density = num(m, "density", 0.0);
   out->young = num(m, "young", 0.0);
   out->poisson = num(m, "poisson", 0.0);
   out->k0 = num(m, "k0", -1.0);
-  out->tensile_strength = -1.0;
-  out->integration = INTEGRATION_RETURN_MAPPING;
-  if (out->model == MODEL_ELASTIC)
-    return;
-  out->cohesion = num(m, "cohesion", 0.0);
-  out->friction_angle = num(m, "friction_angle", 0.0);
-  out->dilatancy_angle = num(m, "dilatancy_angle", 0.0);
-  out->residual_cohesion = num(m, "residual_cohesion", out->cohesion);
-  out->softening_strain = num(m, "softening_strain", 0.0);
-  out->softening_reference_dx = num(m, "softening_reference_dx", 0.0);
-  out->tensile_strength = num(m, "tensile_strength", -1.0);
-  out->integration = (cfg_integration)enum_of(m, "integration", "materials[].integration", 0);
-
-  if (has_num(m, "dilatancy_angle") && has_num(m, "friction_angle") &&
-      out->dilatancy_angle > out->friction_angle) {
-    sub_path(p, path, "dilatancy_angle");
-    case_add_error(v, p, "must be <= friction_angle (psi > phi: %.10g > %.10g deg)",
-                   out->dilatancy_angle, out->friction_angle);
+  if (!out->model)
+    return; /* missing or not a model: reported by the schema walk */
+  if (out->model->params_size) {
+    out->params = calloc(1, out->model->params_size);
+    if (!out->params) {
+      v->nomem = 1;
+      return;
+    }
+    out->params_size = out->model->params_size;
   }
-  if (has_num(m, "residual_cohesion") && has_num(m, "cohesion") &&
-      out->residual_cohesion > out->cohesion) {
-    sub_path(p, path, "residual_cohesion");
-    case_add_error(v, p, "must be <= cohesion (%.10g Pa), got %.10g", out->cohesion,
-                   out->residual_cohesion);
-  }
-  if (has_num(m, "cohesion") && has_num(m, "friction_angle") && out->cohesion == 0.0 &&
-      out->friction_angle == 0.0) {
-    sub_path(p, path, "cohesion");
-    case_add_error(v, p, "cohesion and friction_angle are both 0: the material has no strength");
-  }
+  mi.v = v, mi.m = m, mi.path = path, mi.model = out->model;
+  in.ctx = &mi, in.number = input_number, in.choice = input_choice, in.error = input_error;
+  out->model->parse(out->params, &in);
 }
 
 static void compile_lattice(const cJSON *root, cfg_case *cfg)

@@ -260,6 +260,7 @@ int case_material_from_json(const char *json, cfg_material *m, char *err, size_t
     err[0] = '\0';
   if (!json || !m)
     return -1;
+  memset(m, 0, sizeof *m);
   memset(&tmp, 0, sizeof tmp);
   memset(&v, 0, sizeof v);
   v.c = &tmp;
@@ -291,6 +292,7 @@ int case_material_from_json(const char *json, cfg_material *m, char *err, size_t
     case_compile_material(&v, eff, "", m);
   if (v.nomem || tmp.nerrors > 0) {
     rc = -1;
+    cfg_material_clear(m);
     if (err) {
       if (v.nomem)
         snprintf(err, errlen, "out of memory");

@@ -9,6 +9,7 @@
 
 #include "case_int.h"
 #include "geometry.h"
+#include "material.h"
 #include "schema.h"
 
 static const char *enum_name(const char *pattern, int idx, char *buf, size_t len)
@@ -65,13 +66,11 @@ char *case_summary_text(const cfg_case *cfg, size_t nparticles, double est_steps
   }
   for (i = 0; i < cfg->nmaterials; i++) {
     const cfg_material *m = &cfg->materials[i];
+    char mtext[256];
     cmax = fmax(cmax, cfg_wave_speed(m));
-    case_bprintf(&b, "  material %s: %s, E = %.6g Pa, nu = %.6g, rho = %.6g kg/m^3", m->name,
-                 enum_name("materials[].model", m->model, e1, sizeof e1), m->young, m->poisson,
-                 m->density);
-    if (m->model != MODEL_ELASTIC)
-      case_bprintf(&b, ", c = %.6g Pa, phi = %.6g deg, psi = %.6g deg", m->cohesion,
-                   m->friction_angle, m->dilatancy_angle);
+    m->model->summary(m->params, mtext, sizeof mtext);
+    case_bprintf(&b, "  material %s: %s, E = %.6g Pa, nu = %.6g, rho = %.6g kg/m^3%s", m->name,
+                 m->model->name, m->young, m->poisson, m->density, mtext);
     case_bprintf(&b, ", P-wave speed %.6g m/s\n", cfg_wave_speed(m));
   }
   case_bprintf(&b, "  h = %.6g m (%.6g dx, dx = %.6g m), kernel %s, density %s\n",

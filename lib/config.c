@@ -78,6 +78,11 @@ cfg_case *cfg_copy(const cfg_case *c)
     goto fail;
   d->materials = tmp;
   d->nmaterials = d->materials ? c->nmaterials : 0;
+  for (i = 0; i < d->nmaterials; i++)
+    d->materials[i].params = NULL;
+  for (i = 0; i < d->nmaterials; i++)
+    if (dup_array(&d->materials[i].params, c->materials[i].params, 1, c->materials[i].params_size))
+      goto fail;
   if (dup_array(&tmp, c->monitors, c->nmonitors, sizeof *c->monitors))
     goto fail;
   d->monitors = tmp;
@@ -128,6 +133,9 @@ void cfg_free(cfg_case *c)
     return;
   free(c->description);
   free(c->effective_json);
+  if (c->materials)
+    for (i = 0; i < c->nmaterials; i++)
+      cfg_material_clear(&c->materials[i]);
   free(c->materials);
   free(c->monitors);
   if (c->bodies)
@@ -145,6 +153,12 @@ void cfg_free(cfg_case *c)
     }
   free(c->stages);
   free(c);
+}
+
+void cfg_material_clear(cfg_material *m)
+{
+  free(m->params);
+  m->params = NULL;
 }
 
 double cfg_end_time(const cfg_case *c)

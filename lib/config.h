@@ -19,13 +19,6 @@ typedef enum { KIND_SOIL = 0, KIND_FIXED = 1, KIND_PRESCRIBED = 2 } cfg_kind;
 typedef enum { CONSTRAINT_NONE = 0, CONSTRAINT_FIX_X = 1, CONSTRAINT_FIX_Y = 2 } cfg_constraint;
 typedef enum { SHAPE_RECTANGLE = 0, SHAPE_POLYGON = 1, SHAPE_POINTS = 2 } cfg_shape_type;
 typedef enum {
-  MODEL_ELASTIC = 0,
-  MODEL_MOHR_COULOMB = 1,
-  MODEL_DRUCKER_PRAGER = 2,
-  MODEL_COUNT
-} cfg_model;
-typedef enum { INTEGRATION_RETURN_MAPPING = 0, INTEGRATION_TANGENT = 1 } cfg_integration;
-typedef enum {
   MOTION_CONSTANT = 0, /* v = velocity */
   MOTION_SINUSOID = 1, /* v = velocity + amplitude sin(2 pi f t + phase) */
   MOTION_ROTATION = 2  /* v = velocity + omega e_z x (x - center) */
@@ -68,21 +61,19 @@ typedef struct cfg_accel {
   int baseline_correct; /* base motion: remove the velocity drift */
 } cfg_accel;
 
+struct mat_model;
+
+/* A material: the constants every model uses, and the model's own
+ * parameters as its parse read them (lib/material.h, lib/models.c). */
 typedef struct cfg_material {
   char name[CFG_NAME_MAX];
-  cfg_model model;
-  double density;           /* kg/m^3 */
-  double young;             /* Pa */
-  double poisson;           /* - */
-  double cohesion;          /* Pa, peak */
-  double residual_cohesion; /* Pa; equals cohesion when no softening */
-  double softening_strain;  /* kappa at which the residual is reached; 0 = sudden drop */
-  double friction_angle;    /* deg */
-  double dilatancy_angle;   /* deg */
-  double tensile_strength;  /* Pa; < 0 means no tension cut-off */
-  double k0;                /* K0 for initial stress; < 0 means nu / (1 - nu) */
-  cfg_integration integration;
-  double softening_reference_dx; /* m; > 0: kappa_r scaled by it / dx */
+  const struct mat_model *model; /* the registry entry */
+  double density;                /* kg/m^3 */
+  double young;                  /* Pa */
+  double poisson;                /* - */
+  double k0;                     /* K0 for initial stress; < 0 means nu / (1 - nu) */
+  void *params;                  /* the model's parameter block (owned; NULL when none) */
+  size_t params_size;            /* its bytes: the model's params_size */
 } cfg_material;
 
 typedef struct cfg_body {
@@ -184,6 +175,9 @@ void cfg_free(cfg_case *c);
 
 /* Total duration of all stages, s. */
 double cfg_end_time(const cfg_case *c);
+
+/* Free the parameter block of m (m itself is not freed). */
+void cfg_material_clear(cfg_material *m);
 
 /* P-wave speed of a material, m/s: sqrt(E (1 - nu) / ((1 + nu)(1 - 2 nu) rho)). */
 double cfg_wave_speed(const cfg_material *m);

@@ -51,6 +51,8 @@
 #include <math.h>
 #include <string.h>
 
+#include "schema_table.h"
+
 #define DP_MAX_PASSES 100
 
 double dp_alpha(double angle)
@@ -78,17 +80,19 @@ static double dp_sqrt_j2(const double sig[4], double *pm, double s[4])
 
 double dp_yield_value(const mat_params *p, const double sig[4], double c)
 {
+  const dp_params *q = p->block;
   double pm, s[4], sq = dp_sqrt_j2(sig, &pm, s);
-  return 3.0 * dp_alpha(p->phi) * pm + sq - dp_k(p->phi, c);
+  return 3.0 * dp_alpha(q->st.phi) * pm + sq - dp_k(q->st.phi, c);
 }
 
 double dp_yield(const mat_params *p, const double sig[4], double kappa, unsigned flags)
 {
-  double f = dp_yield_value(p, sig, mat_cohesion(p, kappa, flags));
-  if (p->tensile_strength >= 0.0) {
+  const dp_params *q = p->block;
+  double f = dp_yield_value(p, sig, strength_cohesion(&q->st, kappa, flags));
+  if (q->st.tensile_strength >= 0.0) {
     mat_principal pr;
     mat_principal_decompose(sig, &pr);
-    f = fmax(f, pr.s[0] - p->tensile_strength);
+    f = fmax(f, pr.s[0] - q->st.tensile_strength);
   }
   return f;
 }
@@ -96,7 +100,8 @@ double dp_yield(const mat_params *p, const double sig[4], double kappa, unsigned
 /* Radial / apex return of sig (in/out) onto the cone of cohesion c; 1 if it moved. */
 static int dp_radial(const mat_params *p, double sig[4], double c)
 {
-  double al = dp_alpha(p->phi), ap = dp_alpha(p->psi), k = dp_k(p->phi, c);
+  const dp_params *q = p->block;
+  double al = dp_alpha(q->st.phi), ap = dp_alpha(q->st.psi), k = dp_k(q->st.phi, c);
   double pm, s[4], sq = dp_sqrt_j2(sig, &pm, s), f = 3.0 * al * pm + sq - k, dl, fac;
   int i;
 
@@ -120,7 +125,8 @@ static int dp_radial(const mat_params *p, double sig[4], double c)
 /* Associated Rankine return (s1 <= sigma_t) in principal space; 1 if it moved. */
 static int dp_rankine(const mat_params *p, double sig[4])
 {
-  double t = p->tensile_strength, L = p->lambda, M = p->lambda + 2.0 * p->mu, s[3];
+  const dp_params *q = p->block;
+  double t = q->st.tensile_strength, L = p->lambda, M = p->lambda + 2.0 * p->mu, s[3];
   mat_principal pr;
 
   mat_principal_decompose(sig, &pr);
@@ -153,13 +159,14 @@ static double dp_absmax4(const double s[4])
 /* The full return at cohesion c; bit 0: cone, bit 1: tension cut-off. */
 static unsigned dp_return(const mat_params *p, double sig[4], double c)
 {
+  const dp_params *q = p->block;
   unsigned mask = 0;
-  double tol = 1e-13 * (fabs(c) + dp_absmax4(sig) + fabs(p->tensile_strength));
+  double tol = 1e-13 * (fabs(c) + dp_absmax4(sig) + fabs(q->st.tensile_strength));
   int it;
   for (it = 0; it < DP_MAX_PASSES; it++) {
     if (dp_radial(p, sig, c))
       mask |= 1u;
-    if (!(p->tensile_strength >= 0.0 && dp_rankine(p, sig)))
+    if (!(q->st.tensile_strength >= 0.0 && dp_rankine(p, sig)))
       break;
     mask |= 2u;
     if (dp_yield_value(p, sig, c) <= tol)
@@ -189,6 +196,7 @@ static double dp_dkappa(void *ctx, double c)
 int dp_update(const mat_params *p, double sig[4], const double deps[4], double *kappa,
               unsigned *flags, mat_result *res)
 {
+  const dp_params *q = p->block;
   double sb[4], s[4], d[4], dep[4];
   unsigned fl = *flags & ~(MAT_FLAG_PLASTIC | MAT_FLAG_TENSION), mask = 0;
   int i;
@@ -206,12 +214,12 @@ int dp_update(const mat_params *p, double sig[4], const double deps[4], double *
     /* only the cone (shear) criterion fails the point and drops the
      * cohesion; exceeding the tensile strength alone cracks it */
     fl |= MAT_FLAG_PLASTIC;
-    if (dp_yield_value(p, sb, mat_cohesion(p, *kappa, fl)) > 0.0)
+    if (dp_yield_value(p, sb, strength_cohesion(&q->st, *kappa, fl)) > 0.0)
       fl |= MAT_FLAG_FAILED;
-    c = mat_cohesion(p, *kappa, fl); /* the residual after a sudden drop */
+    c = strength_cohesion(&q->st, *kappa, fl); /* the residual after a sudden drop */
     ctx.p = p;
     memcpy(ctx.sb, sb, sizeof sb);
-    c = mat_softening_cohesion(p, *kappa, c, dp_dkappa, &ctx);
+    c = strength_softening_cohesion(&q->st, *kappa, c, dp_dkappa, &ctx);
     mask = dp_return(p, s, c);
     if (mask & 2u)
       fl |= MAT_FLAG_TENSION;
@@ -230,3 +238,41 @@ int dp_update(const mat_params *p, double sig[4], const double deps[4], double *
   *flags = fl;
   return 0;
 }
+
+/* ---- the model's keys and table ---- */
+
+/* clang-format off */
+static const schema_key dp_keys[] = {STRENGTH_KEYS};
+/* clang-format on */
+
+static void dp_parse(void *params, const mat_input *in)
+{
+  dp_params *q = params;
+  strength_parse(&q->st, in);
+}
+
+static void dp_prepare(void *params, const mat_params *el, double dx)
+{
+  dp_params *q = params;
+  (void)el;
+  strength_prepare(&q->st, dx);
+}
+
+static void dp_summary(const void *params, char *buf, size_t len)
+{
+  const dp_params *q = params;
+  strength_summary(&q->st, buf, len);
+}
+
+const mat_model dp_model = {
+    .name = "drucker_prager",
+    .params_size = sizeof(dp_params),
+    .keys = dp_keys,
+    .nkeys = sizeof dp_keys / sizeof dp_keys[0],
+    .rules = STRENGTH_RULES,
+    .parse = dp_parse,
+    .prepare = dp_prepare,
+    .update = dp_update,
+    .yield = dp_yield,
+    .summary = dp_summary,
+};

@@ -1,53 +1,35 @@
 /*
- * material.c -- material parameters, the model table and the pieces of
- * elasticity and softening that every constitutive model shares.
+ * material.c -- the prepared parameters of the materials and the pieces of
+ * elasticity that every constitutive model shares.
  *
  * Elasticity: isotropic Hooke, Ono, Nishida & Kiyono (2006) eq. (18)-(19),
  * Lame constants lambda = E nu / ((1 + nu)(1 - 2 nu)), mu = E / (2 (1 + nu)),
  * P-wave speed sqrt(E (1 - nu) / ((1 + nu)(1 - 2 nu) rho)) (docs/design.md section 2,
  * used by the artificial viscosity, eq. (29)-(32), and the CFL condition).
- *
- * Softening (docs/design.md section 2): c(kappa) = c_r + (c - c_r) max(0, 1 - kappa / kappa_r).
- * kappa is the accumulated equivalent plastic strain,
- *   dkappa = sqrt(2/3 dev(deps_p) : dev(deps_p)),
- * the von Mises measure of the plastic strain increment (for the plane
- * strain simple shear of a Mohr-Coulomb plane with psi = 0 it is
- * gamma_p / sqrt(3)).  It counts every plastic strain, including the
- * opening of a tension crack: a cracked point loses its cohesion.
- * kappa_r = 0 is the paper's sudden drop: the cohesion is the peak value
- * until the point has failed (MAT_FLAG_FAILED, set by the model on the
- * first plastic increment) and c_r after.
+ * The models' own parameters are completed by their prepare (the tables
+ * of lib/models.c), through the table only.
  */
 #include "material.h"
 
 #include <math.h>
-#include <stddef.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
 
-#include "drucker_prager.h"
-#include "elastic.h"
-#include "mohr_coulomb.h"
+/* Blocks of the models start at multiples of this within the allocation. */
+#define MAT_BLOCK_ALIGN 16
 
-/* Indexed by cfg_model. */
-static const mat_model mat_models[MODEL_COUNT] = {
-    [MODEL_ELASTIC] = {"elastic", elastic_update, elastic_yield},
-    [MODEL_MOHR_COULOMB] = {"mohr_coulomb", mc_update, mc_yield},
-    [MODEL_DRUCKER_PRAGER] = {"drucker_prager", dp_update, dp_yield},
-};
-
-const mat_model *mat_model_get(cfg_model model)
+static size_t mat_round_up(size_t n)
 {
-  if ((int)model < 0 || (int)model >= MODEL_COUNT)
-    return NULL;
-  return &mat_models[model];
+  return (n + MAT_BLOCK_ALIGN - 1) / MAT_BLOCK_ALIGN * MAT_BLOCK_ALIGN;
 }
 
-void mat_params_init(mat_params *p, const cfg_material *m)
+static void mat_elastic_init(mat_params *p, const cfg_material *m)
 {
-  const double deg = MAT_PI / 180.0;
   double E = m->young, nu = m->poisson;
 
   p->model = m->model;
-  p->integration = m->integration;
   p->rho0 = m->density;
   p->young = E;
   p->poisson = nu;
@@ -57,86 +39,64 @@ void mat_params_init(mat_params *p, const cfg_material *m)
   p->inv2mu = 0.5 / p->mu;
   p->lam_vol = p->lambda / (2.0 * p->mu * (3.0 * p->lambda + 2.0 * p->mu));
   p->wave_speed = sqrt(E * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu) * m->density));
-  p->c_peak = m->cohesion;
-  p->c_res = m->residual_cohesion;
-  p->kappa_r = m->softening_strain > 0.0 ? m->softening_strain : 0.0;
-  p->phi = m->friction_angle * deg;
-  p->psi = m->dilatancy_angle * deg;
-  p->sin_phi = sin(p->phi);
-  p->cos_phi = cos(p->phi);
-  p->sin_psi = sin(p->psi);
-  p->cos_psi = cos(p->psi);
-  /* sin(0) is exactly 0 in IEEE arithmetic; keep it so for phi = 0. */
-  if (m->friction_angle == 0.0)
-    p->sin_phi = 0.0, p->cos_phi = 1.0;
-  if (m->dilatancy_angle == 0.0)
-    p->sin_psi = 0.0, p->cos_psi = 1.0;
-  p->tensile_strength = m->tensile_strength;
   p->k0 = m->k0 >= 0.0 ? m->k0 : nu / (1.0 - nu);
-  mc_prepare(p);
 }
 
-int mat_has_linear_softening(const mat_params *p)
+mat_params *mat_prepare(const cfg_material *m, size_t n, double dx)
 {
-  return p->kappa_r > 0.0 && p->c_res != p->c_peak;
-}
+  size_t i, size = mat_round_up(n * sizeof(mat_params)), at;
+  unsigned char *mem;
+  mat_params *p;
 
-double mat_cohesion_linear(const mat_params *p, double kappa)
-{
-  double x = 1.0 - kappa / p->kappa_r;
-  if (x < 0.0)
-    x = 0.0;
-  if (x > 1.0)
-    x = 1.0;
-  return p->c_res + (p->c_peak - p->c_res) * x;
-}
-
-/* The softening law: c(kappa) = c_r + (c - c_r) max(0, 1 - kappa / kappa_r),
- * kappa = sum sqrt(2/3 dev(deps_p):dev(deps_p)); kappa_r = 0 means c until
- * the point has failed (MAT_FLAG_FAILED) and c_r after. */
-double mat_cohesion(const mat_params *p, double kappa, unsigned flags)
-{
-  if (p->c_res == p->c_peak)
-    return p->c_peak;
-  if (p->kappa_r <= 0.0)
-    return (flags & MAT_FLAG_FAILED) ? p->c_res : p->c_peak;
-  return mat_cohesion_linear(p, kappa);
-}
-
-double mat_softening_cohesion(const mat_params *p, double kappa, double c0, mat_dkappa_fn dkappa,
-                              void *ctx)
-{
-  double a, fa, b, fb, x, fx, tol;
-  int it;
-
-  if (!mat_has_linear_softening(p))
-    return c0;
-  tol = 1e-13 * fmax(fabs(p->c_peak), fabs(p->c_res)) + 1e-300;
-  a = c0;
-  fa = mat_cohesion_linear(p, kappa + dkappa(ctx, a)) - a;
-  if (fabs(fa) <= tol)
-    return a;
-  b = p->c_res;
-  fb = mat_cohesion_linear(p, kappa + dkappa(ctx, b)) - b;
-  if (fabs(fb) <= tol || (fa > 0.0) == (fb > 0.0))
-    return b; /* c0 == c_r, or the bracket degenerated: the residual surface */
-  for (it = 0; it < 200; it++) {
-    x = (a * fb - b * fa) / (fb - fa);
-    fx = mat_cohesion_linear(p, kappa + dkappa(ctx, x)) - x;
-    if (fabs(fx) <= tol)
-      return x;
-    if ((fx > 0.0) == (fb > 0.0))
-      fa *= 0.5; /* Illinois: halve the stale end so that it moves */
-    else {
-      a = b;
-      fa = fb;
-    }
-    b = x;
-    fb = fx;
-    if (fabs(b - a) <= 1e-15 * fabs(p->c_peak))
-      break;
+  for (i = 0; i < n; i++) {
+    if (!m[i].model || m[i].params_size != m[i].model->params_size ||
+        (m[i].params_size && !m[i].params))
+      return NULL;
+    size += mat_round_up(m[i].params_size);
   }
-  return b;
+  mem = calloc(1, size ? size : 1);
+  if (!mem)
+    return NULL;
+  p = (mat_params *)mem;
+  at = mat_round_up(n * sizeof(mat_params));
+  for (i = 0; i < n; i++) {
+    void *block = m[i].params_size ? mem + at : NULL;
+    mat_elastic_init(&p[i], &m[i]);
+    if (block)
+      memcpy(block, m[i].params, m[i].params_size);
+    m[i].model->prepare(block, &p[i], dx);
+    p[i].block = block;
+    at += mat_round_up(m[i].params_size);
+  }
+  return p;
+}
+
+double mat_input_number(const mat_input *in, const char *key, double absent)
+{
+  double x;
+  return in->number(in->ctx, key, &x) ? x : absent;
+}
+
+int mat_input_has(const mat_input *in, const char *key)
+{
+  double x;
+  return in->number(in->ctx, key, &x);
+}
+
+int mat_input_choice(const mat_input *in, const char *key, int absent)
+{
+  int r = in->choice(in->ctx, key);
+  return r >= 0 ? r : absent;
+}
+
+void mat_input_error(const mat_input *in, const char *key, const char *fmt, ...)
+{
+  char msg[512];
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(msg, sizeof msg, fmt, ap);
+  va_end(ap);
+  in->error(in->ctx, key, msg);
 }
 
 void mat_elastic_increment(const mat_params *p, double sig[4], const double deps[4])

@@ -5,13 +5,30 @@
  * The solver has already applied the objective (Jaumann, Hughes-Winget)
  * rotation to the stress, so models are written in a fixed frame.
  * Stress and strain are 3D tensors in plane strain, stored (xx, yy, zz, xy),
- * tension positive, tensor shear strain.  Each model lives in one file:
- * lib/elastic.c, lib/mohr_coulomb.c, lib/drucker_prager.c.
+ * tension positive, tensor shear strain.
+ *
+ * Each model is one file that ends with its table (a mat_model: its name,
+ * the size of its parameter block, its case keys, and its functions), and
+ * one line of the registry (lib/models.c, which says how to add one):
+ * lib/elastic.c, lib/mohr_coulomb.c, lib/drucker_prager.c.  The core
+ * knows a model only through the table: the case compiler reads the
+ * model's keys into a block of params_size bytes with parse, the solver
+ * completes a copy with prepare and calls update per particle.
+ *
+ * The elastic constants and the density are common to every model
+ * (materials[].young, poisson, density, k0) and live in mat_params; the
+ * helpers below (elasticity, principal stresses, equivalent strain) are
+ * shared by the model files and call no model.  The c-phi strength with
+ * softening and tension cut-off that Mohr-Coulomb and Drucker-Prager share
+ * is lib/strength.c.
  */
 #ifndef SPHSOIL_MATERIAL_H
 #define SPHSOIL_MATERIAL_H
 
+#include <stddef.h>
+
 #include "config.h"
+#include "schema_key.h"
 
 /* pi (M_PI is not in strict C99). */
 #define MAT_PI 3.14159265358979323846
@@ -22,56 +39,22 @@
 #define MAT_FLAG_PLASTIC 0x04u /* the last increment was plastic */
 #define MAT_FLAG_CRACKED 0x08u /* has been on the tension cut-off at least once */
 
-/* Parameters derived once from a cfg_material. */
-/* The parts of the Mohr-Coulomb return in principal stress space that do
- * not depend on the cohesion, formed once per material (mc_prepare in
- * lib/mohr_coulomb.c) instead of at every plastic point: the surface
- * normals a_i, D b_i of the plastic potentials, and for every candidate
- * active set its matrix a_i . D b_j, the cofactors of its first row and
- * its determinant.  Same expressions as before, so the same bits. */
-typedef struct mat_mc_system {
-  double M[3][3];
-  double cof[3]; /* three surfaces: cofactors of row 0 */
-  double det;
-  int ok; /* 0: singular (the set is skipped) */
-} mat_mc_system;
+typedef struct mat_model mat_model;
 
-typedef struct mat_mc_cache {
-  double a[6][3], db[6][3];             /* F1..F3, then the cut-offs R1..R3 */
-  double lam, mu2, lam_c;               /* D = lam 11^T + mu2 I; D^-1 = (I - lam_c 11^T) / mu2 */
-  mat_mc_system sys_mc[4], sys_cut[12]; /* as mc_cand_mc, mc_cand_cut */
-} mat_mc_cache;
-
+/* The prepared parameters of one material: the common elastic constants
+ * and the model's prepared block. */
 typedef struct mat_params {
-  cfg_model model;
-  cfg_integration integration;
-  double rho0; /* kg/m^3 */
+  const mat_model *model;
+  const void *block; /* model->params_size bytes (NULL when 0), see mat_model.prepare */
+  double rho0;       /* kg/m^3 */
   double young, poisson;
   double lambda, mu;      /* Lame constants, Pa */
   double bulk;            /* Pa */
   double inv2mu, lam_vol; /* 1 / (2 mu), lambda / (2 mu (3 lambda + 2 mu)): the
                              compliance of mat_elastic_strain, formed once */
   double wave_speed;      /* P-wave speed, m/s */
-  double c_peak, c_res;   /* cohesion, Pa */
-  double kappa_r;         /* softening plastic strain; 0 = sudden drop on failure */
-  double phi, psi;        /* friction and dilatancy angles, rad */
-  double sin_phi, cos_phi, sin_psi, cos_psi;
-  double tensile_strength; /* Pa, < 0 = no cut-off */
-  double k0;
-  mat_mc_cache mc; /* Mohr-Coulomb only */
+  double k0;              /* K0 of the initial stresses (nu / (1 - nu) when not given) */
 } mat_params;
-
-/* Fill p from m (degrees to radians, Lame constants, ...). */
-void mat_params_init(mat_params *p, const cfg_material *m);
-
-/* Cohesion at plastic strain kappa with the failure flag (docs/design.md section 2):
- * c_r + (c - c_r) max(0, 1 - kappa / kappa_r), kappa the accumulated
- * equivalent plastic strain sum sqrt(2/3 dev(deps_p) : dev(deps_p)) (all
- * plastic strain, tension cracking included); kappa_r = 0: c until the
- * point has failed (MAT_FLAG_FAILED), c_r after.  MAT_FLAG_FAILED is set by
- * the first plastic increment of any model, MAT_FLAG_PLASTIC and
- * MAT_FLAG_TENSION describe the latest increment only. */
-double mat_cohesion(const mat_params *p, double kappa, unsigned flags);
 
 /* Result of one update, for energy bookkeeping and tests. */
 typedef struct mat_result {
@@ -80,19 +63,68 @@ typedef struct mat_result {
   int plastic;      /* 1 when a return was made */
 } mat_result;
 
-typedef struct mat_model {
-  const char *name;
+/* What a model's parse reads its keys through (the case compiler provides
+ * it): the material's effective values, already checked key by key
+ * against the model's schema entries, and the error list, where an error
+ * at key k is reported at the material's path ("materials[1].k"). */
+typedef struct mat_input {
+  void *ctx;
+  /* 1 and *x when key holds a number; 0 when it is absent (or invalid,
+   * which has been reported) */
+  int (*number)(void *ctx, const char *key, double *x);
+  /* the position of key's value in its entry's values ("a|b|c"), or -1 */
+  int (*choice)(void *ctx, const char *key);
+  void (*error)(void *ctx, const char *key, const char *msg);
+} mat_input;
+
+/* key's number, or absent. */
+double mat_input_number(const mat_input *in, const char *key, double absent);
+/* 1 when key holds a number. */
+int mat_input_has(const mat_input *in, const char *key);
+/* key's choice, or absent. */
+int mat_input_choice(const mat_input *in, const char *key, int absent);
+/* An error (a rule, printf-style) at key. */
+#ifdef __GNUC__
+__attribute__((format(printf, 3, 4)))
+#endif
+void mat_input_error(const mat_input *in, const char *key, const char *fmt, ...);
+
+struct mat_model {
+  const char *name; /* the value of materials[].model */
+  /* Bytes of the parameter block: what parse reads from the case and
+   * prepare completes.  Plain data (copied with memcpy); 0: no block. */
+  size_t params_size;
+  /* The model's case keys, paths relative to the material ("cohesion"),
+   * without conditions: lib/schema.c adds them under materials[] allowed
+   * "when model=" the models that have the same entry.  NULL when none. */
+  const schema_key *keys;
+  size_t nkeys;
+  /* Rules between the keys, for the case reference ("a <= b; ..."); "" when
+   * none. */
+  const char *rules;
+  /* Read the keys into params (zeroed) and check the rules between them,
+   * reporting through in. */
+  void (*parse)(void *params, const mat_input *in);
+  /* Complete a copy of the parsed block for the elastic constants of el,
+   * for a lattice of spacing dx (m; 0 for the material point driver). */
+  void (*prepare)(void *params, const mat_params *el, double dx);
   /* Advance sig (in/out) by the total strain increment deps.  kappa and
-   * flags are the point's state (in/out).  res may be NULL.  Returns 0, or
-   * -1 when the update failed (never for finite input). */
+   * flags are the point's state (in/out): kappa the model's scalar internal
+   * variable (the equivalent plastic strain of the plastic models), flags
+   * the MAT_FLAG_* bits.  res may be NULL.  Returns 0, or -1 when the
+   * update failed (never for finite input). */
   int (*update)(const mat_params *p, double sig[4], const double deps[4], double *kappa,
                 unsigned *flags, mat_result *res);
   /* Yield function f at stress sig and state (Pa); <= 0 is admissible. */
   double (*yield)(const mat_params *p, const double sig[4], double kappa, unsigned flags);
-} mat_model;
+  /* The model's parameters for the case summary (", c = 1e4 Pa"), or "". */
+  void (*summary)(const void *params, char *buf, size_t len);
+};
 
-/* The table entry of a model (never NULL for a valid cfg_model). */
-const mat_model *mat_model_get(cfg_model model);
+/* The prepared parameters of the n materials m[0 .. n-1] for a lattice of
+ * spacing dx (0: none): one allocation, blocks included, released by
+ * free().  NULL when out of memory or a material has no model. */
+mat_params *mat_prepare(const cfg_material *m, size_t n, double dx);
 
 /* Isotropic elastic increment: sig += lambda tr(deps) I + 2 mu deps. */
 void mat_elastic_increment(const mat_params *p, double sig[4], const double deps[4]);
@@ -100,8 +132,7 @@ void mat_elastic_increment(const mat_params *p, double sig[4], const double deps
 /* Elastic strain energy density 1/2 sig : C^-1 : sig, J/m^3. */
 double mat_strain_energy_density(const mat_params *p, const double sig[4]);
 
-/* ---- helpers shared by the model files (lib/elastic.c, lib/mohr_coulomb.c,
- * lib/drucker_prager.c); not used by the solver. ---- */
+/* ---- helpers shared by the model files; not used by the solver ---- */
 
 /* Elastic strain of a stress: eps = C^-1 : sig (tensor shear). */
 void mat_elastic_strain(const mat_params *p, const double sig[4], double eps[4]);
@@ -130,22 +161,5 @@ void mat_principal_directions(mat_principal *pr);
 /* The tensor with the eigenvectors of pr and principal values s (sorted in
  * the same slots as pr->s). */
 void mat_principal_compose(const mat_principal *pr, const double s[3], double sig[4]);
-
-/* Cohesion of linear softening without the failure flag:
- * c_r + (c - c_r) max(0, 1 - kappa / kappa_r) (kappa_r > 0). */
-double mat_cohesion_linear(const mat_params *p, double kappa);
-
-/* 1 when p has linear softening (kappa_r > 0 and c_r != c). */
-int mat_has_linear_softening(const mat_params *p);
-
-/* The cohesion at the end of a return with linear softening: the root of
- * c = c_lin(kappa + dkappa(c)) in [c_r, c0] (c0 = the cohesion at kappa),
- * where dkappa(c) is the equivalent plastic strain of the return onto the
- * surface of cohesion c, supplied by the model.  The root is bracketed
- * (c(kappa + dkappa) <= c0 at c0, >= c_r at c_r) and found by the Illinois
- * method to 1e-13 c.  Without linear softening, returns c0. */
-typedef double (*mat_dkappa_fn)(void *ctx, double c);
-double mat_softening_cohesion(const mat_params *p, double kappa, double c0, mat_dkappa_fn dkappa,
-                              void *ctx);
 
 #endif

@@ -533,7 +533,7 @@ static inline int stress_constitutive(sphsoil_sim *restrict s, size_t a, const s
   const mat_params *mp = &s->mats[p->mat[a]];
   unsigned fl = p->flags[a];
   double kap = p->kappa[a];
-  int rc = mat_model_get(mp->model)->update(mp, nsg, k.deps, &kap, &fl, NULL);
+  int rc = mp->model->update(mp, nsg, k.deps, &kap, &fl, NULL);
   const double vol = p->mass[a] / p->rho[a];
   /* Midpoint stress power over the step. */
   work[a] = vol * (0.5 * (k.rot[0] + nsg[0]) * k.deps[0] + 0.5 * (k.rot[1] + nsg[1]) * k.deps[1] +

@@ -8,12 +8,12 @@
  *     = (I1/3) sin(phi) + sqrt(J2) (cos t - sin t sin(phi)/sqrt 3) - c cos(phi),
  *   sin 3t = -(3 sqrt 3 / 2) J3 / J2^(3/2), t in [-pi/6, pi/6]
  * (the paper's angle is t + pi/6).  Plastic potential g: the same with the
- * dilatancy angle psi (paper section 3).  Cohesion c(kappa): lib/material.c.
+ * dilatancy angle psi (paper section 3).  Cohesion c(kappa): lib/strength.c.
  * Tension cut-off (docs/design.md section 2): the Rankine plane s1 = sigma_t.
  *
- * Two integrations, p->integration:
+ * Two integrations, materials[].integration (mc_params.integration):
  *
- * INTEGRATION_RETURN_MAPPING (default): elastic predictor and an exact
+ * MC_RETURN_MAPPING (default): elastic predictor and an exact
  *   return in principal stress space after Clausen, Damkilde & Andersen,
  *   "Efficient return algorithms for associated plasticity with multiple
  *   yield planes", IJNME 66 (2006) 1036-1059, and "An efficient return
@@ -42,13 +42,13 @@
  *   (Caratheodory), so the triples are candidates.  The eigenvectors are
  *   kept (isotropy) and the tensor rebuilt from them.  Linear softening:
  *   the cohesion of the return solves c = c(kappa + dkappa(c)) (bracketed,
- *   mat_softening_cohesion), which is the consistency condition including
+ *   strength_softening_cohesion), which is the consistency condition including
  *   the change of cohesion.  A trial state outside every region (only for
  *   psi = 0 beyond the apex, where flow without volume change cannot reach
  *   the surface) goes to the closest admissible candidate in the energy
  *   norm, which is the apex.
  *
- * INTEGRATION_TANGENT: the paper's elasto-plastic matrix method (section 3,
+ * MC_TANGENT: the paper's elasto-plastic matrix method (section 3,
  *   after Sakai et al.): D_ep = D - (D b)(a^T D) / (a^T D b + H), a = df/dsigma,
  *   b = dg/dsigma, H = -(df/dc)(dc/dkappa)(dkappa/dlambda) (negative for
  *   softening), forward Euler in substeps.  The elastic part of the
@@ -80,6 +80,8 @@
 
 #include <math.h>
 #include <string.h>
+
+#include "schema_table.h"
 
 #define MC_SQRT3 1.7320508075688772
 #define MC_FTOL_REL 1e-13 /* drift/crossing tolerance on f, relative to c + |sigma| */
@@ -160,12 +162,13 @@ double mc_yield_invariant(const double sig[4], double sin_phi, double cos_phi, d
 
 double mc_yield(const mat_params *p, const double sig[4], double kappa, unsigned flags)
 {
-  double c = mat_cohesion(p, kappa, flags);
-  double f = mc_yield_principal(sig, p->sin_phi, p->cos_phi, c);
-  if (p->tensile_strength >= 0.0) {
+  const mc_params *q = p->block;
+  double c = strength_cohesion(&q->st, kappa, flags);
+  double f = mc_yield_principal(sig, q->st.sin_phi, q->st.cos_phi, c);
+  if (q->st.tensile_strength >= 0.0) {
     mat_principal pr;
     mat_principal_decompose(sig, &pr);
-    f = fmax(f, pr.s[0] - p->tensile_strength);
+    f = fmax(f, pr.s[0] - q->st.tensile_strength);
   }
   return f;
 }
@@ -238,20 +241,21 @@ void mc_smooth_gradient(const double sig[4], double sin_a, double cos_a, double 
 
 typedef struct mc_surfaces {
   int n; /* 3 without, 6 with the tension cut-off */
-  const mat_mc_cache *C;
+  const mc_cache *C;
   double k[6];
 } mc_surfaces;
 
 static void mc_surfaces_init(const mat_params *p, double c, mc_surfaces *S)
 {
-  double kmc = c * p->cos_phi, t = p->tensile_strength;
+  const mc_params *q = p->block;
+  double kmc = c * q->st.cos_phi, t = q->st.tensile_strength;
   int i;
 
-  S->C = &p->mc;
+  S->C = &q->mc;
   S->k[0] = S->k[1] = S->k[2] = kmc;
   S->n = 3;
   /* the cut-off matters only below the apex c cot(phi) */
-  if (t >= 0.0 && (p->sin_phi <= 0.0 || t * p->sin_phi < kmc)) {
+  if (t >= 0.0 && (q->st.sin_phi <= 0.0 || t * q->st.sin_phi < kmc)) {
     S->n = 6;
     for (i = 0; i < 3; i++)
       S->k[3 + i] = t;
@@ -289,7 +293,7 @@ static const signed char mc_cand_cut[][4] = {
 
 /* The matrix of active set `set` (n surfaces), its first-row cofactors,
  * determinant and whether it can be solved. */
-static void mc_system(const mat_mc_cache *C, const signed char *set, int n, mat_mc_system *Y)
+static void mc_form_system(const mc_cache *C, const signed char *set, int n, mc_system *Y)
 {
   double(*M)[3] = Y->M, scale;
   int i, j;
@@ -316,11 +320,11 @@ static void mc_system(const mat_mc_cache *C, const signed char *set, int n, mat_
   }
 }
 
-void mc_prepare(mat_params *p)
+/* The cache C of the prepared strength st and the elastic constants of p. */
+static void mc_prepare_cache(mc_cache *C, const strength_params *st, const mat_params *p)
 {
-  mat_mc_cache *C = &p->mc;
-  const double m1 = 0.5 * (1.0 + p->sin_phi), m3 = 0.5 * (1.0 - p->sin_phi);
-  const double n1 = 0.5 * (1.0 + p->sin_psi), n3 = 0.5 * (1.0 - p->sin_psi);
+  const double m1 = 0.5 * (1.0 + st->sin_phi), m3 = 0.5 * (1.0 - st->sin_phi);
+  const double n1 = 0.5 * (1.0 + st->sin_psi), n3 = 0.5 * (1.0 - st->sin_psi);
   double b[6][3];
   int i, j;
 
@@ -342,17 +346,25 @@ void mc_prepare(mat_params *p)
       C->db[i][j] = C->lam * tr + C->mu2 * b[i][j];
   }
   for (i = 0; i < 4; i++)
-    mc_system(C, mc_cand_mc[i] + 1, mc_cand_mc[i][0], &C->sys_mc[i]);
+    mc_form_system(C, mc_cand_mc[i] + 1, mc_cand_mc[i][0], &C->sys_mc[i]);
   for (i = 0; i < 12; i++)
-    mc_system(C, mc_cand_cut[i] + 1, mc_cand_cut[i][0], &C->sys_cut[i]);
+    mc_form_system(C, mc_cand_cut[i] + 1, mc_cand_cut[i][0], &C->sys_cut[i]);
+}
+
+/* mc_model.prepare: the strength, then the cache of the return. */
+static void mc_prepare(void *params, const mat_params *p, double dx)
+{
+  mc_params *q = params;
+  strength_prepare(&q->st, dx);
+  mc_prepare_cache(&q->mc, &q->st, p);
 }
 
 /* Return onto the active set (n <= 3 surfaces, system Y); 0 when the
  * system is singular. */
-static int mc_solve(const mc_surfaces *S, const mat_mc_system *Y, const double sb[3],
+static int mc_solve(const mc_surfaces *S, const mc_system *Y, const double sb[3],
                     const signed char *set, int n, double dl[3], double sc[3])
 {
-  const mat_mc_cache *C = S->C;
+  const mc_cache *C = S->C;
   const double(*M)[3] = Y->M;
   const double det = Y->det;
   double r[3];
@@ -394,27 +406,28 @@ static int mc_solve(const mc_surfaces *S, const mat_mc_system *Y, const double s
  */
 static unsigned mc_return_sorted(const mat_params *p, double c, const double sb[3], double sc[3])
 {
+  const mc_params *q = p->block;
   mc_surfaces S;
   const signed char(*cand)[4];
-  const mat_mc_system *sys;
+  const mc_system *sys;
   int nc, i, j;
   double tol, best = HUGE_VAL, sbest[3] = {0.0, 0.0, 0.0}, dl[3], s[3];
   unsigned mbest = 0;
 
   mc_surfaces_init(p, c, &S);
-  tol = 1e-12 *
-        (fabs(c) + fmax(fabs(sb[0]), fabs(sb[2])) + (S.n == 6 ? fabs(p->tensile_strength) : 0.0));
+  tol = 1e-12 * (fabs(c) + fmax(fabs(sb[0]), fabs(sb[2])) +
+                 (S.n == 6 ? fabs(q->st.tensile_strength) : 0.0));
   if (mc_admissible(&S, sb, 0.0)) {
     memcpy(sc, sb, 3 * sizeof *sc);
     return 0;
   }
   if (S.n == 6) {
     cand = mc_cand_cut;
-    sys = p->mc.sys_cut;
+    sys = q->mc.sys_cut;
     nc = (int)(sizeof mc_cand_cut / sizeof mc_cand_cut[0]);
   } else {
     cand = mc_cand_mc;
-    sys = p->mc.sys_mc;
+    sys = q->mc.sys_mc;
     nc = (int)(sizeof mc_cand_mc / sizeof mc_cand_mc[0]);
   }
   for (i = 0; i < nc; i++) {
@@ -443,11 +456,11 @@ static unsigned mc_return_sorted(const mat_params *p, double c, const double sb[
   }
   /* No region matched: the closest admissible candidate, apexes included. */
   if (S.n == 6) {
-    s[0] = s[1] = s[2] = p->tensile_strength;
+    s[0] = s[1] = s[2] = q->st.tensile_strength;
     if (mc_energy(&S, sb, s) < best)
       best = mc_energy(&S, sb, s), mbest = 0x38u, memcpy(sbest, s, sizeof s);
-  } else if (p->sin_phi > 0.0) {
-    s[0] = s[1] = s[2] = c * p->cos_phi / p->sin_phi;
+  } else if (q->st.sin_phi > 0.0) {
+    s[0] = s[1] = s[2] = c * q->st.cos_phi / q->st.sin_phi;
     if (mc_energy(&S, sb, s) < best)
       best = mc_energy(&S, sb, s), mbest = 0x07u, memcpy(sbest, s, sizeof s);
   }
@@ -456,7 +469,7 @@ static unsigned mc_return_sorted(const mat_params *p, double c, const double sb[
     return mbest | MC_MASK_FALLBACK;
   }
   /* Unreachable for valid parameters; the plane return keeps things finite. */
-  mc_solve(&S, &p->mc.sys_mc[0], sb, mc_cand_mc[0] + 1, 1, dl, sc);
+  mc_solve(&S, &q->mc.sys_mc[0], sb, mc_cand_mc[0] + 1, 1, dl, sc);
   return 1u | MC_MASK_FALLBACK;
 }
 
@@ -490,6 +503,7 @@ static double mc_dkappa(void *ctx, double c)
  */
 static unsigned mc_exact(const mat_params *p, double sig[4], double *kappa, unsigned *flags)
 {
+  const mc_params *q = p->block;
   mat_principal pr;
   mc_ctx ctx;
   double c, sc[3], snew[4], d[4], dep[4];
@@ -497,10 +511,11 @@ static unsigned mc_exact(const mat_params *p, double sig[4], double *kappa, unsi
   int i;
 
   mat_principal_values(sig, &pr);
-  c = mat_cohesion(p, *kappa, *flags);
+  c = strength_cohesion(&q->st, *kappa, *flags);
   {
-    double f = 0.5 * (pr.s[0] - pr.s[2]) + 0.5 * (pr.s[0] + pr.s[2]) * p->sin_phi - c * p->cos_phi;
-    if (f <= 0.0 && !(p->tensile_strength >= 0.0 && pr.s[0] > p->tensile_strength))
+    double f =
+        0.5 * (pr.s[0] - pr.s[2]) + 0.5 * (pr.s[0] + pr.s[2]) * q->st.sin_phi - c * q->st.cos_phi;
+    if (f <= 0.0 && !(q->st.tensile_strength >= 0.0 && pr.s[0] > q->st.tensile_strength))
       return 0;
     /* Failure, which drops the cohesion, is reaching the Mohr-Coulomb
      * criterion (the paper's "破壊規準"); a state that only exceeds the
@@ -509,10 +524,10 @@ static unsigned mc_exact(const mat_params *p, double sig[4], double *kappa, unsi
       *flags |= MAT_FLAG_FAILED;
   }
   mat_principal_directions(&pr);
-  c = mat_cohesion(p, *kappa, *flags); /* the residual after a sudden drop */
+  c = strength_cohesion(&q->st, *kappa, *flags); /* the residual after a sudden drop */
   ctx.p = p;
   memcpy(ctx.sb, pr.s, sizeof ctx.sb);
-  c = mat_softening_cohesion(p, *kappa, c, mc_dkappa, &ctx);
+  c = strength_softening_cohesion(&q->st, *kappa, c, mc_dkappa, &ctx);
   mask = mc_return_sorted(p, c, pr.s, sc);
   mat_principal_compose(&pr, sc, snew);
   for (i = 0; i < 4; i++)
@@ -575,15 +590,17 @@ static void mc_dapply(const mat_params *p, const double b[4], double out[4])
 
 static double mc_f(const mat_params *p, const double sig[4], double c)
 {
-  return mc_yield_invariant(sig, p->sin_phi, p->cos_phi, c);
+  const mc_params *q = p->block;
+  return mc_yield_invariant(sig, q->st.sin_phi, q->st.cos_phi, c);
 }
 
 /* dc/dkappa (<= 0 for softening) at kappa. */
 static double mc_dcdkappa(const mat_params *p, double kappa)
 {
-  if (!mat_has_linear_softening(p) || kappa >= p->kappa_r)
+  const mc_params *q = p->block;
+  if (!strength_has_linear_softening(&q->st) || kappa >= q->st.kappa_r)
     return 0.0;
-  return -(p->c_peak - p->c_res) / p->kappa_r;
+  return -(q->st.c_peak - q->st.c_res) / q->st.kappa_r;
 }
 
 /* alpha with f(sig + alpha ds) = 0 given f(sig) = f0 < 0 < f1 = f(sig + ds):
@@ -618,11 +635,12 @@ static double mc_crossing(const mat_params *p, const double sig[4], const double
 static double mc_ray(const mat_params *p, const double sig[4], const double db[4], double d,
                      double kappa, double beta, unsigned flags)
 {
+  const mc_params *q = p->block;
   double s[4];
   int i;
   for (i = 0; i < 4; i++)
     s[i] = sig[i] - d * db[i];
-  return mc_f(p, s, mat_cohesion(p, kappa + (d > 0.0 ? beta * d : 0.0), flags));
+  return mc_f(p, s, strength_cohesion(&q->st, kappa + (d > 0.0 ? beta * d : 0.0), flags));
 }
 
 /*
@@ -634,19 +652,20 @@ static double mc_ray(const mat_params *p, const double sig[4], const double db[4
 static int mc_tan_correct(const mat_params *p, double sig[4], double *kappa, unsigned flags,
                           double tol)
 {
-  double c = mat_cohesion(p, *kappa, flags);
+  const mc_params *q = p->block;
+  double c = strength_cohesion(&q->st, *kappa, flags);
   double f0 = mc_f(p, sig, c), a[4], b[4], db[4], beta, den, hi, fhi, lo, flo, x, fx;
   int it, i;
 
   if (fabs(f0) <= tol)
     return 0;
-  mc_smooth_gradient(sig, p->sin_phi, p->cos_phi, c, a);
-  mc_smooth_gradient(sig, p->sin_psi, p->cos_psi, c, b);
+  mc_smooth_gradient(sig, q->st.sin_phi, q->st.cos_phi, c, a);
+  mc_smooth_gradient(sig, q->st.sin_psi, q->st.cos_psi, c, b);
   mc_dapply(p, b, db);
   beta = mat_equivalent_strain(b);
   den = mc_ddot(a, db);
   if (f0 > 0.0)
-    den += p->cos_phi * mc_dcdkappa(p, *kappa) * beta;
+    den += q->st.cos_phi * mc_dcdkappa(p, *kappa) * beta;
   if (!(den > 0.0))
     den = mc_ddot(a, db);
   if (!(den > 0.0))
@@ -690,11 +709,12 @@ static int mc_tan_correct(const mat_params *p, double sig[4], double *kappa, uns
 /* The tension cut-off in the tangent method: the exact return when s1 > sigma_t. */
 static unsigned mc_tan_tension(const mat_params *p, double sig[4], double *kappa, unsigned *flags)
 {
+  const mc_params *q = p->block;
   mat_principal pr;
-  if (p->tensile_strength < 0.0)
+  if (q->st.tensile_strength < 0.0)
     return 0;
   mat_principal_decompose(sig, &pr);
-  if (pr.s[0] <= p->tensile_strength)
+  if (pr.s[0] <= q->st.tensile_strength)
     return 0;
   return mc_exact(p, sig, kappa, flags);
 }
@@ -703,7 +723,8 @@ static unsigned mc_tan_tension(const mat_params *p, double sig[4], double *kappa
 static unsigned mc_tan_substep(const mat_params *p, double sig[4], const double e[4], double *kappa,
                                unsigned *flags, double tol)
 {
-  double c = mat_cohesion(p, *kappa, *flags);
+  const mc_params *q = p->block;
+  double c = strength_cohesion(&q->st, *kappa, *flags);
   double de[4], se[4], fe, f0, a[4], b[4], db[4], aDb, aDe, beta, den, dl;
   unsigned mask = 0;
   int i;
@@ -724,13 +745,13 @@ static unsigned mc_tan_substep(const mat_params *p, double sig[4], const double 
       de[i] *= 1.0 - x;
     }
   }
-  mc_smooth_gradient(sig, p->sin_phi, p->cos_phi, c, a);
-  mc_smooth_gradient(sig, p->sin_psi, p->cos_psi, c, b);
+  mc_smooth_gradient(sig, q->st.sin_phi, q->st.cos_phi, c, a);
+  mc_smooth_gradient(sig, q->st.sin_psi, q->st.cos_psi, c, b);
   mc_dapply(p, b, db);
   aDb = mc_ddot(a, db);
   aDe = mc_ddot(a, de);
   beta = mat_equivalent_strain(b);
-  den = aDb + p->cos_phi * mc_dcdkappa(p, *kappa) * beta;
+  den = aDb + q->st.cos_phi * mc_dcdkappa(p, *kappa) * beta;
   if (!(den > 1e-6 * aDb) || !(aDb > 0.0)) {
     /* no usable D_ep (apex with psi = 0, or softening steeper than the
      * elastic stiffness): the exact return for this substep */
@@ -756,6 +777,7 @@ static double mc_absmax4(const double s[4])
 static int mc_update_tangent(const mat_params *p, double sig[4], const double deps[4],
                              double *kappa, unsigned *flags, mat_result *res)
 {
+  const mc_params *q = p->block;
   double s0[4], sb[4], de[4], s[4], rem[4], d[4];
   double k = *kappa, c, fb, tol, scale;
   unsigned fl = *flags & ~(MAT_FLAG_PLASTIC | MAT_FLAG_TENSION), mask = 0;
@@ -765,8 +787,8 @@ static int mc_update_tangent(const mat_params *p, double sig[4], const double de
   mc_dapply(p, deps, de);
   for (i = 0; i < 4; i++)
     sb[i] = s0[i] + de[i];
-  c = mat_cohesion(p, k, fl);
-  scale = fabs(p->c_peak) * p->cos_phi + fmax(mc_absmax4(s0), mc_absmax4(sb));
+  c = strength_cohesion(&q->st, k, fl);
+  scale = fabs(q->st.c_peak) * q->st.cos_phi + fmax(mc_absmax4(s0), mc_absmax4(sb));
   tol = MC_FTOL_REL * scale;
   fb = mc_f(p, sb, c);
   if (fb <= 0.0) {
@@ -782,17 +804,17 @@ static int mc_update_tangent(const mat_params *p, double sig[4], const double de
       s[i] = s0[i] + alpha * de[i];
       rem[i] = (1.0 - alpha) * deps[i];
     }
-    if (mat_cohesion(p, k, fl) != c) {
+    if (strength_cohesion(&q->st, k, fl) != c) {
       /* sudden drop: from the peak surface onto the residual one */
       if (mc_tan_correct(p, s, &k, fl, tol) != 0)
         mask |= mc_exact(p, s, &k, &fl);
-      c = mat_cohesion(p, k, fl);
+      c = strength_cohesion(&q->st, k, fl);
     }
     mc_dapply(p, rem, d);
     for (i = 0; i < 4; i++)
       d[i] += s[i];
     fr = mc_f(p, d, c);
-    sub = MC_TAN_DF * (fabs(c) * p->cos_phi + mc_absmax4(d) * p->sin_phi) + 1e-12 * p->young;
+    sub = MC_TAN_DF * (fabs(c) * q->st.cos_phi + mc_absmax4(d) * q->st.sin_phi) + 1e-12 * p->young;
     n = fr > 0.0 ? (int)ceil(fr / sub) : 1;
     if (n < 1)
       n = 1;
@@ -823,11 +845,52 @@ static int mc_update_tangent(const mat_params *p, double sig[4], const double de
 int mc_update(const mat_params *p, double sig[4], const double deps[4], double *kappa,
               unsigned *flags, mat_result *res)
 {
+  const mc_params *q = p->block;
   if (!(isfinite(sig[0]) && isfinite(sig[1]) && isfinite(sig[2]) && isfinite(sig[3]) &&
         isfinite(deps[0]) && isfinite(deps[1]) && isfinite(deps[2]) && isfinite(deps[3]) &&
         isfinite(*kappa)))
     return -1;
-  if (p->integration == INTEGRATION_TANGENT)
+  if (q->integration == MC_TANGENT)
     return mc_update_tangent(p, sig, deps, kappa, flags, res);
   return mc_update_rm(p, sig, deps, kappa, flags, res);
 }
+
+/* ---------------------------------------------------------------------
+ * The model's keys and table
+ * --------------------------------------------------------------------- */
+
+/* clang-format off */
+static const schema_key mc_keys[] = {
+    STRENGTH_KEYS,
+    {"integration", T(ENUM), DEF("\"return_mapping\""), .values = "return_mapping|tangent",
+     .help = "return_mapping: exact return in principal stress space; tangent: the paper's "
+             "elasto-plastic matrix with drift correction.  (Drucker-Prager always uses "
+             "the return mapping.)"},
+};
+/* clang-format on */
+
+static void mc_parse(void *params, const mat_input *in)
+{
+  mc_params *q = params;
+  strength_parse(&q->st, in);
+  q->integration = (mc_integration)mat_input_choice(in, "integration", MC_RETURN_MAPPING);
+}
+
+static void mc_summary(const void *params, char *buf, size_t len)
+{
+  const mc_params *q = params;
+  strength_summary(&q->st, buf, len);
+}
+
+const mat_model mc_model = {
+    .name = "mohr_coulomb",
+    .params_size = sizeof(mc_params),
+    .keys = mc_keys,
+    .nkeys = sizeof mc_keys / sizeof mc_keys[0],
+    .rules = STRENGTH_RULES,
+    .parse = mc_parse,
+    .prepare = mc_prepare,
+    .update = mc_update,
+    .yield = mc_yield,
+    .summary = mc_summary,
+};

@@ -1,13 +1,14 @@
 /*
  * mohr_coulomb.h -- the Mohr-Coulomb model (internal); see lib/mohr_coulomb.c
- * for the algorithms and the papers.  The model table entry uses
- * mc_update / mc_yield; the other functions are exposed for the tests and
- * for the tangent integration.
+ * for the algorithms and the papers.  The model is its table mc_model
+ * (registered in lib/models.c); this header exposes its parameter block
+ * and the functions its tests check.
  */
 #ifndef SPHSOIL_MOHR_COULOMB_H
 #define SPHSOIL_MOHR_COULOMB_H
 
 #include "material.h"
+#include "strength.h"
 
 /* Abbo & Sloan (1995) rounding used by the tangent integration only:
  * Lode-angle transition angle (deg) and the hyperbolic apex parameter
@@ -15,13 +16,42 @@
 #define MC_LODE_TRANSITION_DEG 25.0
 #define MC_APEX_SMOOTHING 0.05
 
-/* Fill p->mc from the elastic constants and the angles (mat_params_init). */
-void mc_prepare(mat_params *p);
+/* materials[].integration */
+typedef enum { MC_RETURN_MAPPING = 0, MC_TANGENT = 1 } mc_integration;
 
+/* The parts of the return in principal stress space that do not depend on
+ * the cohesion, formed once per material (mc_model.prepare) instead of at
+ * every plastic point: the surface normals a_i, D b_i of the plastic
+ * potentials, and for every candidate active set its matrix a_i . D b_j,
+ * the cofactors of its first row and its determinant. */
+typedef struct mc_system {
+  double M[3][3];
+  double cof[3]; /* three surfaces: cofactors of row 0 */
+  double det;
+  int ok; /* 0: singular (the set is skipped) */
+} mc_system;
+
+typedef struct mc_cache {
+  double a[6][3], db[6][3];         /* F1..F3, then the cut-offs R1..R3 */
+  double lam, mu2, lam_c;           /* D = lam 11^T + mu2 I; D^-1 = (I - lam_c 11^T) / mu2 */
+  mc_system sys_mc[4], sys_cut[12]; /* as mc_cand_mc, mc_cand_cut */
+} mc_cache;
+
+/* The parameter block (mat_params.block of a Mohr-Coulomb material). */
+typedef struct mc_params {
+  strength_params st;
+  mc_integration integration;
+  mc_cache mc; /* prepared */
+} mc_params;
+
+extern const mat_model mc_model;
+
+/* mc_model.update: the return mapping or the tangent integration. */
 int mc_update(const mat_params *p, double sig[4], const double deps[4], double *kappa,
               unsigned *flags, mat_result *res);
+
 /* max(f_MC, s1 - sigma_t) (the second only with a tension cut-off), with
- * c = mat_cohesion(kappa, flags); Pa. */
+ * c = strength_cohesion(kappa, flags); Pa.  (mc_model.yield) */
 double mc_yield(const mat_params *p, const double sig[4], double kappa, unsigned flags);
 
 /* f = (s1 - s3)/2 + (s1 + s3)/2 sin(phi) - c cos(phi) from the principal stresses. */

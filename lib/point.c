@@ -31,20 +31,24 @@ int point_create_from_cfg(const cfg_material *m, sphsoil_point **out)
     return SPHSOIL_ERR_ARG;
   *out = NULL;
   if (!m || !(m->young > 0.0) || !(m->poisson > 0.0 && m->poisson < 0.5) || !(m->density > 0.0) ||
-      !mat_model_get(m->model))
+      !m->model || m->params_size != m->model->params_size || (m->params_size && !m->params))
     return SPHSOIL_ERR_ARG;
   pt = calloc(1, sizeof *pt);
   if (!pt)
     return SPHSOIL_ERR_NOMEM;
-  pt->cfg = *m;
-  mat_params_init(&pt->par, m);
-  pt->model = mat_model_get(m->model);
+  pt->par = mat_prepare(m, 1, 0.0); /* no lattice: no regularisation of softening */
+  if (!pt->par) {
+    free(pt);
+    return SPHSOIL_ERR_NOMEM;
+  }
   *out = pt;
   return SPHSOIL_OK;
 }
 
 void sphsoil_point_destroy(sphsoil_point *p)
 {
+  if (p)
+    free(p->par);
   free(p);
 }
 
@@ -98,9 +102,7 @@ double sphsoil_point_yield(const sphsoil_point *p)
 {
   if (!p)
     return NAN;
-  if (p->par.model == MODEL_ELASTIC)
-    return 0.0;
-  return p->model->yield(&p->par, p->sig, p->kappa, p->flags);
+  return p->par->model->yield(p->par, p->sig, p->kappa, p->flags);
 }
 
 /* One update from the state at the start of the increment. */
@@ -110,7 +112,7 @@ static int point_eval(const sphsoil_point *pt, const double d[4], double s[4], d
   memcpy(s, pt->sig, sizeof pt->sig);
   *k = pt->kappa;
   *fl = pt->flags;
-  return pt->model->update(&pt->par, s, d, k, fl, res);
+  return pt->par->model->update(pt->par, s, d, k, fl, res);
 }
 
 /* Solve A x = b (n <= 4) by Gaussian elimination with partial pivoting;
@@ -237,16 +239,16 @@ sphsoil_status sphsoil_point_step(sphsoil_point *p, const double deps[4],
       b[i] = target_sigma[idx[i]] - p->sig[idx[i]];
       for (j = 0; j < 4; j++)
         if (!(stress_controlled[j]))
-          b[i] -= point_delastic(&p->par, idx[i], j) * deps[j];
+          b[i] -= point_delastic(p->par, idx[i], j) * deps[j];
       for (j = 0; j < ns; j++)
-        A[i][j] = point_delastic(&p->par, idx[i], idx[j]);
+        A[i][j] = point_delastic(p->par, idx[i], idx[j]);
     }
     if (point_solve(ns, A, b, x) == 0)
       for (i = 0; i < ns; i++)
         d[idx[i]] = x[i];
   }
   if (point_eval(p, d, s, &k, &fl, &res) != 0 || !point_finite4(s)) {
-    snprintf(p->msg, sizeof p->msg, "material point: the %s update failed", p->model->name);
+    snprintf(p->msg, sizeof p->msg, "material point: the %s update failed", p->par->model->name);
     return SPHSOIL_ERR_MATERIAL;
   }
   if (ns == 0) {
@@ -266,7 +268,7 @@ sphsoil_status sphsoil_point_step(sphsoil_point *p, const double deps[4],
     strain_scale = 0.0;
     for (i = 0; i < 4; i++)
       strain_scale = fmax(strain_scale, fabs(d[i]));
-    strain_scale = fmax(strain_scale, scale / p->par.young);
+    strain_scale = fmax(strain_scale, scale / p->par->young);
     strain_scale = fmax(strain_scale, 1e-12);
     for (j = 0; j < ns; j++) {
       double dj[4], sj[4], kj, h = 1e-7 * strain_scale;
@@ -275,7 +277,8 @@ sphsoil_status sphsoil_point_step(sphsoil_point *p, const double deps[4],
       memcpy(dj, d, sizeof dj);
       dj[idx[j]] += h;
       if (point_eval(p, dj, sj, &kj, &flj, &rj) != 0 || !point_finite4(sj)) {
-        snprintf(p->msg, sizeof p->msg, "material point: the %s update failed", p->model->name);
+        snprintf(p->msg, sizeof p->msg, "material point: the %s update failed",
+                 p->par->model->name);
         return SPHSOIL_ERR_MATERIAL;
       }
       for (i = 0; i < ns; i++)
@@ -289,7 +292,7 @@ sphsoil_status sphsoil_point_step(sphsoil_point *p, const double deps[4],
       for (i = 0; i < ns; i++) {
         rhs[i] = target_sigma[idx[i]] - s[idx[i]];
         for (j = 0; j < ns; j++)
-          A[i][j] = point_delastic(&p->par, idx[i], idx[j]);
+          A[i][j] = point_delastic(p->par, idx[i], idx[j]);
       }
       if (point_solve(ns, A, rhs, dx) != 0)
         break;

@@ -16,9 +16,7 @@
 #define POINT_MAX_ITER 50
 
 struct sphsoil_point {
-  cfg_material cfg;
-  mat_params par;
-  const mat_model *model;
+  mat_params *par;     /* the prepared material (mat_prepare; owned) */
   double sig[4];       /* Pa, xx yy zz xy */
   double eps[4];       /* accumulated strain, tensor */
   double eps_p[4];     /* accumulated plastic strain, tensor */
@@ -30,7 +28,7 @@ struct sphsoil_point {
 
 /* A point at zero stress from a compiled material (not re-validated beyond
  * what would make the update meaningless: E > 0, 0 < nu < 0.5, rho > 0, a
- * known model).  Returns SPHSOIL_OK, SPHSOIL_ERR_ARG or SPHSOIL_ERR_NOMEM;
+ * model with its parameter block; m is copied, the caller keeps it).  Returns SPHSOIL_OK, SPHSOIL_ERR_ARG or SPHSOIL_ERR_NOMEM;
  * *out is NULL on failure. */
 int point_create_from_cfg(const cfg_material *m, sphsoil_point **out);
 

@@ -32,6 +32,7 @@ sphsoil_status sphsoil_point_create(const char *material_json, sphsoil_point **o
     return SPHSOIL_ERR_CASE;
   }
   st = point_create_from_cfg(&m, out);
+  cfg_material_clear(&m);
   if (st != SPHSOIL_OK && errbuf && errbuf_size > 0)
     snprintf(errbuf, errbuf_size, "sphsoil_point_create: %s",
              st == SPHSOIL_ERR_NOMEM ? "out of memory" : "material parameters out of range");

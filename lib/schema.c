@@ -2,7 +2,10 @@
  * schema.c -- the case schema table (schema_version 1) and its Markdown
  * reference.  See schema.h for what an entry means.  The enum value lists
  * are in the order of the cfg_* enums of lib/config.h: lib/case_compile.c maps a
- * value to its position in the list.
+ * value to its position in the list.  The table is base_keys with the keys
+ * of the registered constitutive models (lib/models.c) after the common
+ * material keys, each allowed only for the models that have it, and
+ * materials[].model lists the models in registry order.
  */
 #include "schema.h"
 
@@ -11,6 +14,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "models.h"
 #include "schema_table.h"
 #include "sphsoil.h"
 
@@ -53,7 +57,7 @@
   {P ".scale", T(NUMBER), DEF("1"), .when = NOT_NONE,                                         \
    .help = "Factor on the whole history."}
 
-static const schema_key keys[] = {
+static const schema_key base_keys[] = {
     /* ---- top level ---- */
     {"schema_version", T(INTEGER), REQ, GE(SPHSOIL_SCHEMA_VERSION), LE(SPHSOIL_SCHEMA_VERSION),
      .help = "Version of the case format; this library reads 1."},
@@ -132,7 +136,7 @@ static const schema_key keys[] = {
     /* ---- materials ---- */
     {"materials", T(ARRAY), REQ, .len = 1, .help = "Materials (at least one)."},
     {"materials[].name", T(NAME), REQ, .help = "Unique name, used by bodies[].material."},
-    {"materials[].model", T(ENUM), REQ, .values = "elastic|mohr_coulomb|drucker_prager",
+    {"materials[].model", T(ENUM), REQ, .values = NULL /* the registered models */,
      .help = "Constitutive model."},
     {"materials[].density", T(NUMBER), REQ, GT(0), .units = "kg/m^3",
      .help = "Initial density."},
@@ -140,36 +144,7 @@ static const schema_key keys[] = {
     {"materials[].poisson", T(NUMBER), REQ, GT(0), LT(0.5), .help = "Poisson's ratio nu."},
     {"materials[].k0", T(NUMBER), OPT, GT(0),
      .help = "Earth pressure coefficient for K0 initial stresses; absent: nu / (1 - nu)."},
-    {"materials[].cohesion", T(NUMBER), REQ, GE(0), .units = "Pa",
-     .when = "model=mohr_coulomb|drucker_prager", .help = "Peak cohesion c."},
-    {"materials[].friction_angle", T(NUMBER), REQ, GE(0), LT(90), .units = "deg",
-     .when = "model=mohr_coulomb|drucker_prager",
-     .help = "Friction angle phi.  c = 0 together with phi = 0 is refused (no strength)."},
-    {"materials[].dilatancy_angle", T(NUMBER), DEF("0"), GE(0), LT(90), .units = "deg",
-     .when = "model=mohr_coulomb|drucker_prager",
-     .help = "Dilatancy angle psi, at most friction_angle (psi = phi: associated flow)."},
-    {"materials[].residual_cohesion", T(NUMBER), FROM("cohesion", SCHEMA_OP_MUL, 1.0), GE(0),
-     .units = "Pa", .when = "model=mohr_coulomb|drucker_prager",
-     .help = "Residual cohesion c_r, at most cohesion."},
-    {"materials[].softening_strain", T(NUMBER), DEF("0"), GE(0),
-     .when = "model=mohr_coulomb|drucker_prager",
-     .help = "Plastic shear strain kappa_r at which c_r is reached: c = c_r + (c - c_r) "
-             "max(0, 1 - kappa / kappa_r); 0 with c_r < c is a sudden drop on first "
-             "failure."},
-    {"materials[].softening_reference_dx", T(NUMBER), OPT, GT(0), .units = "m",
-     .when = "model=mohr_coulomb|drucker_prager",
-     .help = "Regularisation of softening: softening_strain holds for this particle "
-             "spacing and is scaled by softening_reference_dx / dx, so that the energy a "
-             "shear band (about 2 h wide) dissipates does not depend on dx.  Absent: no "
-             "scaling."},
-    {"materials[].tensile_strength", T(NUMBER), OPT, GE(0), .units = "Pa",
-     .when = "model=mohr_coulomb|drucker_prager",
-     .help = "Tension cut-off sigma_t (Rankine); absent: none."},
-    {"materials[].integration", T(ENUM), DEF("\"return_mapping\""),
-     .values = "return_mapping|tangent", .when = "model=mohr_coulomb",
-     .help = "return_mapping: exact return in principal stress space; tangent: the paper's "
-             "elasto-plastic matrix with drift correction.  (Drucker-Prager always uses "
-             "the return mapping.)"},
+    /* the keys of the registered models follow here (table_build) */
 
     /* ---- bodies ---- */
     {"bodies", T(ARRAY), REQ, .len = 1,
@@ -300,18 +275,134 @@ static const schema_key keys[] = {
 };
 /* clang-format on */
 
+/* ---- the table: base_keys with the keys of the registered models ---- */
+
+/* Room for the models' keys and their strings; a model key that does not
+ * fit is left out (tests/test_material.c checks that every one is in). */
+#define SCHEMA_MODEL_KEYS_MAX 128
+#define SCHEMA_POOL 16384
+
+static schema_key table[sizeof base_keys / sizeof base_keys[0] + SCHEMA_MODEL_KEYS_MAX];
+static size_t ntable;
+static char pool[SCHEMA_POOL];
+static size_t npool;
+static pthread_once_t table_once = PTHREAD_ONCE_INIT;
+
+#ifdef __GNUC__
+__attribute__((format(printf, 1, 2)))
+#endif
+static const char *
+pool_printf(const char *fmt, ...)
+{
+  va_list ap;
+  int r;
+  va_start(ap, fmt);
+  r = vsnprintf(pool + npool, sizeof pool - npool, fmt, ap);
+  va_end(ap);
+  if (r < 0 || (size_t)r >= sizeof pool - npool)
+    return NULL;
+  npool += (size_t)r + 1;
+  return pool + npool - (size_t)r - 1;
+}
+
+static int same_text(const char *a, const char *b)
+{
+  return a == b || (a && b && strcmp(a, b) == 0);
+}
+
+/* The same entry, the condition aside. */
+static int same_entry(const schema_key *a, const schema_key *b)
+{
+  return same_text(a->path, b->path) && a->type == b->type && a->presence == b->presence &&
+         same_text(a->def, b->def) && a->op == b->op && a->factor == b->factor &&
+         a->lo_kind == b->lo_kind && a->hi_kind == b->hi_kind && a->lo == b->lo && a->hi == b->hi &&
+         a->len == b->len && same_text(a->values, b->values) && same_text(a->units, b->units) &&
+         same_text(a->help, b->help);
+}
+
+/* Does model m have an entry equal to k? */
+static int model_has(const mat_model *m, const schema_key *k)
+{
+  size_t j;
+  for (j = 0; j < m->nkeys; j++)
+    if (same_entry(&m->keys[j], k))
+      return 1;
+  return 0;
+}
+
+/* The models' keys below materials[]: each distinct entry once, in
+ * registry order, allowed when materials[].model is one of the models
+ * that have it ("model=mohr_coulomb|drucker_prager"). */
+static void add_model_keys(void)
+{
+  size_t i, j, i2;
+  for (i = 0; i < models_count(); i++) {
+    const mat_model *m = models_at(i);
+    for (j = 0; j < m->nkeys && ntable < sizeof table / sizeof table[0]; j++) {
+      schema_key k = m->keys[j];
+      char when[512];
+      size_t l;
+      for (i2 = 0; i2 < i && !model_has(models_at(i2), &k); i2++)
+        ;
+      if (i2 < i)
+        continue; /* an earlier model has it: added then */
+      l = (size_t)snprintf(when, sizeof when, "model=%s", m->name);
+      for (i2 = i + 1; i2 < models_count() && l < sizeof when; i2++)
+        if (model_has(models_at(i2), &k))
+          l += (size_t)snprintf(when + l, sizeof when - l, "|%s", models_at(i2)->name);
+      k.path = pool_printf("materials[].%s", m->keys[j].path);
+      k.when = pool_printf("%s", when);
+      if (k.path && k.when)
+        table[ntable++] = k;
+    }
+  }
+}
+
+/* The names of the models, '|' separated. */
+static const char *model_names(void)
+{
+  char names[1024] = "";
+  size_t i, l = 0;
+  for (i = 0; i < models_count(); i++) {
+    snprintf(names + l, sizeof names - l, "%s%s", i ? "|" : "", models_at(i)->name);
+    l = strlen(names);
+  }
+  return pool_printf("%s", names);
+}
+
+static int is_material_key(const char *path)
+{
+  return strncmp(path, "materials[].", 12) == 0;
+}
+
+static void table_build(void)
+{
+  size_t i, n = sizeof base_keys / sizeof base_keys[0];
+  for (i = 0; i < n; i++) {
+    table[ntable] = base_keys[i];
+    if (strcmp(base_keys[i].path, "materials[].model") == 0)
+      table[ntable].values = model_names();
+    ntable++;
+    if (is_material_key(base_keys[i].path) &&
+        !(i + 1 < n && is_material_key(base_keys[i + 1].path)))
+      add_model_keys();
+  }
+}
+
 const schema_key *schema_keys(size_t *n)
 {
+  pthread_once(&table_once, table_build);
   if (n)
-    *n = sizeof keys / sizeof keys[0];
-  return keys;
+    *n = ntable;
+  return table;
 }
 
 int schema_find(const char *pattern)
 {
-  size_t i, n = sizeof keys / sizeof keys[0];
+  size_t i, n;
+  const schema_key *k = schema_keys(&n);
   for (i = 0; i < n; i++)
-    if (strcmp(keys[i].path, pattern) == 0)
+    if (strcmp(k[i].path, pattern) == 0)
       return (int)i;
   return -1;
 }
@@ -491,11 +582,31 @@ static void md_table_head(md_buf *b)
 static char md_storage[MD_MAX];
 static pthread_once_t md_once = PTHREAD_ONCE_INIT;
 
+/* The models' rules between keys, each distinct one once, each followed by
+ * "; ". */
+static void model_rules(char *buf, size_t len)
+{
+  size_t i, j, l = 0;
+  buf[0] = '\0';
+  for (i = 0; i < models_count(); i++) {
+    const char *r = models_at(i)->rules;
+    for (j = 0; j < i && !same_text(models_at(j)->rules, r); j++)
+      ;
+    if (!r || !r[0] || j < i)
+      continue;
+    snprintf(buf + l, len - l, "%s; ", r);
+    l = strlen(buf);
+  }
+}
+
 static void md_build(void)
 {
   md_buf b = {md_storage, 0, sizeof md_storage};
-  size_t i, n = sizeof keys / sizeof keys[0];
+  size_t n, i;
+  const schema_key *keys = schema_keys(&n);
+  char rules[1024];
 
+  model_rules(rules, sizeof rules);
   md_printf(&b,
             "# Case reference (schema_version %d)\n\n"
             "A case is one JSON object.  Every key is listed below by its path; `[]` stands "
@@ -505,11 +616,10 @@ static void md_build(void)
             "`(a, b]` is open at a and closed at b.  A key marked \"Only when\" is an error "
             "elsewhere.  `sphsoil check` prints the case with every default filled in.\n\n"
             "Further rules: names are unique within materials, bodies, stages and monitors; "
-            "bodies[].material and monitors[].body must name existing entries; "
-            "dilatancy_angle <= friction_angle; residual_cohesion <= cohesion; every "
-            "rectangle or polygon body holds at least one lattice node; particles of "
+            "bodies[].material and monitors[].body must name existing entries; %s"
+            "every rectangle or polygon body holds at least one lattice node; particles of "
             "different bodies are at least dx / 2 apart; record times increase.\n\n",
-            SPHSOIL_SCHEMA_VERSION);
+            SPHSOIL_SCHEMA_VERSION, rules);
 
   md_printf(&b, "## Top-level keys\n\n");
   md_table_head(&b);

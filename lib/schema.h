@@ -15,6 +15,11 @@
  * ("not used by model 'elastic'").  Entries of one object are listed in the
  * order they appear in the effective JSON, and a key a condition refers to
  * comes before the keys that depend on it.
+ *
+ * The keys of a constitutive model are written in the model's own file
+ * (mat_model.keys, paths relative to the material) and composed into the
+ * table under materials[], each with the condition "model=" on the models
+ * that have an identical entry (lib/schema.c, table_build).
  */
 #ifndef SPHSOIL_SCHEMA_H
 #define SPHSOIL_SCHEMA_H

@@ -193,17 +193,13 @@ sphsoil_status sphsoil_sim_create(const sphsoil_case *c, sphsoil_sim **out, char
     FAIL(SPHSOIL_ERR_NOMEM, "out of memory");
   for (size_t i = 0; i < cf->nstages; i++)
     s->stages[i].t_start = s->stages[i].t_end = NAN;
-  s->mats = calloc(cf->nmaterials, sizeof *s->mats);
+  s->mats = mat_prepare(cf->materials, cf->nmaterials, cf->dx); /* one block, free() */
   if (!s->mats)
     FAIL(SPHSOIL_ERR_NOMEM, "out of memory");
   s->c_max = 0.0;
-  for (size_t m = 0; m < cf->nmaterials; m++) {
-    mat_params_init(&s->mats[m], &cf->materials[m]);
-    if (cf->materials[m].softening_reference_dx > 0.0) /* regularised softening */
-      s->mats[m].kappa_r *= cf->materials[m].softening_reference_dx / cf->dx;
+  for (size_t m = 0; m < cf->nmaterials; m++)
     if (s->mats[m].wave_speed > s->c_max)
       s->c_max = s->mats[m].wave_speed;
-  }
   kernel_init(&s->k, cf->kernel, cfg_smoothing_length(cf));
   s->nbr_skin = SIM_NBR_SKIN_OVER_DX * cf->dx;
   s->nbr.keep_w = cf->art_stress > 0.0;

@@ -11,6 +11,7 @@
 #include <fenv.h>
 #include <math.h>
 #include <stdint.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include <gsl/gsl_eigen.h>
@@ -19,7 +20,10 @@
 #include <gsl/gsl_vector.h>
 
 #include "config.h"
+#include "drucker_prager.h"
 #include "material.h"
+#include "models.h"
+#include "mohr_coulomb.h"
 #include "point.h"
 
 static inline void tu_traps(void)
@@ -43,24 +47,62 @@ static inline double tu_uniform(tu_rng *r, double a, double b)
   return a + (b - a) * ((double)((x * 2685821657736338717ull) >> 11) / 9007199254740992.0);
 }
 
-static inline cfg_material tu_material(cfg_model model, double c, double phi, double psi)
+/* A material of the registered model named model: E = 1e7 Pa, nu = 0.3,
+ * rho = 1800 kg/m^3, K0 from nu, and for Mohr-Coulomb and Drucker-Prager
+ * c (Pa), phi and psi (deg), c_r = c, no softening, no tension cut-off,
+ * the return mapping.  Its parameter block is allocated: release it with
+ * cfg_material_clear (mat_prepare and point_create_from_cfg copy it). */
+static inline cfg_material tu_material(const char *model, double c, double phi, double psi)
 {
   cfg_material m;
   memset(&m, 0, sizeof m);
   strcpy(m.name, "test");
-  m.model = model;
+  m.model = models_find(model);
   m.density = 1800.0;
   m.young = 1.0e7;
   m.poisson = 0.3;
-  m.cohesion = c;
-  m.residual_cohesion = c;
-  m.softening_strain = 0.0;
-  m.friction_angle = phi;
-  m.dilatancy_angle = psi;
-  m.tensile_strength = -1.0;
   m.k0 = -1.0;
-  m.integration = INTEGRATION_RETURN_MAPPING;
+  if (m.model && m.model->params_size) {
+    m.params = calloc(1, m.model->params_size);
+    m.params_size = m.params ? m.model->params_size : 0;
+  }
+  if (m.params && (m.model == &mc_model || m.model == &dp_model)) {
+    /* the strength is the first member of both blocks */
+    strength_params *st = m.params;
+    st->c_peak = c;
+    st->c_res = c;
+    st->softening_strain = 0.0;
+    st->friction_angle = phi;
+    st->dilatancy_angle = psi;
+    st->tensile_strength = -1.0;
+  }
   return m;
+}
+
+/* The strength of a Mohr-Coulomb or Drucker-Prager material, as given and
+ * as prepared. */
+static inline strength_params *tu_strength(cfg_material *m)
+{
+  return m->params;
+}
+static inline const strength_params *tu_pst(const mat_params *p)
+{
+  return p->block;
+}
+
+/* The block of a Mohr-Coulomb material. */
+static inline mc_params *tu_mc(cfg_material *m)
+{
+  return m->params;
+}
+
+/* The prepared parameters of m alone (no lattice), m released: one
+ * allocation, free() it.  NULL when out of memory. */
+static inline mat_params *tu_prepare_clear(cfg_material *m)
+{
+  mat_params *p = mat_prepare(m, 1, 0.0);
+  cfg_material_clear(m);
+  return p;
 }
 
 /* Principal stresses of (xx yy zz xy), descending, and the eigenvectors

@@ -16,6 +16,7 @@
 #include "case.h"
 #include "config.h"
 #include "geometry.h"
+#include "mohr_coulomb.h"
 #include "sphsoil.h"
 #include "testutil.h"
 
@@ -904,9 +905,15 @@ START_TEST(defaults_filled)
   ck_assert_double_eq(cfg->h_over_dx, 1.5);
   ck_assert_double_eq(cfg->visc_theta, 10.0);
   ck_assert_double_eq(cfg->materials[0].k0, -1.0);
-  ck_assert_double_eq(cfg->materials[0].tensile_strength, -1.0);
-  ck_assert_double_eq(cfg->materials[0].residual_cohesion, 1500.0);
-  ck_assert_double_eq(cfg->materials[1].tensile_strength, -1.0);
+  {
+    /* the models' absent optional keys: no cut-off; c_r from c */
+    const mc_params *q = cfg->materials[0].params;
+    ck_assert_ptr_eq(cfg->materials[0].model, &mc_model);
+    ck_assert_double_eq(q->st.tensile_strength, -1.0);
+    ck_assert_double_eq(q->st.c_res, 1500.0);
+    ck_assert_str_eq(cfg->materials[1].model->name, "elastic");
+    ck_assert_ptr_null(cfg->materials[1].params);
+  }
   ck_assert_double_eq(cfg->stages[0].output_interval, 0.01);
   ck_assert_double_eq_tol(cfg->stages[0].series_interval, 0.0005, 1e-18);
   ck_assert_double_eq(cfg->stages[0].ke_tolerance, 0.0);
@@ -1098,8 +1105,9 @@ START_TEST(compression_case1_config)
     ck_assert_uint_eq(geom_count_body(cfg, i), i == 0 ? 231 : 33);
   ck_assert_int_eq(cfg->bodies[2].kind, KIND_PRESCRIBED);
   ck_assert_double_eq(cfg->bodies[2].velocity[1], -0.01);
-  ck_assert_int_eq(cfg->materials[0].model, MODEL_MOHR_COULOMB);
-  ck_assert_double_eq(cfg->materials[0].dilatancy_angle, 15.0); /* degrees */
+  ck_assert_str_eq(cfg->materials[0].model->name, "mohr_coulomb");
+  ck_assert_double_eq(((const mc_params *)cfg->materials[0].params)->st.dilatancy_angle,
+                      15.0); /* degrees */
   ck_assert_double_eq(cfg->monitors[2].width, 0.55);
   ck_assert_int_eq(cfg->monitors[2].type, MONITOR_REACTION);
   ck_assert_double_eq(cfg_end_time(cfg), 5.0);
@@ -1239,10 +1247,13 @@ START_TEST(material_from_json)
                                            "1e4, \"friction_angle\": 30, \"dilatancy_angle\": 15}",
                                            &m, err, sizeof err),
                    0);
-  ck_assert_int_eq(m.model, MODEL_MOHR_COULOMB);
-  ck_assert_double_eq(m.residual_cohesion, 1e4);
-  ck_assert_double_eq(m.dilatancy_angle, 15.0);
-  ck_assert_double_eq(m.tensile_strength, -1.0);
+  ck_assert_ptr_eq(m.model, &mc_model);
+  ck_assert_uint_eq(m.params_size, sizeof(mc_params));
+  ck_assert_double_eq(((const mc_params *)m.params)->st.c_res, 1e4);
+  ck_assert_double_eq(((const mc_params *)m.params)->st.dilatancy_angle, 15.0);
+  ck_assert_double_eq(((const mc_params *)m.params)->st.tensile_strength, -1.0);
+  ck_assert_int_eq(((const mc_params *)m.params)->integration, MC_RETURN_MAPPING);
+  cfg_material_clear(&m);
   ck_assert_int_eq(case_material_from_json("{\"model\": \"elastic\", \"young\": -1, \"poisson\": "
                                            "0.5, \"density\": 1800, \"cohesion\": 3}",
                                            &m, err, sizeof err),

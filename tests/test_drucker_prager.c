@@ -57,30 +57,31 @@ START_TEST(test_random_returns)
 {
   tu_rng r = {0x510e527fade682d1ull};
   int i, nplastic = 0, ncone = 0, napex = 0, ntension = 0;
+  mat_params *p = NULL;
   tu_traps();
   for (i = 0; i < 10000; i++) {
     const double *ps = dp_sets[i % DP_NSETS];
     double c = tu_uniform(&r, 2.1e3, 3.3e4);
-    cfg_material m = tu_material(MODEL_DRUCKER_PRAGER, c, ps[0], ps[1]);
-    mat_params p;
+    cfg_material m = tu_material("drucker_prager", c, ps[0], ps[1]);
     double s0[4] = {0, 0, 0, 0}, sb[4], s[4], deps[4], k, k0, f;
     unsigned fl, fl0;
     mat_result res;
 
-    m.tensile_strength = ps[2];
-    m.residual_cohesion = ps[3] * c;
-    m.softening_strain = ps[4];
-    mat_params_init(&p, &m);
+    tu_strength(&m)->tensile_strength = ps[2];
+    tu_strength(&m)->c_res = ps[3] * c;
+    tu_strength(&m)->softening_strain = ps[4];
+    free(p); /* the previous state's */
+    p = tu_prepare_clear(&m);
     k0 = ps[4] > 0.0 ? tu_uniform(&r, 0.0, 1.5 * ps[4]) : 0.0;
     fl0 = (ps[3] != 1.0 && i % 3 == 0) ? MAT_FLAG_FAILED : 0u;
     tu_random_stress(&r, -17.0 * c, 4.5 * c, sb);
-    tu_deps_for(&p, s0, sb, deps);
+    tu_deps_for(p, s0, sb, deps);
     memcpy(s, s0, sizeof s);
     k = k0;
     fl = fl0;
-    ck_assert_int_eq(dp_update(&p, s, deps, &k, &fl, &res), 0);
+    ck_assert_int_eq(dp_update(p, s, deps, &k, &fl, &res), 0);
     ck_assert(isfinite(s[0]) && isfinite(s[1]) && isfinite(s[2]) && isfinite(s[3]));
-    f = dp_yield(&p, s, k, fl);
+    f = dp_yield(p, s, k, fl);
     if (!res.plastic) {
       ck_assert(f <= 1e-9 * c);
       continue;
@@ -95,7 +96,8 @@ START_TEST(test_random_returns)
     {
       /* flow: deps_p = dl (alpha_psi I + s / (2 sqrt J2)) on the cone, in
        * the cone of the potential's subgradients at the apex */
-      double ap = dp_alpha(p.psi), pm, dev[4], sdev[4], tr, ndev, sq, cc = mat_cohesion(&p, k, fl);
+      double ap = dp_alpha(tu_pst(p)->psi), pm, dev[4], sdev[4], tr, ndev, sq,
+             cc = strength_cohesion(tu_pst(p), k, fl);
       int j;
       tr = res.deps_p[0] + res.deps_p[1] + res.deps_p[2];
       for (j = 0; j < 3; j++)
@@ -116,12 +118,13 @@ START_TEST(test_random_returns)
           ck_assert(fabs(dev[j] - dl * sdev[j] / (2.0 * sq)) <= 1e-8 * dl);
       } else if (ap > 0.0) {
         napex++;
-        ck_assert_double_eq_tol(pm, cc / tan(p.phi), 1e-9 * c);
+        ck_assert_double_eq_tol(pm, cc / tan(tu_pst(p)->phi), 1e-9 * c);
         ck_assert(ndev * sqrt(2.0) <= tr / (3.0 * ap) * (1.0 + 1e-9));
       }
       ck_assert_double_eq_tol(k - k0, mat_equivalent_strain(res.deps_p), 1e-9 * (k - k0));
     }
   }
+  free(p);
   ck_assert_int_gt(nplastic, 6000);
   ck_assert_int_gt(ncone, 3000);
   ck_assert_int_gt(napex, 10);
@@ -136,23 +139,24 @@ START_TEST(test_associated_closest_point)
    * direction (golden section) and over random other directions. */
   tu_rng r = {0x9b05688c2b3e6c1full};
   int i, nret = 0;
+  mat_params *p = NULL;
   tu_traps();
   for (i = 0; i < 400; i++) {
     double c = 1.234e4;
-    cfg_material m = tu_material(MODEL_DRUCKER_PRAGER, c, 32.5, 32.5);
-    mat_params p;
+    cfg_material m = tu_material("drucker_prager", c, 32.5, 32.5);
     double s0[4] = {0, 0, 0, 0}, sb[4], s[4], deps[4], k = 0.0, al, kk, pb, sbd[4], sqb;
     double lo, hi, dmin, dret;
     unsigned fl = 0;
     mat_result res;
     int j, it;
-    mat_params_init(&p, &m);
-    al = dp_alpha(p.phi);
-    kk = dp_k(p.phi, c);
+    free(p); /* the previous state's */
+    p = tu_prepare_clear(&m);
+    al = dp_alpha(tu_pst(p)->phi);
+    kk = dp_k(tu_pst(p)->phi, c);
     tu_random_stress(&r, -9.0 * c, 5.0 * c, sb);
-    tu_deps_for(&p, s0, sb, deps);
+    tu_deps_for(p, s0, sb, deps);
     memcpy(s, s0, sizeof s);
-    dp_update(&p, s, deps, &k, &fl, &res);
+    dp_update(p, s, deps, &k, &fl, &res);
     if (!res.plastic)
       continue;
     nret++;
@@ -166,7 +170,7 @@ START_TEST(test_associated_closest_point)
       double d[4], e[4];
       for (j = 0; j < 4; j++)
         d[j] = sb[j] - s[j];
-      mat_elastic_strain(&p, d, e);
+      mat_elastic_strain(p, d, e);
       dret = d[0] * e[0] + d[1] * e[1] + d[2] * e[2] + 2.0 * d[3] * e[3];
     }
     /* energy distance from the trial to the surface point at mean stress x
@@ -174,7 +178,7 @@ START_TEST(test_associated_closest_point)
 #define DP_DIST(x, out)                                                                            \
   do {                                                                                             \
     double rad_ = fmax(kk - 3.0 * al * (x), 0.0);                                                  \
-    (out) = 9.0 * (pb - (x)) * (pb - (x)) / (9.0 * p.bulk) + (sqb - rad_) * (sqb - rad_) / p.mu;   \
+    (out) = 9.0 * (pb - (x)) * (pb - (x)) / (9.0 * p->bulk) + (sqb - rad_) * (sqb - rad_) / p->mu; \
   } while (0)
     lo = pb - 20.0 * c;
     hi = kk / (3.0 * al);
@@ -207,11 +211,12 @@ START_TEST(test_associated_closest_point)
         q[j] = (j < 3 ? x : 0.0) + rad * dirs[j] / nd;
       for (j = 0; j < 4; j++)
         d[j] = sb[j] - q[j];
-      mat_elastic_strain(&p, d, e);
+      mat_elastic_strain(p, d, e);
       dq = d[0] * e[0] + d[1] * e[1] + d[2] * e[2] + 2.0 * d[3] * e[3];
       ck_assert(dq >= dret * (1.0 - 1e-9));
     }
   }
+  free(p);
   ck_assert_int_gt(nret, 200);
 }
 END_TEST
@@ -223,38 +228,40 @@ START_TEST(test_zero_angles_and_apex)
   tu_traps();
   for (i = 0; i < 3000; i++) {
     double c = 8.765e3;
-    cfg_material m = tu_material(MODEL_DRUCKER_PRAGER, c, (i % 2) ? 0.0 : 26.6, 0.0);
-    mat_params p;
+    cfg_material m = tu_material("drucker_prager", c, (i % 2) ? 0.0 : 26.6, 0.0);
+    mat_params *p;
     double s0[4] = {0, 0, 0, 0}, sb[4], s[4], deps[4], k = 0.0;
     unsigned fl = 0;
     mat_result res;
-    mat_params_init(&p, &m);
+    p = tu_prepare_clear(&m);
     tu_random_stress(&r, -12.0 * c, 6.0 * c, sb);
     if (i % 5 == 0)
       sb[0] = sb[1] = sb[2] = fabs(sb[0]), sb[3] = 0.0;
-    tu_deps_for(&p, s0, sb, deps);
+    tu_deps_for(p, s0, sb, deps);
     memcpy(s, s0, sizeof s);
-    dp_update(&p, s, deps, &k, &fl, &res);
+    dp_update(p, s, deps, &k, &fl, &res);
     ck_assert(isfinite(s[0]) && isfinite(s[1]) && isfinite(s[2]) && isfinite(s[3]) && isfinite(k));
-    ck_assert(!res.plastic || fabs(dp_yield(&p, s, k, fl)) <= 1e-9 * c);
-    if (p.sin_phi > 0.0 && i % 5 == 0 && sb[0] > c / tan(p.phi)) {
-      ck_assert_double_eq_tol(s[0], c / tan(p.phi), 1e-9 * c);
+    ck_assert(!res.plastic || fabs(dp_yield(p, s, k, fl)) <= 1e-9 * c);
+    if (tu_pst(p)->sin_phi > 0.0 && i % 5 == 0 && sb[0] > c / tan(tu_pst(p)->phi)) {
+      ck_assert_double_eq_tol(s[0], c / tan(tu_pst(p)->phi), 1e-9 * c);
       ck_assert_double_eq_tol(s[3], 0.0, 1e-9 * c);
     }
+    free(p);
   }
   {
     /* exactly at the apex */
-    cfg_material m = tu_material(MODEL_DRUCKER_PRAGER, 1.1e4, 28.0, 7.0);
-    mat_params p;
+    cfg_material m = tu_material("drucker_prager", 1.1e4, 28.0, 7.0);
+    mat_params *p;
     double a, s[4], d[4] = {2e-4, 2e-4, 2e-4, 0.0}, k = 0.0;
     unsigned fl = 0;
-    mat_params_init(&p, &m);
-    a = 1.1e4 / tan(p.phi);
+    p = tu_prepare_clear(&m);
+    a = 1.1e4 / tan(tu_pst(p)->phi);
     s[0] = s[1] = s[2] = a, s[3] = 0.0;
-    ck_assert(fabs(dp_yield(&p, s, 0.0, 0)) <= 1e-9 * 1.1e4);
-    dp_update(&p, s, d, &k, &fl, NULL);
+    ck_assert(fabs(dp_yield(p, s, 0.0, 0)) <= 1e-9 * 1.1e4);
+    dp_update(p, s, d, &k, &fl, NULL);
     ck_assert_double_eq_tol(s[0], a, 1e-9 * a);
     ck_assert_double_eq_tol(s[2], a, 1e-9 * a);
+    free(p);
   }
 }
 END_TEST
@@ -272,10 +279,11 @@ START_TEST(test_compression_matches_mohr_coulomb)
   tu_traps();
   for (k = 0; k < 2; k++) {
     double psi = k ? 30.0 : 15.0, qlim = dp_collapse(1e4, 30.0, psi), rate, rate_th;
-    cfg_material m = tu_material(MODEL_DRUCKER_PRAGER, 1e4, 30.0, psi);
+    cfg_material m = tu_material("drucker_prager", 1e4, 30.0, psi);
     sphsoil_point *pt;
     int i;
     ck_assert_int_eq(point_create_from_cfg(&m, &pt), SPHSOIL_OK);
+    cfg_material_clear(&m); /* the point has its copy */
     ck_assert_int_eq(tu_compression(pt, 1.37e-5, N, q, ea, ev), SPHSOIL_OK);
     rate = (ev[N - 1] - ev[N - 301]) / (ea[N - 1] - ea[N - 301]);
     rate_th = 2.0 * sin(psi * PI / 180.0) / (1.0 - sin(psi * PI / 180.0));
@@ -306,12 +314,13 @@ START_TEST(test_softening_and_tension)
   int sudden;
   tu_traps();
   for (sudden = 0; sudden < 2; sudden++) {
-    cfg_material m = tu_material(MODEL_DRUCKER_PRAGER, 1e4, 30.0, 15.0);
+    cfg_material m = tu_material("drucker_prager", 1e4, 30.0, 15.0);
     sphsoil_point *pt;
     double qres = dp_collapse(2.385e3, 30.0, 15.0);
-    m.residual_cohesion = 2.385e3;
-    m.softening_strain = sudden ? 0.0 : 0.0173;
+    tu_strength(&m)->c_res = 2.385e3;
+    tu_strength(&m)->softening_strain = sudden ? 0.0 : 0.0173;
     ck_assert_int_eq(point_create_from_cfg(&m, &pt), SPHSOIL_OK);
+    cfg_material_clear(&m); /* the point has its copy */
     ck_assert_int_eq(tu_compression(pt, 1.37e-5, N, q, ea, ev), SPHSOIL_OK);
     ck_assert_msg(fabs(q[N - 1] / qres - 1.0) <= 0.005, "final %.9g, residual %.9g", q[N - 1],
                   qres);
@@ -319,12 +328,13 @@ START_TEST(test_softening_and_tension)
     sphsoil_point_destroy(pt);
   }
   {
-    cfg_material m = tu_material(MODEL_DRUCKER_PRAGER, 1e4, 30.0, 15.0);
+    cfg_material m = tu_material("drucker_prager", 1e4, 30.0, 15.0);
     sphsoil_point *pt;
     double s[4], smax = 0.0;
     int i;
-    m.tensile_strength = t;
+    tu_strength(&m)->tensile_strength = t;
     ck_assert_int_eq(point_create_from_cfg(&m, &pt), SPHSOIL_OK);
+    cfg_material_clear(&m); /* the point has its copy */
     for (i = 0; i < 600; i++) {
       ck_assert_int_eq(sphsoil_point_step(pt, d, ctl, tg, s), SPHSOIL_OK);
       smax = fmax(smax, s[1]);
@@ -340,20 +350,17 @@ END_TEST
 START_TEST(test_nonfinite_input)
 {
   /* the update refuses non-finite input (-1) instead of spreading NaN */
-  cfg_material m = tu_material(MODEL_DRUCKER_PRAGER, 1e4, 30.0, 15.0);
-  mat_params p;
+  cfg_material m = tu_material("drucker_prager", 1e4, 30.0, 15.0);
+  mat_params *p;
   double s[4] = {0, 0, 0, 0}, d[4] = {0.0, INFINITY, 0.0, 0.0}, k = 0.0;
   unsigned fl = 0;
-  int integ;
   tu_traps();
-  for (integ = 0; integ < 2; integ++) {
-    m.integration = (cfg_integration)integ;
-    mat_params_init(&p, &m);
-    ck_assert_int_eq(dp_update(&p, s, d, &k, &fl, NULL), -1);
-    d[1] = 0.0, s[2] = NAN;
-    ck_assert_int_eq(dp_update(&p, s, d, &k, &fl, NULL), -1);
-    s[2] = 0.0, d[1] = INFINITY;
-  }
+  p = tu_prepare_clear(&m);
+  ck_assert_ptr_nonnull(p);
+  ck_assert_int_eq(dp_update(p, s, d, &k, &fl, NULL), -1);
+  d[1] = 0.0, s[2] = NAN;
+  ck_assert_int_eq(dp_update(p, s, d, &k, &fl, NULL), -1);
+  free(p);
 }
 END_TEST
 

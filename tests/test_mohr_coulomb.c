@@ -25,13 +25,15 @@
 
 #define PI 3.14159265358979323846
 
-static mat_params mcp(double c, double phi, double psi, double t, cfg_integration integ)
+/* Prepared Mohr-Coulomb parameters (free() them). */
+static mat_params *mcp(double c, double phi, double psi, double t, mc_integration integ)
 {
-  cfg_material m = tu_material(MODEL_MOHR_COULOMB, c, phi, psi);
-  mat_params p;
-  m.tensile_strength = t;
-  m.integration = integ;
-  mat_params_init(&p, &m);
+  cfg_material m = tu_material("mohr_coulomb", c, phi, psi);
+  mat_params *p;
+  tu_strength(&m)->tensile_strength = t;
+  tu_mc(&m)->integration = integ;
+  p = tu_prepare_clear(&m);
+  ck_assert_ptr_nonnull(p);
   return p;
 }
 
@@ -113,22 +115,22 @@ static const double mc_sets[][5] = {
 static int mc_flow_ok(const mat_params *p, double c, const double s[3], const double x[3],
                       double trial_scale, int *on_plane, int *at_apex)
 {
-  double gens[12][3], m1 = 0.5 * (1.0 + p->sin_phi), m3 = 0.5 * (1.0 - p->sin_phi);
-  double n1 = 0.5 * (1.0 + p->sin_psi), n3 = 0.5 * (1.0 - p->sin_psi);
+  double gens[12][3], m1 = 0.5 * (1.0 + tu_pst(p)->sin_phi), m3 = 0.5 * (1.0 - tu_pst(p)->sin_phi);
+  double n1 = 0.5 * (1.0 + tu_pst(p)->sin_psi), n3 = 0.5 * (1.0 - tu_pst(p)->sin_psi);
   /* activity within rounding of the trial's size (for c = 0 the apex is 0) */
   double tol = 1e-9 * (c + tu_absmax(s, 3) + 1e-3 * trial_scale);
   int ng = 0, nmc = 0, i, j;
   for (i = 0; i < 3; i++)
     for (j = 0; j < 3; j++)
-      if (i != j && fabs(m1 * s[i] - m3 * s[j] - c * p->cos_phi) <= tol) {
+      if (i != j && fabs(m1 * s[i] - m3 * s[j] - c * tu_pst(p)->cos_phi) <= tol) {
         memset(gens[ng], 0, sizeof gens[ng]);
         gens[ng][i] = n1;
         gens[ng][j] = -n3;
         ng++, nmc++;
       }
-  if (p->tensile_strength >= 0.0)
+  if (tu_pst(p)->tensile_strength >= 0.0)
     for (i = 0; i < 3; i++)
-      if (fabs(s[i] - p->tensile_strength) <= tol) {
+      if (fabs(s[i] - tu_pst(p)->tensile_strength) <= tol) {
         memset(gens[ng], 0, sizeof gens[ng]);
         gens[ng][i] = 1.0;
         ng++;
@@ -138,52 +140,55 @@ static int mc_flow_ok(const mat_params *p, double c, const double s[3], const do
   return ng > 0 && tu_in_cone(x, gens, ng, 1e-7);
 }
 
-static void mc_random_returns(cfg_integration integ, unsigned long long seed, int check_flow)
+static void mc_random_returns(mc_integration integ, unsigned long long seed, int check_flow)
 {
   tu_rng r = {seed};
   int i, nplastic = 0, nplane = 0, napex_psi0 = 0;
   double worst = 0.0;
+  mat_params *p = NULL;
   tu_traps();
   for (i = 0; i < 10000; i++) {
     const double *ps = mc_sets[i % MC_NSETS];
     double c = tu_uniform(&r, 2.1e3, 3.3e4);
-    cfg_material m = tu_material(MODEL_MOHR_COULOMB, c, ps[0], ps[1]);
-    mat_params p;
+    cfg_material m = tu_material("mohr_coulomb", c, ps[0], ps[1]);
     double s0[4] = {0, 0, 0, 0}, sb[4], s[4], deps[4], k, k0, f, cnew;
     unsigned fl, fl0;
     mat_result res;
 
-    m.tensile_strength = ps[2];
-    m.residual_cohesion = ps[3] * c;
-    m.softening_strain = ps[4];
-    m.integration = integ;
-    mat_params_init(&p, &m);
+    tu_strength(&m)->tensile_strength = ps[2];
+    tu_strength(&m)->c_res = ps[3] * c;
+    tu_strength(&m)->softening_strain = ps[4];
+    tu_mc(&m)->integration = integ;
+    free(p); /* the previous state's */
+    p = tu_prepare_clear(&m);
+    ck_assert_ptr_nonnull(p);
     k0 = ps[4] > 0.0 ? tu_uniform(&r, 0.0, 1.5 * ps[4]) : 0.0;
     fl0 = (ps[3] != 1.0 && i % 3 == 0) ? MAT_FLAG_FAILED : 0u;
     tu_random_stress(&r, -17.0 * c, 4.5 * c, sb);
     if (i % 2) { /* a start state inside the surface (matters for the tangent method) */
       tu_random_stress(&r, -4.0 * c, 0.2 * c, s0);
-      if (mc_yield(&p, s0, k0, fl0) > 0.0)
+      if (mc_yield(p, s0, k0, fl0) > 0.0)
         s0[0] = s0[1] = s0[2] = s0[3] = 0.0;
     }
-    tu_deps_for(&p, s0, sb, deps);
+    tu_deps_for(p, s0, sb, deps);
     memcpy(s, s0, sizeof s);
     k = k0;
     fl = fl0;
-    ck_assert_int_eq(mc_update(&p, s, deps, &k, &fl, &res), 0);
+    ck_assert_int_eq(mc_update(p, s, deps, &k, &fl, &res), 0);
     ck_assert_msg(isfinite(s[0]) && isfinite(s[1]) && isfinite(s[2]) && isfinite(s[3]) &&
                       isfinite(k),
                   "state %d not finite", i);
-    f = mc_yield(&p, s, k, fl);
-    cnew = mat_cohesion(&p, k, fl);
+    f = mc_yield(p, s, k, fl);
+    cnew = strength_cohesion(tu_pst(p), k, fl);
     ck_assert(k >= k0);
     if (res.plastic) {
       nplastic++;
       /* failure (the cohesion drop) is reaching the Mohr-Coulomb criterion
        * with the cohesion of the start state; a return for tension alone
        * cracks the point and leaves the failure flag as it was */
-      const double fmc = mc_yield_principal(sb, p.sin_phi, p.cos_phi, /* sb: the trial */
-                                            mat_cohesion(&p, k0, fl0));
+      const double fmc =
+          mc_yield_principal(sb, tu_pst(p)->sin_phi, tu_pst(p)->cos_phi, /* sb: the trial */
+                             strength_cohesion(tu_pst(p), k0, fl0));
       if (fmc > 1e-9 * c)
         ck_assert_msg(fl & MAT_FLAG_FAILED, "state %d: shear failure not flagged", i);
       else if (!(fl0 & MAT_FLAG_FAILED) && fmc < -1e-9 * c)
@@ -202,7 +207,7 @@ static void mc_random_returns(cfg_integration integ, unsigned long long seed, in
       int j, on_plane, at_apex, ok;
       for (j = 0; j < 4; j++)
         dsig[j] = s[j] - s0[j];
-      mat_elastic_strain(&p, dsig, ee);
+      mat_elastic_strain(p, dsig, ee);
       for (j = 0; j < 4; j++) {
         dp[j] = deps[j] - ee[j];
         ck_assert(fabs(dp[j] - res.deps_p[j]) <= 1e-9 * tu_absmax(deps, 4) + 1e-300);
@@ -213,12 +218,13 @@ static void mc_random_returns(cfg_integration integ, unsigned long long seed, in
       ck_assert(tu_offdiag(s, V) <= 1e-9 * tu_absmax(sc, 3));
       ck_assert(tu_offdiag(dp, V) <= 1e-9 * tu_absmax(x, 3));
       ck_assert_double_eq_tol(k - k0, mat_equivalent_strain(dp), 1e-9 * (k - k0) + 1e-300);
-      ok = mc_flow_ok(&p, cnew, sc, x, tu_absmax(ev, 3), &on_plane, &at_apex);
-      if (at_apex && p.sin_psi == 0.0) {
+      ok = mc_flow_ok(p, cnew, sc, x, tu_absmax(ev, 3), &on_plane, &at_apex);
+      if (at_apex && tu_pst(p)->sin_psi == 0.0) {
         /* psi = 0 beyond the apex: no volume-preserving flow reaches the
          * surface; the documented answer is the apex itself */
         napex_psi0++;
-        ck_assert(fabs(sc[0] - cnew * p.cos_phi / p.sin_phi) <= 1e-9 * (c + tu_absmax(ev, 3)));
+        ck_assert(fabs(sc[0] - cnew * tu_pst(p)->cos_phi / tu_pst(p)->sin_phi) <=
+                  1e-9 * (c + tu_absmax(ev, 3)));
         continue;
       }
       ck_assert_msg(ok,
@@ -229,11 +235,12 @@ static void mc_random_returns(cfg_integration integ, unsigned long long seed, in
       if (on_plane) {
         /* on the plane: volumetric / shear = sin(psi) */
         double e1 = fmax(fmax(x[0], x[1]), x[2]), e3 = fmin(fmin(x[0], x[1]), x[2]);
-        ck_assert_double_eq_tol((x[0] + x[1] + x[2]) / (e1 - e3), p.sin_psi, 1e-8);
+        ck_assert_double_eq_tol((x[0] + x[1] + x[2]) / (e1 - e3), tu_pst(p)->sin_psi, 1e-8);
         nplane++;
       }
     }
   }
+  free(p);
   ck_assert_int_gt(nplastic, 6000);
   if (check_flow) {
     ck_assert_int_gt(nplane, 1000);
@@ -241,18 +248,18 @@ static void mc_random_returns(cfg_integration integ, unsigned long long seed, in
   }
   /* measured: return mapping 8e-14 c, tangent 1.7e-12 c (the tangent's
    * drift correction stops at |f| <= 1e-13 (c + |sigma|)) */
-  ck_assert(worst <= (integ == INTEGRATION_TANGENT ? 1e-11 : 1e-12));
+  ck_assert(worst <= (integ == MC_TANGENT ? 1e-11 : 1e-12));
 }
 
 START_TEST(test_return_mapping_random)
 {
-  mc_random_returns(INTEGRATION_RETURN_MAPPING, 0x853c49e6748fea9bull, 1);
+  mc_random_returns(MC_RETURN_MAPPING, 0x853c49e6748fea9bull, 1);
 }
 END_TEST
 
 START_TEST(test_tangent_random)
 {
-  mc_random_returns(INTEGRATION_TANGENT, 0xda3e39cb94b95bdbull, 0);
+  mc_random_returns(MC_TANGENT, 0xda3e39cb94b95bdbull, 0);
 }
 END_TEST
 
@@ -312,8 +319,8 @@ START_TEST(test_associated_closest_point)
   tu_traps();
   for (i = 0; i < 240; i++) {
     double c = 1.234e4, t = (i % 2) ? 3.21e3 : -1.0;
-    mat_params p = mcp(c, 32.5, 32.5, t, INTEGRATION_RETURN_MAPPING);
-    double a[9][3], kk[9], m1 = 0.5 * (1 + p.sin_phi), m3 = 0.5 * (1 - p.sin_phi);
+    mat_params *p = mcp(c, 32.5, 32.5, t, MC_RETURN_MAPPING);
+    double a[9][3], kk[9], m1 = 0.5 * (1 + tu_pst(p)->sin_phi), m3 = 0.5 * (1 - tu_pst(p)->sin_phi);
     double s0[4] = {0, 0, 0, 0}, sb[4], s[4], deps[4], k = 0.0, V[9], yb[3], xc[3], xd[3];
     double inner[3], dc, dd;
     unsigned fl = 0;
@@ -326,7 +333,7 @@ START_TEST(test_associated_closest_point)
           memset(a[n], 0, sizeof a[n]);
           a[n][ii] = m1;
           a[n][jj] = -m3;
-          kk[n++] = c * p.cos_phi;
+          kk[n++] = c * tu_pst(p)->cos_phi;
         }
     if (t >= 0.0)
       for (ii = 0; ii < 3; ii++) {
@@ -335,17 +342,19 @@ START_TEST(test_associated_closest_point)
         kk[n++] = t;
       }
     tu_random_stress(&r, -9.0 * c, 5.0 * c, sb);
-    tu_deps_for(&p, s0, sb, deps);
+    tu_deps_for(p, s0, sb, deps);
     memcpy(s, s0, sizeof s);
-    mc_update(&p, s, deps, &k, &fl, &res);
-    if (!res.plastic)
+    mc_update(p, s, deps, &k, &fl, &res);
+    if (!res.plastic) {
+      free(p);
       continue;
+    }
     nret++;
     tu_eigen(sb, yb, V);
     tu_in_basis(s, V, xc);
-    mc_dykstra(&p, a, kk, n, yb, xd);
-    dc = mc_energy3(&p, yb, xc);
-    dd = mc_energy3(&p, yb, xd);
+    mc_dykstra(p, a, kk, n, yb, xd);
+    dc = mc_energy3(p, yb, xc);
+    dd = mc_energy3(p, yb, xd);
     /* the same point as the constrained minimisation, and not farther */
     ck_assert_msg(fabs(xc[0] - xd[0]) + fabs(xc[1] - xd[1]) + fabs(xc[2] - xd[2]) <= 1e-6 * c,
                   "state %d: return (%g %g %g), Dykstra (%g %g %g)", i, xc[0], xc[1], xc[2], xd[0],
@@ -353,9 +362,10 @@ START_TEST(test_associated_closest_point)
     ck_assert(dc <= dd * (1.0 + 1e-9) + 1e-300);
     worst_d = fmax(worst_d, fabs(xc[0] - xd[0]) + fabs(xc[1] - xd[1]) + fabs(xc[2] - xd[2]));
     /* sampling: points of the surface near the return are not closer */
-    inner[0] = inner[1] = inner[2] = fmin(c * p.cos_phi / p.sin_phi, t >= 0.0 ? t : HUGE_VAL) - c;
+    inner[0] = inner[1] = inner[2] =
+        fmin(c * tu_pst(p)->cos_phi / tu_pst(p)->sin_phi, t >= 0.0 ? t : HUGE_VAL) - c;
     for (smp = 0; smp < 300; smp++) {
-      double z[3], lo = 0.0, hi = 1.0, w = 0.05 * (sqrt(2.0 * p.mu * dc) + c), q[3];
+      double z[3], lo = 0.0, hi = 1.0, w = 0.05 * (sqrt(2.0 * p->mu * dc) + c), q[3];
       int b;
       for (jj = 0; jj < 3; jj++)
         z[jj] = xc[jj] + tu_uniform(&r, -w, w);
@@ -380,9 +390,10 @@ START_TEST(test_associated_closest_point)
       }
       for (jj = 0; jj < 3; jj++)
         q[jj] = inner[jj] + lo * (z[jj] - inner[jj]);
-      ck_assert_msg(mc_energy3(&p, yb, q) >= dc * (1.0 - 1e-9),
+      ck_assert_msg(mc_energy3(p, yb, q) >= dc * (1.0 - 1e-9),
                     "state %d: a surface point closer than the return", i);
     }
+    free(p);
   }
   ck_assert_int_gt(nret, 150);
   (void)worst_d;
@@ -401,23 +412,23 @@ START_TEST(test_tresca_and_psi_zero)
   for (integ = 0; integ < 2; integ++)
     for (i = 0; i < 3000; i++) {
       double c = 8.765e3;
-      mat_params p =
-          mcp(c, (i % 2) ? 0.0 : 26.6, 0.0, (i % 3 == 0) ? 1.9e3 : -1.0, (cfg_integration)integ);
+      mat_params *p =
+          mcp(c, (i % 2) ? 0.0 : 26.6, 0.0, (i % 3 == 0) ? 1.9e3 : -1.0, (mc_integration)integ);
       double s0[4] = {0, 0, 0, 0}, sb[4], s[4], deps[4], k = 0.0;
       unsigned fl = 0;
       mat_result res;
       tu_random_stress(&r, -12.0 * c, 6.0 * c, sb);
       if (i % 5 == 0) /* hydrostatic, beyond the apex for phi > 0 */
         sb[0] = sb[1] = sb[2] = fabs(sb[0]), sb[3] = 0.0;
-      tu_deps_for(&p, s0, sb, deps);
+      tu_deps_for(p, s0, sb, deps);
       memcpy(s, s0, sizeof s);
-      ck_assert_int_eq(mc_update(&p, s, deps, &k, &fl, &res), 0);
+      ck_assert_int_eq(mc_update(p, s, deps, &k, &fl, &res), 0);
       ck_assert(isfinite(s[0]) && isfinite(s[1]) && isfinite(s[2]) && isfinite(s[3]));
       ck_assert(isfinite(k) && isfinite(res.deps_p[0]));
-      ck_assert(fabs(mc_yield(&p, s, k, fl)) <= 1e-9 * c || !res.plastic);
-      if (p.sin_phi > 0.0 && p.tensile_strength < 0.0 && i % 5 == 0) {
+      ck_assert(fabs(mc_yield(p, s, k, fl)) <= 1e-9 * c || !res.plastic);
+      if (tu_pst(p)->sin_phi > 0.0 && tu_pst(p)->tensile_strength < 0.0 && i % 5 == 0) {
         /* hydrostatic trial beyond c cot(phi), psi = 0: the apex */
-        double apex = c * p.cos_phi / p.sin_phi;
+        double apex = c * tu_pst(p)->cos_phi / tu_pst(p)->sin_phi;
         if (sb[0] > apex) {
           ck_assert_double_eq_tol(s[0], apex, 1e-9 * c);
           ck_assert_double_eq_tol(s[1], apex, 1e-9 * c);
@@ -425,6 +436,7 @@ START_TEST(test_tresca_and_psi_zero)
           ck_assert_double_eq_tol(s[3], 0.0, 1e-9 * c);
         }
       }
+      free(p);
     }
 }
 END_TEST
@@ -435,8 +447,8 @@ START_TEST(test_apex_and_edges_exact)
   tu_traps();
   for (integ = 0; integ < 2; integ++) {
     double c = 1.234e4;
-    mat_params p = mcp(c, 31.2, 12.4, -1.0, (cfg_integration)integ);
-    double apex = c * p.cos_phi / p.sin_phi, s[4], deps[4], k, ev[3], V[9], sb[4];
+    mat_params *p = mcp(c, 31.2, 12.4, -1.0, (mc_integration)integ);
+    double apex = c * tu_pst(p)->cos_phi / tu_pst(p)->sin_phi, s[4], deps[4], k, ev[3], V[9], sb[4];
     const double zero[4] = {0, 0, 0, 0};
     unsigned fl;
     mat_result res;
@@ -448,12 +460,12 @@ START_TEST(test_apex_and_edges_exact)
       k = 0.0, fl = 0;
       deps[0] = deps[1] = deps[2] = j ? 3.3e-4 : 0.0;
       deps[3] = 0.0;
-      ck_assert_int_eq(mc_update(&p, s, j ? deps : zero, &k, &fl, &res), 0);
+      ck_assert_int_eq(mc_update(p, s, j ? deps : zero, &k, &fl, &res), 0);
       ck_assert(isfinite(s[0]) && isfinite(s[3]));
       ck_assert_double_eq_tol(s[0], apex, 1e-9 * c);
       ck_assert_double_eq_tol(s[1], apex, 1e-9 * c);
       ck_assert_double_eq_tol(s[2], apex, 1e-9 * c);
-      ck_assert(fabs(mc_yield(&p, s, k, fl)) <= 1e-9 * c);
+      ck_assert(fabs(mc_yield(p, s, k, fl)) <= 1e-9 * c);
     }
 
     /* 2. trial exactly on the edge s1 = s2 (zz equal to the in-plane major) */
@@ -463,12 +475,12 @@ START_TEST(test_apex_and_edges_exact)
       sb[2] = 0.5 * (sb[0] + sb[1]) + hypot(0.5 * (sb[0] - sb[1]), sb[3]);
       s[0] = s[1] = s[2] = s[3] = 0.0;
       k = 0.0, fl = 0;
-      tu_deps_for(&p, s, sb, deps);
-      ck_assert(mc_yield(&p, sb, 0.0, 0) > 0.0);
-      mc_update(&p, s, deps, &k, &fl, &res);
+      tu_deps_for(p, s, sb, deps);
+      ck_assert(mc_yield(p, sb, 0.0, 0) > 0.0);
+      mc_update(p, s, deps, &k, &fl, &res);
       tu_eigen(s, ev, V);
       ck_assert(res.plastic);
-      ck_assert(fabs(mc_yield(&p, s, k, fl)) <= 1e-9 * c);
+      ck_assert(fabs(mc_yield(p, s, k, fl)) <= 1e-9 * c);
       ck_assert_msg(fabs(ev[0] - ev[1]) <= 1e-9 * c, "edge s1 = s2 lost: %g %g %g", ev[0], ev[1],
                     ev[2]);
     }
@@ -477,30 +489,31 @@ START_TEST(test_apex_and_edges_exact)
       sb[0] = sb[1] = -4.4e4, sb[3] = 0.0, sb[2] = 1.1e3;
       s[0] = s[1] = s[2] = s[3] = 0.0;
       k = 0.0, fl = 0;
-      tu_deps_for(&p, s, sb, deps);
-      mc_update(&p, s, deps, &k, &fl, &res);
+      tu_deps_for(p, s, sb, deps);
+      mc_update(p, s, deps, &k, &fl, &res);
       ck_assert(res.plastic);
-      ck_assert(fabs(mc_yield(&p, s, k, fl)) <= 1e-9 * c);
+      ck_assert(fabs(mc_yield(p, s, k, fl)) <= 1e-9 * c);
       ck_assert_double_eq_tol(s[0], s[1], 1e-9 * c);
       ck_assert_double_eq_tol(s[3], 0.0, 1e-9 * c);
       ck_assert(s[2] > s[0]);
     }
     /* 4. starting on an edge of the surface and loading along it */
     {
-      double s3 = -2.9e4,
-             s1 = (c * p.cos_phi + 0.5 * (1 - p.sin_phi) * s3) / (0.5 * (1 + p.sin_phi));
+      double s3 = -2.9e4, s1 = (c * tu_pst(p)->cos_phi + 0.5 * (1 - tu_pst(p)->sin_phi) * s3) /
+                               (0.5 * (1 + tu_pst(p)->sin_phi));
       double d[4] = {1.5e-4, -2.3e-4, 1.5e-4, 0.0};
       s[0] = s1, s[1] = s3, s[2] = s1, s[3] = 0.0; /* s1 = s2 = xx = zz */
-      ck_assert(fabs(mc_yield(&p, s, 0.0, 0)) <= 1e-9 * c);
+      ck_assert(fabs(mc_yield(p, s, 0.0, 0)) <= 1e-9 * c);
       k = 0.0, fl = 0;
       for (j = 0; j < 20; j++) {
-        mc_update(&p, s, d, &k, &fl, &res);
+        mc_update(p, s, d, &k, &fl, &res);
         ck_assert(isfinite(s[0]) && isfinite(s[1]) && isfinite(s[2]));
-        ck_assert(fabs(mc_yield(&p, s, k, fl)) <= 1e-9 * c);
+        ck_assert(fabs(mc_yield(p, s, k, fl)) <= 1e-9 * c);
       }
       ck_assert(res.plastic);
       ck_assert_double_eq_tol(s[0], s[2], 1e-6 * c); /* still on the edge */
     }
+    free(p);
   }
 }
 END_TEST
@@ -572,10 +585,11 @@ START_TEST(test_compression_peak_and_dilation)
   int integ, i;
   tu_traps();
   for (integ = 0; integ < 2; integ++) {
-    cfg_material m = tu_material(MODEL_MOHR_COULOMB, 1e4, 30.0, 15.0);
+    cfg_material m = tu_material("mohr_coulomb", 1e4, 30.0, 15.0);
     sphsoil_point *pt;
-    m.integration = (cfg_integration)integ;
+    tu_mc(&m)->integration = (mc_integration)integ;
     ck_assert_int_eq(point_create_from_cfg(&m, &pt), SPHSOIL_OK);
+    cfg_material_clear(&m); /* the point has its copy */
     ck_assert_int_eq(tu_compression(pt, de, N, q[integ], ea[integ], ev[integ]), SPHSOIL_OK);
     peak[integ] = 0.0;
     for (i = 0; i < N; i++)
@@ -616,14 +630,15 @@ static void mc_softening_path(int sudden, int integ, double *q)
   static double ea[N], ev[N];
   const double c = 1e4, cr = 2.385e3, kr = 0.0173;
   const double qpeak = mc_peak_theory(c, 30.0), qres = mc_peak_theory(cr, 30.0);
-  cfg_material m = tu_material(MODEL_MOHR_COULOMB, c, 30.0, 15.0);
+  cfg_material m = tu_material("mohr_coulomb", c, 30.0, 15.0);
   sphsoil_point *pt;
   int i, ip = 0, nsoft = 0;
 
-  m.residual_cohesion = cr;
-  m.softening_strain = sudden ? 0.0 : kr;
-  m.integration = (cfg_integration)integ;
+  tu_strength(&m)->c_res = cr;
+  tu_strength(&m)->softening_strain = sudden ? 0.0 : kr;
+  tu_mc(&m)->integration = (mc_integration)integ;
   ck_assert_int_eq(point_create_from_cfg(&m, &pt), SPHSOIL_OK);
+  cfg_material_clear(&m); /* the point has its copy */
   for (i = 0; i < N; i++) {
     double kappa;
     ck_assert_int_eq(tu_compression(pt, 1.37e-5, 1, q + i, ea + i, ev + i), SPHSOIL_OK);
@@ -632,7 +647,7 @@ static void mc_softening_path(int sudden, int integ, double *q)
       ip = i;
     if (kappa > 0.0) {
       /* on the surface of the current cohesion */
-      double cc = mat_cohesion(&pt->par, kappa, pt->flags);
+      double cc = strength_cohesion(tu_pst(pt->par), kappa, pt->flags);
       ck_assert_msg(fabs(q[i] / mc_peak_theory(cc, 30.0) - 1.0) <= 1e-6,
                     "step %d: q = %.9g, 2 c(kappa) cos / (1 - sin) = %.9g", i, q[i],
                     mc_peak_theory(cc, 30.0));
@@ -663,8 +678,8 @@ static void mc_softening_both(int sudden)
   static double q[2][2600];
   double d = 0.0;
   int i;
-  mc_softening_path(sudden, INTEGRATION_RETURN_MAPPING, q[0]);
-  mc_softening_path(sudden, INTEGRATION_TANGENT, q[1]);
+  mc_softening_path(sudden, MC_RETURN_MAPPING, q[0]);
+  mc_softening_path(sudden, MC_TANGENT, q[1]);
   for (i = 0; i < 2600; i++)
     d = fmax(d, fabs(q[0][i] - q[1][i]));
   ck_assert_msg(d <= 1e-3 * mc_peak_theory(1e4, 30.0), "integrations differ by %g Pa", d);
@@ -692,24 +707,26 @@ START_TEST(test_sudden_drop_single_update)
   int integ;
   tu_traps();
   for (integ = 0; integ < 2; integ++) {
-    cfg_material m = tu_material(MODEL_MOHR_COULOMB, 2.0e4, 30.0, 10.0);
-    mat_params p;
+    cfg_material m = tu_material("mohr_coulomb", 2.0e4, 30.0, 10.0);
+    mat_params *p;
     double s[4] = {-2.0e3, -3.0e4, -8.0e3, 1.0e3}, d[4] = {2.0e-3, -2.0e-3, 0.0, 0.0}, k = 0.0;
     double sb[4];
     unsigned fl = 0;
     mat_result res;
-    m.residual_cohesion = 1470.0;
-    m.integration = (cfg_integration)integ;
-    mat_params_init(&p, &m);
+    tu_strength(&m)->c_res = 1470.0;
+    tu_mc(&m)->integration = (mc_integration)integ;
+    p = tu_prepare_clear(&m);
     memcpy(sb, s, sizeof sb);
-    mat_elastic_increment(&p, sb, d);
-    ck_assert(mc_yield(&p, s, 0.0, 0) < 0.0);
-    ck_assert(mc_yield(&p, sb, 0.0, 0) > 0.0);
-    mc_update(&p, s, d, &k, &fl, &res);
+    mat_elastic_increment(p, sb, d);
+    ck_assert(mc_yield(p, s, 0.0, 0) < 0.0);
+    ck_assert(mc_yield(p, sb, 0.0, 0) > 0.0);
+    mc_update(p, s, d, &k, &fl, &res);
     ck_assert(fl & MAT_FLAG_FAILED);
     ck_assert(res.plastic);
-    ck_assert_double_eq_tol(mat_cohesion(&p, k, fl), 1470.0, 1e-12);
-    ck_assert(fabs(mc_yield_principal(s, p.sin_phi, p.cos_phi, 1470.0)) <= 1e-9 * 2.0e4);
+    ck_assert_double_eq_tol(strength_cohesion(tu_pst(p), k, fl), 1470.0, 1e-12);
+    ck_assert(fabs(mc_yield_principal(s, tu_pst(p)->sin_phi, tu_pst(p)->cos_phi, 1470.0)) <=
+              1e-9 * 2.0e4);
+    free(p);
   }
 }
 END_TEST
@@ -723,13 +740,14 @@ START_TEST(test_tension_cutoff)
   int integ, i;
   tu_traps();
   for (integ = 0; integ < 2; integ++) {
-    cfg_material m = tu_material(MODEL_MOHR_COULOMB, 1e4, 30.0, 15.0);
+    cfg_material m = tu_material("mohr_coulomb", 1e4, 30.0, 15.0);
     sphsoil_point *pt;
     double s[4], smax = 0.0;
     int ncut = 0;
-    m.tensile_strength = t;
-    m.integration = (cfg_integration)integ;
+    tu_strength(&m)->tensile_strength = t;
+    tu_mc(&m)->integration = (mc_integration)integ;
     ck_assert_int_eq(point_create_from_cfg(&m, &pt), SPHSOIL_OK);
+    cfg_material_clear(&m); /* the point has its copy */
     ck_assert_int_eq(sphsoil_point_step(pt, d, ctl, tg, s), SPHSOIL_OK);
     ck_assert_double_eq_tol(s[1], 1e7 / (1.0 - 0.09) * 1.37e-5, 1e-6);
     for (i = 1; i < 600; i++) {
@@ -752,19 +770,17 @@ END_TEST
 START_TEST(test_nonfinite_input)
 {
   /* the update refuses non-finite input (-1) instead of spreading NaN */
-  cfg_material m = tu_material(MODEL_MOHR_COULOMB, 1e4, 30.0, 15.0);
-  mat_params p;
   double s[4] = {0, 0, 0, 0}, d[4] = {0.0, INFINITY, 0.0, 0.0}, k = 0.0;
   unsigned fl = 0;
   int integ;
   tu_traps();
   for (integ = 0; integ < 2; integ++) {
-    m.integration = (cfg_integration)integ;
-    mat_params_init(&p, &m);
-    ck_assert_int_eq(mc_update(&p, s, d, &k, &fl, NULL), -1);
+    mat_params *p = mcp(1e4, 30.0, 15.0, -1.0, (mc_integration)integ);
+    ck_assert_int_eq(mc_update(p, s, d, &k, &fl, NULL), -1);
     d[1] = 0.0, s[2] = NAN;
-    ck_assert_int_eq(mc_update(&p, s, d, &k, &fl, NULL), -1);
+    ck_assert_int_eq(mc_update(p, s, d, &k, &fl, NULL), -1);
     s[2] = 0.0, d[1] = INFINITY;
+    free(p);
   }
 }
 END_TEST

@@ -15,7 +15,7 @@
 
 START_TEST(test_create_errors)
 {
-  cfg_material m = tu_material(MODEL_MOHR_COULOMB, 1e4, 30.0, 15.0);
+  cfg_material m = tu_material("mohr_coulomb", 1e4, 30.0, 15.0);
   sphsoil_point *pt = (sphsoil_point *)&m; /* must be reset to NULL */
   tu_traps();
   ck_assert_int_eq(point_create_from_cfg(&m, NULL), SPHSOIL_ERR_ARG);
@@ -26,8 +26,12 @@ START_TEST(test_create_errors)
   ck_assert_ptr_null(pt);
   m.poisson = 0.3, m.young = -1.0;
   ck_assert_int_eq(point_create_from_cfg(&m, &pt), SPHSOIL_ERR_ARG);
-  m.young = 1e7, m.model = MODEL_COUNT;
+  m.young = 1e7, m.model = NULL;
   ck_assert_int_eq(point_create_from_cfg(&m, &pt), SPHSOIL_ERR_ARG);
+  m.model = models_find("elastic"); /* a block that is not the model's */
+  ck_assert_int_eq(point_create_from_cfg(&m, &pt), SPHSOIL_ERR_ARG);
+  ck_assert_ptr_null(pt);
+  cfg_material_clear(&m);
   sphsoil_point_destroy(NULL);
   ck_assert_ptr_nonnull(sphsoil_point_errmsg(NULL));
   ck_assert(isnan(sphsoil_point_yield(NULL)));
@@ -39,7 +43,7 @@ START_TEST(test_elastic_mixed_control)
   /* plane-strain uniaxial stress (sigma_xx = sigma_xy = 0, eps_zz = 0):
    * sigma_yy = E / (1 - nu^2) eps_yy, sigma_zz = nu sigma_yy,
    * eps_xx = -nu (1 + nu) / E sigma_yy */
-  cfg_material m = tu_material(MODEL_ELASTIC, 0.0, 0.0, 0.0);
+  cfg_material m = tu_material("elastic", 0.0, 0.0, 0.0);
   sphsoil_point *pt;
   const int ctl[4] = {1, 0, 0, 1};
   const double tg[4] = {0.0, 0.0, 0.0, 0.0}, d[4] = {0.3, -1.234e-4, 0.0, 0.7};
@@ -47,6 +51,7 @@ START_TEST(test_elastic_mixed_control)
   tu_traps();
   m.young = E, m.poisson = nu;
   ck_assert_int_eq(point_create_from_cfg(&m, &pt), SPHSOIL_OK);
+  cfg_material_clear(&m); /* the point has its copy */
   ck_assert_int_eq(sphsoil_point_step(pt, d, ctl, tg, s), SPHSOIL_OK);
   ck_assert_double_eq_tol(s[1], -E / (1 - nu * nu) * 1.234e-4, 1e-9);
   ck_assert_double_eq_tol(s[2], nu * s[1], 1e-9);
@@ -63,7 +68,7 @@ END_TEST
 
 START_TEST(test_full_stress_and_strain_control)
 {
-  cfg_material m = tu_material(MODEL_MOHR_COULOMB, 1.11e4, 28.0, 9.0);
+  cfg_material m = tu_material("mohr_coulomb", 1.11e4, 28.0, 9.0);
   sphsoil_point *pt;
   const int all[4] = {1, 1, 1, 1};
   const double tg[4] = {-2.1e4, -3.3e4, -2.6e4, 1.7e3}, z[4] = {0, 0, 0, 0};
@@ -71,10 +76,11 @@ START_TEST(test_full_stress_and_strain_control)
   int i;
   tu_traps();
   ck_assert_int_eq(point_create_from_cfg(&m, &pt), SPHSOIL_OK);
+  cfg_material_clear(&m); /* the point has its copy */
   /* all stress-controlled, elastic: eps = C^-1 sigma */
   ck_assert_int_eq(sphsoil_point_step(pt, z, all, tg, s), SPHSOIL_OK);
   sphsoil_point_get_strain(pt, e, NULL, NULL);
-  mat_elastic_strain(&pt->par, tg, ce);
+  mat_elastic_strain(pt->par, tg, ce);
   for (i = 0; i < 4; i++) {
     ck_assert_double_eq_tol(s[i], tg[i], 1e-10 * 3.3e4);
     ck_assert_double_eq_tol(e[i], ce[i], 1e-15);
@@ -96,16 +102,17 @@ START_TEST(test_plastic_bookkeeping)
   int integ;
   tu_traps();
   for (integ = 0; integ < 2; integ++) {
-    cfg_material m = tu_material(MODEL_MOHR_COULOMB, 1e4, 30.0, 15.0);
+    cfg_material m = tu_material("mohr_coulomb", 1e4, 30.0, 15.0);
     sphsoil_point *pt;
     double s[4], e[4], ep[4], ee[4], k;
     int i;
-    m.integration = (cfg_integration)integ;
+    tu_mc(&m)->integration = (mc_integration)integ;
     ck_assert_int_eq(point_create_from_cfg(&m, &pt), SPHSOIL_OK);
+    cfg_material_clear(&m); /* the point has its copy */
     ck_assert_int_eq(tu_compression(pt, 2.3e-5, N, q, ea, ev), SPHSOIL_OK);
     sphsoil_point_get_stress(pt, s);
     sphsoil_point_get_strain(pt, e, ep, &k);
-    mat_elastic_strain(&pt->par, s, ee);
+    mat_elastic_strain(pt->par, s, ee);
     for (i = 0; i < 4; i++)
       ck_assert_double_eq_tol(e[i], ee[i] + ep[i], 1e-12);
     ck_assert(k > 0.0 && (pt->flags & MAT_FLAG_FAILED) && (pt->flags & MAT_FLAG_PLASTIC));
@@ -118,14 +125,15 @@ END_TEST
 
 START_TEST(test_step_errors)
 {
-  cfg_material m = tu_material(MODEL_MOHR_COULOMB, 1e4, 30.0, 15.0);
+  cfg_material m = tu_material("mohr_coulomb", 1e4, 30.0, 15.0);
   sphsoil_point *pt;
   const int ctl[4] = {1, 0, 0, 1}, yy[4] = {0, 1, 0, 0};
   const double z[4] = {0, 0, 0, 0}, nan4[4] = {0.0, NAN, 0.0, 0.0};
   double tg[4] = {0, 0, 0, 0}, s[4], s0[4] = {-1e3, -2e3, -1.5e3, 0.0}, s1[4], e1[4];
   tu_traps();
-  m.tensile_strength = 3.7e3;
+  tu_strength(&m)->tensile_strength = 3.7e3;
   ck_assert_int_eq(point_create_from_cfg(&m, &pt), SPHSOIL_OK);
+  cfg_material_clear(&m); /* the point has its copy */
   ck_assert_int_eq(sphsoil_point_step(NULL, z, NULL, NULL, s), SPHSOIL_ERR_ARG);
   ck_assert_int_eq(sphsoil_point_step(pt, NULL, NULL, NULL, s), SPHSOIL_ERR_ARG);
   ck_assert_ptr_nonnull(strstr(sphsoil_point_errmsg(pt), "deps"));

@@ -13,6 +13,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include "mohr_coulomb.h"
 #include "sim.h"
 #include "testutil.h"
 
@@ -297,7 +298,8 @@ START_TEST(softening_regularisation)
       sphsoil_sim *s = tu_sim(c);
       sphsoil_case_destroy(c);
       const double want = r ? 0.02 * 0.05 / dxs[i] : 0.02;
-      ck_assert_double_eq_tol(s->mats[0].kappa_r, want, 1e-15);
+      const mc_params *q = s->mats[0].block;
+      ck_assert_double_eq_tol(q->st.kappa_r, want, 1e-15);
       sphsoil_sim_destroy(s);
     }
 }
