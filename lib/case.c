@@ -21,6 +21,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "case.h"
 #include "case_int.h"
 #include "schema.h"
 

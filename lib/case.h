@@ -14,21 +14,6 @@
 #include "config.h"
 #include "sphsoil.h"
 
-/* The public case handle. */
-struct sphsoil_case {
-  void *doc;      /* cJSON document as given / as set */
-  char *base_dir; /* for relative file names */
-  int valid;
-  size_t nerrors, caperrors;
-  char **err_path, **err_msg;
-  char *errmsg_all; /* joined lines */
-  char *summary;
-  cfg_case *cfg; /* compiled when valid */
-  size_t nparticles;
-  double est_steps;
-  char name[CFG_NAME_MAX]; /* the case name as far as it could be read */
-};
-
 /* The compiled configuration of a valid case (NULL when invalid). */
 const cfg_case *case_config(const sphsoil_case *c);
 

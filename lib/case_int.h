@@ -25,11 +25,27 @@
 #include <cjson/cJSON.h>
 #include <stddef.h>
 
-#include "case.h"
+#include "config.h"
+#include "sphsoil.h"
 
 #define CASE_PATH_LEN 512
 #define CASE_MSG_LEN 512
 #define CASE_MAX_DEPTH 16
+
+/* The public case handle (opaque outside the case_*.c files). */
+struct sphsoil_case {
+  void *doc;      /* cJSON document as given / as set */
+  char *base_dir; /* for relative file names */
+  int valid;
+  size_t nerrors, caperrors;
+  char **err_path, **err_msg;
+  char *errmsg_all; /* joined lines */
+  char *summary;
+  cfg_case *cfg; /* compiled when valid */
+  size_t nparticles;
+  double est_steps;
+  char name[CFG_NAME_MAX]; /* the case name as far as it could be read */
+};
 
 /* ---- text ---- */
 

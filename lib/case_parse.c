@@ -10,6 +10,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "case.h"
 #include "case_int.h"
 
 static void offset_position(const char *text, size_t off, size_t *line, size_t *col)
