@@ -14,26 +14,13 @@
 #include "config.h"
 #include "sphsoil.h"
 
-/* The public case handle. */
-struct sphsoil_case {
-  void *doc;      /* cJSON document as given / as set */
-  char *base_dir; /* for relative file names */
-  int valid;
-  size_t nerrors, caperrors;
-  char **err_path, **err_msg;
-  char *errmsg_all; /* joined lines */
-  char *summary;
-  cfg_case *cfg; /* compiled when valid */
-  size_t nparticles;
-  double est_steps;
-  char name[CFG_NAME_MAX]; /* the case name as far as it could be read */
-};
-
 /* The compiled configuration of a valid case (NULL when invalid). */
 const cfg_case *case_config(const sphsoil_case *c);
 
 /* Parse one material object (case syntax) into m, for the material point
- * driver.  Returns 0, or -1 with every error ("path: rule" lines) in err. */
+ * driver.  Returns 0 (m then owns its model's parameter block: release it
+ * with cfg_material_clear), or -1 with every error ("path: rule" lines) in
+ * err. */
 int case_material_from_json(const char *json, cfg_material *m, char *err, size_t errlen);
 
 #endif
