@@ -30,6 +30,7 @@ from .errors import (
     Status,
     UnstableError,
 )
+from .fields import FieldInfo, fields
 from .point import MaterialPoint
 from .result import Result
 from .simulation import ProgressInfo, Simulation, Stage
@@ -38,6 +39,7 @@ __all__ = [
     "Case",
     "CaseError",
     "ENV_VAR",
+    "FieldInfo",
     "LibraryNotFound",
     "MaterialError",
     "MaterialPoint",
@@ -49,6 +51,7 @@ __all__ = [
     "Stage",
     "Status",
     "UnstableError",
+    "fields",
     "library_path",
     "library_version",
     "library_version_number",

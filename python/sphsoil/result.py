@@ -98,6 +98,23 @@ class Result(Handle):
         return [text(lib.sphsoil_result_series_name(h, i))
                 for i in range(lib.sphsoil_result_series_count(h))]
 
+    @property
+    def series_units(self):
+        """Units of every series by name, from the datasets' "units"
+        attributes ("" in files written before they were recorded)."""
+        h = self._handle()
+        return {text(lib.sphsoil_result_series_name(h, i)):
+                text(lib.sphsoil_result_series_units(h, i))
+                for i in range(lib.sphsoil_result_series_count(h))}
+
+    @property
+    def series_descriptions(self):
+        """One-line description of every series by name."""
+        h = self._handle()
+        return {text(lib.sphsoil_result_series_name(h, i)):
+                text(lib.sphsoil_result_series_description(h, i))
+                for i in range(lib.sphsoil_result_series_count(h))}
+
     def series(self, name, out=None):
         h = self._handle()
         buf = _buffer(out, (int(lib.sphsoil_result_series_length(h)),), name)

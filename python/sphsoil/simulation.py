@@ -270,6 +270,21 @@ class Simulation(Handle):
         h = self._handle()
         return [text(lib.sphsoil_sim_series_name(h, i)) for i in range(lib.sphsoil_sim_series_count(h))]
 
+    @property
+    def series_units(self):
+        """Units of every series by name ("s", "J/m", "m", "N/m", "Pa", "1", ...)."""
+        h = self._handle()
+        return {text(lib.sphsoil_sim_series_name(h, i)): text(lib.sphsoil_sim_series_units(h, i))
+                for i in range(lib.sphsoil_sim_series_count(h))}
+
+    @property
+    def series_descriptions(self):
+        """One-line description of every series by name."""
+        h = self._handle()
+        return {text(lib.sphsoil_sim_series_name(h, i)):
+                text(lib.sphsoil_sim_series_description(h, i))
+                for i in range(lib.sphsoil_sim_series_count(h))}
+
     def series(self, name, out=None):
         """A recorded series (one value per recorded step) as a float64 array."""
         h = self._handle()
