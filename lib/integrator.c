@@ -216,7 +216,7 @@ static inline void kick_work(const particles *p, size_t a, double hdt, const dou
   }
 }
 
-/* The per-particle arrays a kick sums (sim_block_sums): those kick_work
+/* The per-particle arrays a kick sums (par_block_sums): those kick_work
  * forms, and after kick 2 the kinetic energy; slot -1: not formed. */
 typedef struct {
   const double *v[4];
@@ -249,10 +249,10 @@ static kick_sums kick_sums_of(double *const wk[3], int ext, int dmp, const doubl
 static void kick_book(sphsoil_sim *s, const kick_sums *k, const double *parts, size_t nb)
 {
   if (k->ext >= 0)
-    s->energy.external += sim_sum_parts(parts + (size_t)k->ext * nb, nb);
-  s->energy.boundary += sim_sum_parts(parts + (size_t)k->bnd * nb, nb);
+    s->energy.external += par_sum_parts(parts + (size_t)k->ext * nb, nb);
+  s->energy.boundary += par_sum_parts(parts + (size_t)k->bnd * nb, nb);
   if (k->dmp >= 0)
-    s->energy.damping += sim_sum_parts(parts + (size_t)k->dmp * nb, nb);
+    s->energy.damping += par_sum_parts(parts + (size_t)k->dmp * nb, nb);
 }
 
 int integ_step(sphsoil_sim *s, double dt)
@@ -270,14 +270,14 @@ int integ_step(sphsoil_sim *s, double dt)
   const nbr_periodic per = s->per;
   double t0 = timers_now();
 
-  const size_t nb = sim_nblocks(n);
+  const size_t nb = par_nblocks(n);
   double *parts = s->parts;
   double *const wk[3] = {w_ext, w_bnd, w_dmp};
   const int damped = alpha != 0.0, dmp = damped || s->any_constraint;
   const int ext1 = g0[0] != 0.0 || g0[1] != 0.0, ext2 = g1[0] != 0.0 || g1[1] != 0.0;
   const kick_sums ks1 = kick_sums_of(wk, ext1, dmp, NULL);
 
-  sim_split_update(&s->split, n, s->nthreads);
+  par_split_update(&s->split, n, s->nthreads);
   loads_kick_table(s, s->t, ts0, dt, 1);
   /* kick 1 and drift, and the bounding box of the new positions for the
    * neighbour search (nbr_prepare; the same min / max as its own scan) */
@@ -290,7 +290,7 @@ int integ_step(sphsoil_sim *s, double dt)
                                     : bbad)
   {
     size_t a0, a1; /* the split of the sums that follow */
-    sim_split_span(&s->split, n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(), &a0,
+    par_split_span(&s->split, n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(), &a0,
                    &a1);
     for (size_t a = a0; a < a1; a++) {
       double *v = p->vel + 2 * a;
@@ -330,7 +330,7 @@ int integ_step(sphsoil_sim *s, double dt)
       by0 = yn < by0 ? yn : by0;
       by1 = yn > by1 ? yn : by1;
     }
-    sim_block_sums(ks1.v, ks1.n, n, a0, a1, parts); /* the threads share the sums too */
+    par_block_sums(ks1.v, ks1.n, n, a0, a1, parts); /* the threads share the sums too */
   }
   if (n > 0) {
     const int ok = !bbad && isfinite(bx0) && isfinite(bx1) && isfinite(by0) && isfinite(by1);
@@ -382,7 +382,7 @@ int integ_step(sphsoil_sim *s, double dt)
               : cfirst)
   {
     size_t a0, a1;
-    sim_split_span(&s->split, n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(), &a0,
+    par_split_span(&s->split, n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(), &a0,
                    &a1);
     for (size_t a = a0; a < a1; a++) {
       double *v = p->vel + 2 * a;
@@ -416,10 +416,10 @@ int integ_step(sphsoil_sim *s, double dt)
       else
         cvmax = check_v2(p, a) > cvmax ? check_v2(p, a) : cvmax;
     }
-    sim_block_sums(ks2.v, ks2.n, n, a0, a1, parts);
+    par_block_sums(ks2.v, ks2.n, n, a0, a1, parts);
   }
   kick_book(s, &ks2, parts, nb);
-  const double kin = sim_sum_parts(parts + (size_t)ks2.ke * nb, nb);
+  const double kin = par_sum_parts(parts + (size_t)ks2.ke * nb, nb);
   if (st->damping == DAMPING_KINETIC && kin < s->prev_ke) {
     /* kinetic energy passed a peak: remove it all (Cundall 1987) */
     for (size_t a = 0; a < n; a++)

@@ -357,7 +357,7 @@ static inline uint64_t grad_group(sphsoil_sim *s, size_t g, size_t W, int lv, in
 }
 
 /* Thread t's seconds in its span of a heavy loop since t0, for the
- * measured split (sim_split_update). */
+ * measured split (par_split_update). */
 static inline void split_time(sphsoil_sim *s, size_t nt, size_t t, double t0)
 {
   if ((size_t)s->split.nt == nt)
@@ -380,7 +380,7 @@ int mech_gradient(sphsoil_sim *s, uint64_t *pairs, mech_fused_stress *fs)
   if (nbr_lanes_layout(&s->nbr, lv ? (int)W : 0))
     return -1;
   const size_t ngroups = (n + W - 1) / W;
-  const size_t chunk = sim_chunk(s, ngroups, 4);
+  const size_t chunk = par_chunk(s->p.n, s->dynamic_min, ngroups, 4);
   if (fs)
     fs->done = 0;
   uint64_t total = 0;
@@ -396,7 +396,7 @@ int mech_gradient(sphsoil_sim *s, uint64_t *pairs, mech_fused_stress *fs)
     } else {
       const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();
       size_t a0, a1; /* the particles' static split: whole groups */
-      sim_split_span(&s->split, n, nt, t, &a0, &a1);
+      par_split_span(&s->split, n, nt, t, &a0, &a1);
       const double t0 = timers_now();
       const size_t g1 = a0 < a1 ? (a1 + W - 1) / W : 0;
       for (size_t g = a0 / W; g < g1; g++)
@@ -409,21 +409,21 @@ int mech_gradient(sphsoil_sim *s, uint64_t *pairs, mech_fused_stress *fs)
         const size_t b = stress_span(s, a0, a1, fs->dt);
         first_bad = b < first_bad ? b : first_bad;
         const double *const wsum[1] = {s->work};
-        sim_block_sums(wsum, 1, n, a0, a1, s->parts);
-        split_time(s, nt, t, t0);
+        par_block_sums(wsum, 1, n, a0, a1, s->parts);
+        par_split_time(&s->split, nt, t, t0);
         if (t == 0) {
           tg = t1 - t0;
           ts = timers_now() - t1;
         }
       } else {
-        split_time(s, nt, t, t0);
+        par_split_time(&s->split, nt, t, t0);
       }
     }
   }
   *pairs = total;
   if (fs && !chunk) {
     fs->done = 1;
-    fs->stress_work = sim_sum_parts(s->parts, sim_nblocks(n));
+    fs->stress_work = par_sum_parts(s->parts, par_nblocks(n));
     fs->bad = first_bad == SIZE_MAX ? -1 : (long)first_bad;
     fs->t_grad = tg;
     fs->t_stress = ts;
@@ -602,12 +602,12 @@ int mech_stress_update(sphsoil_sim *s, double dt, double *stress_work, long *bad
   double *work = s->work;
   size_t first_bad = SIZE_MAX; /* the lowest index, whatever the threads */
   const double *const wsum[1] = {work};
-  const size_t chunk = sim_chunk(s, n, 32);
+  const size_t chunk = par_chunk(s->p.n, s->dynamic_min, n, 32);
 #pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_heavy) reduction(min : first_bad)
   {
     const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();
     size_t a0, a1;
-    sim_split_span(&s->split, n, nt, t, &a0, &a1);
+    par_split_span(&s->split, n, nt, t, &a0, &a1);
     if (chunk) {
       const size_t nchunks = (n + chunk - 1) / chunk;
 #pragma omp for schedule(dynamic, 1)
@@ -620,11 +620,11 @@ int mech_stress_update(sphsoil_sim *s, double dt, double *stress_work, long *bad
       const double t0 = timers_now(); /* no barrier after: the sums take this span */
       const size_t b = stress_span(s, a0, a1, dt);
       first_bad = b < first_bad ? b : first_bad;
-      split_time(s, nt, t, t0);
+      par_split_time(&s->split, nt, t, t0);
     }
-    sim_block_sums(wsum, 1, n, a0, a1, s->parts);
+    par_block_sums(wsum, 1, n, a0, a1, s->parts);
   }
-  *stress_work = sim_sum_parts(s->parts, sim_nblocks(n));
+  *stress_work = par_sum_parts(s->parts, par_nblocks(n));
   *bad = first_bad == SIZE_MAX ? -1 : (long)first_bad;
   return 0;
 }
@@ -769,12 +769,12 @@ void mech_forces(sphsoil_sim *s, double *visc_power)
   const size_t W = (size_t)mech_lanes_width(lv);
   const size_t ngroups = (n + W - 1) / W;
   const double *const wsum[1] = {visc_power};
-  const size_t chunk = sim_chunk(s, ngroups, 4);
+  const size_t chunk = par_chunk(s->p.n, s->dynamic_min, ngroups, 4);
 #pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_heavy)
   {
     const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();
     size_t a0, a1;
-    sim_split_span(&s->split, n, nt, t, &a0, &a1);
+    par_split_span(&s->split, n, nt, t, &a0, &a1);
     if (chunk) {
 #pragma omp for schedule(dynamic, chunk)
       for (size_t g = 0; g < ngroups; g++)
@@ -784,12 +784,12 @@ void mech_forces(sphsoil_sim *s, double *visc_power)
       const size_t g1 = a0 < a1 ? (a1 + W - 1) / W : 0;
       for (size_t g = a0 / W; g < g1; g++)
         force_group(s, g, W, lv, visc_power);
-      split_time(s, nt, t, t0);
+      par_split_time(&s->split, nt, t, t0);
     }
     if (visc_power)
-      sim_block_sums(wsum, 1, n, a0, a1, s->parts);
+      par_block_sums(wsum, 1, n, a0, a1, s->parts);
   }
-  s->visc_sum = visc_power ? sim_sum_parts(s->parts, sim_nblocks(n)) : 0.0;
+  s->visc_sum = visc_power ? par_sum_parts(s->parts, par_nblocks(n)) : 0.0;
 }
 
 double mech_max_signal_speed(const sphsoil_sim *s)

@@ -1,6 +1,6 @@
 /*
  * monitors.c -- the recorded series: built-in energies and the case's
- * monitors (docs/design.md section 5).  Sums run in a fixed order (sim_sum), so the
+ * monitors (docs/design.md section 5).  Sums run in a fixed order (par_sum), so the
  * series do not depend on the number of threads.
  */
 #include <float.h>
@@ -24,155 +24,6 @@ static const char *const builtin_names[SER_NBUILTIN] = {"time",
                                                         "damping_dissipation",
                                                         "energy_error"};
 
-/* Blocked sum with a fixed block size: deterministic and accurate. */
-double sim_sum(const double *v, size_t n)
-{
-  double total = 0.0;
-  for (size_t i0 = 0; i0 < n; i0 += SIM_SUM_BLOCK) {
-    const size_t i1 = i0 + SIM_SUM_BLOCK < n ? i0 + SIM_SUM_BLOCK : n;
-    double part = 0.0;
-    for (size_t i = i0; i < i1; i++)
-      part += v[i];
-    total += part;
-  }
-  return total;
-}
-
-/* The sums of blocks k0 .. k1 - 1 (at most 4) of x into out[k0 ..]: each
- * block's sum in index order, as sim_sum forms it, but the blocks' chains
- * interleaved, so that the adds are not one long dependency chain (4
- * cycles an add on the machines measured; interleaved, about 1). */
-static void block_sums_4(const double *restrict x, size_t n, size_t k0, size_t k1,
-                         double *restrict out)
-{
-  const size_t B = SIM_SUM_BLOCK;
-  size_t len[4] = {0, 0, 0, 0};
-  const double *xb[4] = {x, x, x, x};
-  for (size_t k = k0; k < k1; k++) {
-    const size_t i0 = k * B, i1 = i0 + B < n ? i0 + B : n;
-    xb[k - k0] = x + i0;
-    len[k - k0] = i1 - i0;
-  }
-  /* only the last block can be short: all four run to its length together */
-  const size_t common = len[k1 - k0 - 1];
-  double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
-  const double *restrict x0 = xb[0], *restrict x1 = xb[1], *restrict x2 = xb[2],
-                         *restrict x3 = xb[3];
-  const int m = (int)(k1 - k0);
-  if (m == 4) {
-    for (size_t i = 0; i < common; i++) {
-      s0 += x0[i];
-      s1 += x1[i];
-      s2 += x2[i];
-      s3 += x3[i];
-    }
-  } else if (m == 3) {
-    for (size_t i = 0; i < common; i++) {
-      s0 += x0[i];
-      s1 += x1[i];
-      s2 += x2[i];
-    }
-  } else if (m == 2) {
-    for (size_t i = 0; i < common; i++) {
-      s0 += x0[i];
-      s1 += x1[i];
-    }
-  } else {
-    for (size_t i = 0; i < common; i++)
-      s0 += x0[i];
-  }
-  const double head[4] = {s0, s1, s2, s3};
-  for (int b = 0; b < m; b++) {
-    double sum = head[b]; /* the rest of a full block before a short last one */
-    for (size_t i = common; i < len[b]; i++)
-      sum += xb[b][i];
-    out[k0 + (size_t)b] = sum;
-  }
-}
-
-void sim_block_sums(const double *const *v, int nv, size_t n, size_t a0, size_t a1, double *part)
-{
-  const size_t nb = sim_nblocks(n);
-  if (a0 >= a1)
-    return;
-  const size_t kb0 = a0 / SIM_SUM_BLOCK, kb1 = sim_nblocks(a1);
-  for (size_t k0 = kb0; k0 < kb1; k0 += 4) {
-    const size_t k1 = k0 + 4 < kb1 ? k0 + 4 : kb1;
-    for (int j = 0; j < nv; j++)
-      block_sums_4(v[j], n, k0, k1, part + (size_t)j * nb);
-  }
-}
-
-void sim_split_cuts(sim_split *sp, size_t n, int nt)
-{
-  const size_t B = SIM_SUM_BLOCK, nb = sim_nblocks(n);
-  double cum = 0.0;
-  sp->cut[0] = 0;
-  for (int t = 1; t < nt; t++) {
-    cum += sp->share[t - 1];
-    size_t k = (size_t)(cum * (double)nb + 0.5);
-    k = k > nb ? nb : k;
-    size_t c = k * B < n ? k * B : n;
-    sp->cut[t] = c < sp->cut[t - 1] ? sp->cut[t - 1] : c;
-  }
-  sp->cut[nt] = n;
-}
-
-void sim_split_update(sim_split *sp, size_t n, int nt)
-{
-  if (nt < 2 || nt > SIM_SPLIT_MAX) {
-    sp->nt = 0;
-    return;
-  }
-  if (sp->nt != nt || sp->n != n) {
-    sp->nt = nt;
-    sp->n = n;
-    for (int t = 0; t < nt; t++) {
-      sp->share[t] = 1.0 / nt;
-      sp->sec[t] = 0.0;
-    }
-    sp->steps = 0;
-    for (int t = 0; t < nt; t++) /* sim_span's even split */
-      sim_span(n, (size_t)nt, (size_t)t, &sp->cut[t], &sp->cut[t + 1]);
-    return;
-  }
-  if (++sp->steps < SIM_SPLIT_EVERY)
-    return;
-  sp->steps = 0;
-  double speed[SIM_SPLIT_MAX], total = 0.0;
-  int ok = 1;
-  for (int t = 0; t < nt; t++) {
-    const size_t items = sp->cut[t + 1] - sp->cut[t];
-    ok &= items > 0 && sp->sec[t] > 0.0;
-    speed[t] = ok ? (double)items / sp->sec[t] : 0.0;
-    total += speed[t];
-  }
-  for (int t = 0; t < nt; t++)
-    sp->sec[t] = 0.0;
-  if (!ok || !(total > 0.0))
-    return; /* a thread measured nothing: keep the split */
-  double sum = 0.0;
-  for (int t = 0; t < nt; t++) {
-    /* half-way to the measured share, and no thread below a quarter of
-     * the even share (a thread held up for a whole period comes back) */
-    double sh = 0.5 * sp->share[t] + 0.5 * speed[t] / total;
-    const double lo = 0.25 / nt;
-    sp->share[t] = sh < lo ? lo : sh;
-    sum += sp->share[t];
-  }
-  for (int t = 0; t < nt; t++)
-    sp->share[t] /= sum;
-  sim_split_cuts(sp, n, nt);
-}
-
-double sim_sum_parts(const double *part, size_t nblocks)
-{
-  double total = 0.0;
-  for (size_t k = 0; k < nblocks; k++)
-    total += part[k];
-  return total;
-}
-
 double sim_kinetic_energy(const sphsoil_sim *s)
 {
   const particles *p = &s->p;
@@ -181,7 +32,7 @@ double sim_kinetic_energy(const sphsoil_sim *s)
     const double vx = p->vel[2 * a], vy = p->vel[2 * a + 1];
     w[a] = p->kind[a] == KIND_SOIL ? 0.5 * p->mass[a] * (vx * vx + vy * vy) : 0.0;
   }
-  return sim_sum(w, p->n);
+  return par_sum(w, p->n);
 }
 
 double sim_strain_energy(const sphsoil_sim *s)
@@ -190,7 +41,7 @@ double sim_strain_energy(const sphsoil_sim *s)
   double *w = s->work;
   for (size_t a = 0; a < p->n; a++)
     w[a] = mat_strain_energy_density(&s->mats[p->mat[a]], p->sig + 4 * a) * p->mass[a] / p->rho[a];
-  return sim_sum(w, p->n);
+  return par_sum(w, p->n);
 }
 
 static double body_volume(const sphsoil_sim *s, int body)
@@ -199,7 +50,7 @@ static double body_volume(const sphsoil_sim *s, int body)
   double *w = s->work;
   for (size_t a = 0; a < p->n; a++)
     w[a] = (body < 0 || p->body[a] == body) ? p->mass[a] / p->rho[a] : 0.0;
-  return sim_sum(w, p->n);
+  return par_sum(w, p->n);
 }
 
 int monitors_init(sphsoil_sim *s)
@@ -267,7 +118,7 @@ static double monitor_value(sphsoil_sim *s, size_t m)
       w[a] = in ? p->disp[2 * a + k] : 0.0;
       cnt += (size_t)in;
     }
-    return cnt ? mo->scale * sim_sum(w, p->n) / (double)cnt : 0.0;
+    return cnt ? mo->scale * par_sum(w, p->n) / (double)cnt : 0.0;
   }
   case MONITOR_POINT_DISPLACEMENT: {
     if (s->monitor_point[m] == SIZE_MAX)
@@ -278,7 +129,7 @@ static double monitor_value(sphsoil_sim *s, size_t m)
   case MONITOR_REACTION:
     for (size_t a = 0; a < p->n; a++)
       w[a] = p->body[a] == mo->body ? p->mass[a] * p->acc_int[2 * a + k] : 0.0;
-    return mo->scale * sim_sum(w, p->n) / mo->width;
+    return mo->scale * par_sum(w, p->n) / mo->width;
   case MONITOR_VOLUME_CHANGE: return mo->scale * (s->monitor_v0[m] - body_volume(s, mo->body));
   case MONITOR_FAILED_COUNT: {
     size_t cnt = 0;

@@ -219,7 +219,7 @@ sphsoil_status sphsoil_sim_create(const sphsoil_case *c, sphsoil_sim **out, char
     FAIL(SPHSOIL_ERR_NOMEM, "out of memory for %zu particles", g.n);
   const size_t n = g.n;
   s->work = calloc(4 * (n ? n : 1), sizeof *s->work);
-  s->parts = calloc(4 * sim_nblocks(n) + 1, sizeof *s->parts);
+  s->parts = calloc(4 * par_nblocks(n) + 1, sizeof *s->parts);
   s->inv_id = calloc(n ? n : 1, sizeof *s->inv_id);
   s->body_vel = calloc(cf->nbodies ? cf->nbodies : 1, sizeof *s->body_vel);
   s->body_uniform = calloc(cf->nbodies ? cf->nbodies : 1, sizeof *s->body_uniform);

@@ -17,6 +17,7 @@
 #include "kernel.h"
 #include "material.h"
 #include "neighbours.h"
+#include "parallel.h"
 #include "sphsoil.h"
 #include "timers.h"
 
@@ -132,32 +133,13 @@ typedef struct loads_vel {
   double x, y;
 } loads_vel;
 
-/* The static split of the particle loops over the threads, balanced by
- * measurement (sim_split_update): on the virtual machine measured one
- * core now and then runs 20-70 % slower than the other for seconds on end
- * (compression case 2, 2 threads: the two threads' force passes took
- * 0.59 and 1.04 s of one run), and a fixed even split then waits for the
- * slow one at every barrier.  Each thread's share moves towards its
- * measured speed in the heavy loops; the spans stay whole blocks of the
- * sums.  Which thread forms a particle's values changes no bit of them. */
-#define SIM_SPLIT_MAX 64  /* more threads: the even split */
-#define SIM_SPLIT_EVERY 8 /* steps between updates */
-typedef struct sim_split {
-  int nt;                        /* threads it is for (0: not yet made) */
-  size_t n;                      /* particles it is for */
-  int steps;                     /* steps measured since the last update */
-  size_t cut[SIM_SPLIT_MAX + 1]; /* thread t: particles cut[t] .. cut[t + 1] - 1 */
-  double share[SIM_SPLIT_MAX];   /* smoothed share of the particles */
-  double sec[SIM_SPLIT_MAX];     /* s in the heavy loops' spans since the update */
-} sim_split;
-
 struct sphsoil_sim {
   cfg_case *cfg;
   char errmsg[SIM_ERRMSG_MAX];
   char stop_reason[SIM_ERRMSG_MAX];
   int nthreads;
   size_t omp_min_heavy, omp_min_light; /* SIM_OMP_MIN_* (the bench varies them) */
-  size_t dynamic_min;                  /* SIM_DYNAMIC_MIN (sim_chunk) */
+  size_t dynamic_min;                  /* SIM_DYNAMIC_MIN (par_chunk) */
   int lanes;                           /* SIMD level of the pair passes (mech_lanes.h); 0: scalar */
   int cs_uniform;                /* every particle has the same wave speed p.cs (one material, or
                        several with the same E, nu, rho0): the forces need not gather it */
@@ -198,7 +180,7 @@ struct sphsoil_sim {
   double *work;           /* 4n doubles of scratch for fixed-order sums */
   double *parts;          /* 4 x sim_nblocks(n) block partials of those sums */
   double visc_sum;        /* sum of the viscous power of the last mech_forces */
-  sim_split split;        /* the particle loops' static split (sim_split_span) */
+  par_split split;        /* the particle loops' static split (par_split_span) */
   uint32_t *inv_id;       /* case-order index -> solver index */
   long reorder_every;     /* steps between locality reorderings (0 = never) */
   double c_max;           /* largest P-wave speed, m/s */
@@ -235,7 +217,7 @@ int particles_permute(particles *p, const uint32_t *perm);
 
 /* mechanics.c -- the physics passes, each a gather over neighbour rows. */
 /* The stress update over dt > 0 fused into pass 1 (mech_gradient): with
- * the static split (sim_chunk 0) each thread updates the stress of its own
+ * the static split (par_chunk 0) each thread updates the stress of its own
  * particles right after their gradient, one parallel region instead of
  * two (as mech_stress_update, the continuity density first); done 0 when
  * the split was dynamic: the caller then runs mech_stress_update.
@@ -290,85 +272,10 @@ void sim_set_error(sphsoil_sim *s, const char *fmt, ...)
 #endif
     ;
 
-/* Schedule of the heavy loops (pair passes, stress update) of an
- * n-particle system over `items` (lane groups or particles): 0 for a
- * static split, else the chunk of a dynamic schedule, about 128 chunks
- * and at least `least` items.  Each item writes only its own outputs, so
- * the schedule changes no bit of a result.  On the virtual machine
- * measured a thread is now and then held up for 20 us or more (in a
- * quarter of the force passes of compression case 2); with chunks the
- * other thread takes over the rest instead of waiting at the barrier,
- * but a static split keeps each particle's data on one core from pass to
- * pass.  Whole runs alternating the two builds, 2 threads (bench/bench.c,
- * mean of each series of pairs): 1113 particles (compression case 2)
- * -10 % with dynamic chunks, 1e4 -6 %, 1e5 -5, +11 and +14 % (3, 3 and 6
- * pairs; the static build's own spread is about 5 %), 1e6 +9 and +7 %;
- * hence dynamic from SIM_DYNAMIC_MIN particles on (not measured between
- * 1e4 and 1e5; s->dynamic_min, tests vary it). */
+/* Particles from which the heavy loops take dynamic chunks rather than
+ * the static split (par_chunk; s->dynamic_min, tests vary it). */
 #ifndef SIM_DYNAMIC_MIN
 #define SIM_DYNAMIC_MIN 50000
 #endif
-static inline size_t sim_chunk(const struct sphsoil_sim *s, size_t items, size_t least)
-{
-  if (s->p.n < s->dynamic_min)
-    return 0;
-  return items / 128 > least ? items / 128 : least;
-}
-
-/* Fixed-order sum of n values (deterministic whatever the thread count):
- * blocks of SIM_SUM_BLOCK values summed in order, then the block sums in
- * order. */
-#define SIM_SUM_BLOCK 16
-double sim_sum(const double *v, size_t n);
-static inline size_t sim_nblocks(size_t n)
-{
-  return (n + SIM_SUM_BLOCK - 1) / SIM_SUM_BLOCK;
-}
-/* The particles a0 .. a1 - 1 of thread t of nt in the static split of the
- * loops over particles: whole blocks of the sums (the split of
- * schedule(static) over the blocks), so that a thread's block sums take
- * the values it has just written itself (no barrier between, no lines to
- * fetch from the other core), and whole lane groups (SIM_SUM_BLOCK is a
- * multiple of every lane width).  Blocks of 16: the 1113 particles of
- * compression case 2 split 560 / 553 (blocks of 256 made 4 + 1 blocks,
- * one thread summing 1024 values, most of them written on the other
- * core). */
-static inline void sim_span(size_t n, size_t nt, size_t t, size_t *a0, size_t *a1)
-{
-  const size_t nb = sim_nblocks(n), q = nb / nt, r = nb % nt;
-  const size_t k0 = t * q + (t < r ? t : r), k1 = k0 + q + (t < r ? 1 : 0);
-  *a0 = k0 * SIM_SUM_BLOCK < n ? k0 * SIM_SUM_BLOCK : n;
-  *a1 = k1 * SIM_SUM_BLOCK < n ? k1 * SIM_SUM_BLOCK : n;
-}
-/* The span of thread t in a team of nt over the n particles: the
- * measured split when it is for this team and n, else sim_span. */
-static inline void sim_split_span(const sim_split *sp, size_t n, size_t nt, size_t t, size_t *a0,
-                                  size_t *a1)
-{
-  if (sp->nt > 1 && (size_t)sp->nt == nt && sp->n == n) {
-    *a0 = sp->cut[t];
-    *a1 = sp->cut[t + 1];
-  } else {
-    sim_span(n, nt, t, a0, a1);
-  }
-}
-/* Before a step: a new split when the threads or n changed, else every
- * SIM_SPLIT_EVERY steps shares moved half-way towards the threads'
- * measured speeds (particles per second in sec).  No measurements (the
- * dynamic schedules, one thread): the even split stays. */
-void sim_split_update(sim_split *sp, size_t n, int nt);
-/* The split for nt threads and n particles from shares (summing to 1):
- * cuts at the nearest whole block, in order, the last at n. */
-void sim_split_cuts(sim_split *sp, size_t n, int nt);
-
-/* The block sums of sim_sum for nv arrays v[i] of n values each, into
- * part[i * sim_nblocks(n) + k], for the blocks of particles a0 .. a1 - 1
- * (a span: whole blocks).  Every thread of a parallel region calls it with
- * its span (after a loop over that same span no barrier is needed before;
- * after any other loop there must be one) and there is no barrier after:
- * read part once the region has ended.  Then sim_sum_parts gives
- * sim_sum's total, bit for bit. */
-void sim_block_sums(const double *const *v, int nv, size_t n, size_t a0, size_t a1, double *part);
-double sim_sum_parts(const double *part, size_t nblocks);
 
 #endif

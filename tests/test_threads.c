@@ -262,18 +262,18 @@ static void check_cuts(const size_t *cut, size_t n, size_t nt)
   ck_assert_uint_eq(cut[nt], n);
   for (size_t t = 0; t < nt; t++) {
     ck_assert(cut[t + 1] >= cut[t]);
-    ck_assert(cut[t] == n || cut[t] % SIM_SUM_BLOCK == 0);
+    ck_assert(cut[t] == n || cut[t] % PAR_SUM_BLOCK == 0);
   }
 }
 
 /* The static split of the particle loops (even, and measured with uneven
  * shares) and the block sums that follow them: the partial sums of 1 to
- * 3 threads over their spans give sim_sum's bits. */
+ * 3 threads over their spans give par_sum's bits. */
 START_TEST(span_block_sums)
 {
   const size_t sizes[] = {0, 1, 15, 16, 17, 64, 1113, 5003};
   double *v = malloc(2 * 5003 * sizeof *v);
-  double *part = malloc(2 * sim_nblocks(5003) * sizeof *part);
+  double *part = malloc(2 * par_nblocks(5003) * sizeof *part);
   ck_assert_ptr_nonnull(v);
   ck_assert_ptr_nonnull(part);
   uint64_t x = 88172645463325252ull; /* xorshift: values of mixed sign and size */
@@ -282,17 +282,17 @@ START_TEST(span_block_sums)
     v[i] = ((double)(x >> 11) / 9007199254740992.0 - 0.3) * (double)(1u << (x % 20));
   }
   for (size_t k = 0; k < sizeof sizes / sizeof *sizes; k++) {
-    const size_t n = sizes[k], nb = sim_nblocks(n);
+    const size_t n = sizes[k], nb = par_nblocks(n);
     for (size_t nt = 1; nt <= 3; nt++) {
       for (int uneven = 0; uneven < 2; uneven++) {
-        sim_split sp;
+        par_split sp;
         memset(&sp, 0, sizeof sp);
-        sim_split_update(&sp, n, (int)nt); /* the even split (none for one thread) */
+        par_split_update(&sp, n, (int)nt); /* the even split (none for one thread) */
         size_t cut[4];
         cut[0] = 0;
         for (size_t t = 0; t < nt; t++) {
           size_t a0, a1;
-          sim_span(n, nt, t, &a0, &a1);
+          par_span(n, nt, t, &a0, &a1);
           ck_assert_uint_eq(a0, cut[t]);
           cut[t + 1] = a1;
           if (nt > 1) {
@@ -308,7 +308,7 @@ START_TEST(span_block_sums)
             sum += sh[t];
           for (size_t t = 0; t < nt; t++)
             sp.share[t] = sh[t] / sum;
-          sim_split_cuts(&sp, n, (int)nt);
+          par_split_cuts(&sp, n, (int)nt);
           check_cuts(sp.cut, n, nt);
         }
         const double *const arr[2] = {v, v + n};
@@ -317,13 +317,13 @@ START_TEST(span_block_sums)
 #pragma omp parallel num_threads((int)nt)
         {
           size_t a0, a1;
-          sim_split_span(&sp, n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(), &a0,
+          par_split_span(&sp, n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(), &a0,
                          &a1);
-          sim_block_sums(arr, 2, n, a0, a1, part);
+          par_block_sums(arr, 2, n, a0, a1, part);
         }
         for (int j = 0; j < 2; j++) {
-          const double want = sim_sum(arr[j], n);
-          const double got = sim_sum_parts(part + (size_t)j * nb, nb);
+          const double want = par_sum(arr[j], n);
+          const double got = par_sum_parts(part + (size_t)j * nb, nb);
           ck_assert_int_eq(memcmp(&want, &got, sizeof want), 0);
         }
       }
@@ -339,17 +339,17 @@ END_TEST
  * without measurements keeps the split. */
 START_TEST(split_follows_speed)
 {
-  sim_split sp;
+  par_split sp;
   memset(&sp, 0, sizeof sp);
   const size_t n = 1113;
-  sim_split_update(&sp, n, 2);
+  par_split_update(&sp, n, 2);
   ck_assert_uint_eq(sp.cut[1], 560);
   for (int period = 0; period < 12; period++) {
-    for (int k = 0; k < SIM_SPLIT_EVERY; k++) {
+    for (int k = 0; k < PAR_SPLIT_EVERY; k++) {
       /* seconds per particle: 1 ns on thread 0, 2 ns on thread 1 */
       sp.sec[0] += 1e-9 * (double)(sp.cut[1] - sp.cut[0]);
       sp.sec[1] += 2e-9 * (double)(sp.cut[2] - sp.cut[1]);
-      sim_split_update(&sp, n, 2);
+      par_split_update(&sp, n, 2);
     }
     check_cuts(sp.cut, n, 2);
   }
@@ -358,10 +358,10 @@ START_TEST(split_follows_speed)
   ck_assert_double_eq_tol(sp.share[0], 2.0 / 3.0, 0.01);
   ck_assert(sp.cut[1] >= 720 && sp.cut[1] <= 768);
   const size_t kept = sp.cut[1];
-  for (int k = 0; k < SIM_SPLIT_EVERY; k++)
-    sim_split_update(&sp, n, 2); /* no seconds measured */
+  for (int k = 0; k < PAR_SPLIT_EVERY; k++)
+    par_split_update(&sp, n, 2); /* no seconds measured */
   ck_assert_uint_eq(sp.cut[1], kept);
-  sim_split_update(&sp, 997, 2); /* a new n: the even split again (63 blocks: 32 + 31) */
+  par_split_update(&sp, 997, 2); /* a new n: the even split again (63 blocks: 32 + 31) */
   ck_assert_uint_eq(sp.cut[1], 512);
   ck_assert_uint_eq(sp.cut[2], 997);
 }

@@ -1,0 +1,109 @@
+/*
+ * parallel.h -- the machinery of the particle loops (internal): the
+ * threads' spans, the measured split, the schedule of the heavy loops and
+ * the fixed-order sums.
+ *
+ * Every loop over particles writes only each particle's own values, so
+ * which thread forms a value changes no bit of it; sums over particles
+ * are formed in blocks of PAR_SUM_BLOCK values in index order and then
+ * the block sums in order, so they do not depend on the thread count
+ * either.  Design measurements: docs/performance_notes.md.
+ */
+#ifndef SPHSOIL_PARALLEL_H
+#define SPHSOIL_PARALLEL_H
+
+#include <stddef.h>
+
+/* Block of the fixed-order sums; a multiple of every lane width of the
+ * pair passes, so that a span of whole blocks is also whole lane groups. */
+#define PAR_SUM_BLOCK 16
+
+static inline size_t par_nblocks(size_t n)
+{
+  return (n + PAR_SUM_BLOCK - 1) / PAR_SUM_BLOCK;
+}
+
+/* Fixed-order sum of n values: blocks of PAR_SUM_BLOCK in order, then the
+ * block sums in order. */
+double par_sum(const double *v, size_t n);
+
+/* The particles a0 .. a1 - 1 of thread t of nt in the even split: whole
+ * blocks of the sums (the split of schedule(static) over the blocks), so
+ * that a thread's block sums take the values it has just written itself
+ * (no barrier between, no cache lines to fetch from the other core). */
+static inline void par_span(size_t n, size_t nt, size_t t, size_t *a0, size_t *a1)
+{
+  const size_t nb = par_nblocks(n), q = nb / nt, r = nb % nt;
+  const size_t k0 = t * q + (t < r ? t : r), k1 = k0 + q + (t < r ? 1 : 0);
+  *a0 = k0 * PAR_SUM_BLOCK < n ? k0 * PAR_SUM_BLOCK : n;
+  *a1 = k1 * PAR_SUM_BLOCK < n ? k1 * PAR_SUM_BLOCK : n;
+}
+
+/* The static split of the particle loops over the threads, balanced by
+ * measurement (par_split_update): on a shared or virtual machine one core
+ * may run markedly slower than the other for seconds, and an even split
+ * then waits for the slow one at every barrier.  Each thread's share
+ * moves towards its measured speed in the heavy loops; the spans stay
+ * whole blocks of the sums. */
+#define PAR_SPLIT_MAX 64  /* more threads: the even split */
+#define PAR_SPLIT_EVERY 8 /* steps between updates */
+typedef struct par_split {
+  int nt;                        /* threads it is for (0: not yet made) */
+  size_t n;                      /* particles it is for */
+  int steps;                     /* steps measured since the last update */
+  size_t cut[PAR_SPLIT_MAX + 1]; /* thread t: particles cut[t] .. cut[t + 1] - 1 */
+  double share[PAR_SPLIT_MAX];   /* smoothed share of the particles */
+  double sec[PAR_SPLIT_MAX];     /* s in the heavy loops' spans since the update */
+} par_split;
+
+/* The span of thread t in a team of nt over the n particles: the
+ * measured split when it is for this team and n, else par_span. */
+static inline void par_split_span(const par_split *sp, size_t n, size_t nt, size_t t, size_t *a0,
+                                  size_t *a1)
+{
+  if (sp->nt > 1 && (size_t)sp->nt == nt && sp->n == n) {
+    *a0 = sp->cut[t];
+    *a1 = sp->cut[t + 1];
+  } else {
+    par_span(n, nt, t, a0, a1);
+  }
+}
+
+/* Add thread t's seconds since t0 in its span of a heavy loop to the
+ * measurement, when the split is for this team of nt. */
+void par_split_time(par_split *sp, size_t nt, size_t t, double t0);
+
+/* Before a step: a new split when the threads or n changed, else every
+ * PAR_SPLIT_EVERY steps the shares moved half-way towards the threads'
+ * measured speeds (particles per second in sec).  No measurements (the
+ * dynamic schedules, one thread): the even split stays. */
+void par_split_update(par_split *sp, size_t n, int nt);
+/* The split for nt threads and n particles from the shares (summing to
+ * 1): cuts at the nearest whole block, in order, the last at n. */
+void par_split_cuts(par_split *sp, size_t n, int nt);
+
+/* Schedule of a heavy loop (pair passes, stress update) of an n-particle
+ * system over `items` (lane groups or particles): 0 for the static split
+ * when n < dynamic_min, else the chunk of a dynamic schedule, about 128
+ * chunks and at least `least` items.  Dynamic chunks let one thread take
+ * over when the other is held up; the static split keeps each particle's
+ * data on one core from pass to pass, which is worth more on small
+ * systems. */
+static inline size_t par_chunk(size_t n, size_t dynamic_min, size_t items, size_t least)
+{
+  if (n < dynamic_min)
+    return 0;
+  return items / 128 > least ? items / 128 : least;
+}
+
+/* The block sums of par_sum for nv arrays v[i] of n values each, into
+ * part[i * par_nblocks(n) + k], for the blocks of particles a0 .. a1 - 1
+ * (a span: whole blocks).  Every thread of a parallel region calls it with
+ * its span (after a loop over that same span no barrier is needed before;
+ * after any other loop there must be one) and there is no barrier after:
+ * read part once the region has ended.  Then par_sum_parts gives
+ * par_sum's total, bit for bit. */
+void par_block_sums(const double *const *v, int nv, size_t n, size_t a0, size_t a1, double *part);
+double par_sum_parts(const double *part, size_t nblocks);
+
+#endif
