@@ -6,6 +6,14 @@
 
 #include <math.h>
 
+/* The kernel law of lib/pair_laws.h at one lane, its multiply-adds
+ * rounded twice: the values kernel_w has always given (W(dx) of the
+ * artificial stress depends on them; the pair passes fuse them). */
+#define PAIR_UNFUSED
+#include "pair_lane1.h"
+#define FN(name) kernel1_##name
+#include "pair_laws.h"
+
 void kernel_init(kernel *k, cfg_kernel type, double h)
 {
   k->type = type;
@@ -23,6 +31,16 @@ void kernel_init(kernel *k, cfg_kernel type, double h)
   k->cf1 = -3.0 * a * ih2;
   k->cf2 = 2.25 * a * ih2;
   k->cf3 = -0.75 * a * k->inv_h;
+}
+
+void kernel_wf(const kernel *k, double r, double *w, double *f)
+{
+  const kcoef_t c = kernel1_kcoef_of(k);
+  double wv, fv;
+  kernel1_law_kernel(&c, k->type == KERNEL_CUBIC_SPLINE, r, &wv, &fv);
+  const int in = !(r * k->inv_h >= 2.0);
+  *w = in ? wv : 0.0;
+  *f = in ? fv : 0.0;
 }
 
 double kernel_w(const kernel *k, double r)

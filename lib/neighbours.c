@@ -55,6 +55,7 @@ void nbr_free(nbr_list *l)
   free(l->goff);
   free(l->gj);
   free(l->gf);
+  free(l->gw);
   free(l->gstale);
   grid_free(&l->grid);
   memset(l, 0, sizeof *l);
@@ -481,10 +482,13 @@ int nbr_lanes_layout(nbr_list *l, int lw)
     l->goff[g + 1] = l->goff[g] + len * w;
   }
   const size_t slots = (size_t)l->goff[ng];
-  if (slots > l->cap_slots) {
+  if (slots > l->cap_slots || (l->keep_w && !l->gw)) {
     const size_t nc = slots + slots / 8 + 64;
     l->cap_slots = 0;
-    if (renew((void **)&l->gj, nc, sizeof *l->gj) || renew((void **)&l->gf, nc, sizeof *l->gf))
+    free(l->gw);
+    l->gw = NULL;
+    if (renew((void **)&l->gj, nc, sizeof *l->gj) || renew((void **)&l->gf, nc, sizeof *l->gf) ||
+        (l->keep_w && renew((void **)&l->gw, nc, sizeof *l->gw)))
       return -1;
     l->cap_slots = nc;
   }

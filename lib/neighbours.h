@@ -80,13 +80,14 @@ typedef struct nbr_list {
                       * The solver's pair passes keep m_b F_ab there (and in gf). */
   double *aw;    /* W_ab (only when keep_w) */
   size_t cap_af;
-  /* Lane-major rows for the SIMD pair passes (lib/mech_lanes.h), lw > 0
+  /* Lane-major rows for the SIMD pair passes (lib/pairs.h), lw > 0
    * (nbr_lanes_layout): the rows of each group of lw particles g lw ..
    * g lw + lw - 1 interleaved, entry q of particle g lw + i in slot
    * goff[g] + q lw + i, every row padded to the group's longest with the
    * particle's own index, so that one SIMD load takes entry q of lw rows
    * (no index gather, no scatter of F).  gj mirrors j (nbr_lanes_copy
-   * after a row of the group was re-sorted); gf holds F in place of af.
+   * after a row of the group was re-sorted); gf holds F in place of af,
+   * gw W in place of aw (when keep_w).
    * Same entries in the same order: the sums keep their bits. */
   int lw;                     /* 0: no lane layout (F in af) */
   uint64_t builds, lanes_for; /* nbr_build count; the build the layout is for */
@@ -94,6 +95,7 @@ typedef struct nbr_list {
   uint64_t *goff;  /* ngroups + 1 slot offsets */
   uint32_t *gj;    /* slots: b */
   double *gf;      /* slots: F_ab, m_b F_ab in the solver (0 in the padding) */
+  double *gw;      /* slots: W_ab (only when keep_w) */
   uint8_t *gstale; /* ngroups: 1, copy the rows before use */
   nbr_grid grid;   /* list cells (side >= radius), used by builds */
 } nbr_list;

@@ -12,7 +12,7 @@
 
 #include "case.h"
 #include "geometry.h"
-#include "mech_lanes.h"
+#include "pairs.h"
 #include "sim.h"
 
 /* integrator.c */
@@ -180,7 +180,7 @@ sphsoil_status sphsoil_sim_create(const sphsoil_case *c, sphsoil_sim **out, char
   s->omp_min_light = SIM_OMP_MIN_LIGHT;
   s->dynamic_min = SIM_DYNAMIC_MIN;
   s->nbr.omp_min = SIM_OMP_MIN_LIGHT;
-  s->lanes = mech_lanes_level();
+  s->lanes = pair_lanes_level();
   s->check_step = -1;
   s->reorder_every = 100;
   s->progress_interval = 1.0;

@@ -140,7 +140,7 @@ struct sphsoil_sim {
   int nthreads;
   size_t omp_min_heavy, omp_min_light; /* SIM_OMP_MIN_* (the bench varies them) */
   size_t dynamic_min;                  /* SIM_DYNAMIC_MIN (par_chunk) */
-  int lanes;                           /* SIMD level of the pair passes (mech_lanes.h); 0: scalar */
+  int lanes;                           /* SIMD level of the pair passes (pairs.h); 0: one lane */
   int cs_uniform;                /* every particle has the same wave speed p.cs (one material, or
                        several with the same E, nu, rho0): the forces need not gather it */
   int any_constraint;            /* some particle has a velocity constraint (p.constraint) */
@@ -240,7 +240,6 @@ void mech_stress_ratio(sphsoil_sim *s);
 /* Accelerations; visc_power (may be NULL) gets m v . a_visc per particle
  * and s->visc_sum its fixed-order sum. */
 void mech_forces(sphsoil_sim *s, double *visc_power);
-double mech_max_signal_speed(const sphsoil_sim *s);
 
 /* loads.c */
 double loads_accel(const cfg_accel *a, double t_stage);

@@ -1,21 +1,21 @@
 /*
- * mech_lanes.c -- the pair passes one particle per SIMD lane: AVX2 (4
- * lanes) and AVX-512 (8 lanes) instances of lib/mech_lanes_body.h, chosen
- * at run time.  See mech_lanes.h.
+ * pair_simd.c -- the pair sweeps of lib/pair_sweep.h one particle per SIMD
+ * lane: AVX2 + FMA (4 lanes) and AVX-512 (8 lanes), compiled with GCC
+ * target pragmas and chosen at run time (pair_simd_level), so that the
+ * library still runs on x86-64-v2.  Each variant is one instance: its lane
+ * operations, the template, its row of the variant table.
  *
- * Why (measured with bench/bench.c, see README "Performance"): the scalar
- * passes run at about 4 instructions per cycle, so only fewer instructions
- * make them faster; lanes over neighbours would need horizontal sums (a
- * different summation order), lanes over particles keep every particle's
- * sums in row order.
+ * Lanes over particles rather than over neighbours keep every particle's
+ * sums in row order, so the lanes give the bits of the one-lane instance
+ * (tests/test_threads.c compares them).  Design measurements:
+ * docs/performance_notes.md.
  */
-#include "mech_lanes.h"
+#include "pair_simd.h"
+
+#if PAIR_SIMD
 
 #include <immintrin.h>
-
-#include "sim.h"
-
-#if defined(__GNUC__) && defined(__x86_64__)
+#include <math.h>
 
 #pragma GCC push_options
 #pragma GCC target("avx2,fma")
@@ -23,7 +23,10 @@ typedef double vd4 __attribute__((vector_size(32)));
 typedef long long vl4 __attribute__((vector_size(32)));
 #define LW 4
 #define vd vd4
-#define vl vl4
+#define vm vl4
+#define vi vl4
+#include "pair_vector.h"
+#define SPLAT(x) ((vd4)_mm256_set1_pd(x))
 /* element loads: AVX2 gathers are slower than four loads on the CPUs measured */
 static inline vd4 gather4(const double *b, vl4 i)
 {
@@ -37,7 +40,8 @@ static inline vd4 gather4(const double *b, vl4 i)
 #define FMADD(a, b, c) ((vd4)_mm256_fmadd_pd((__m256d)(a), (__m256d)(b), (__m256d)(c)))
 #define FNMADD(a, b, c) ((vd4)_mm256_fnmadd_pd((__m256d)(a), (__m256d)(b), (__m256d)(c)))
 #define FN(name) lanes4_##name
-#include "mech_lanes_body.h"
+#include "pair_sweep.h"
+#undef FN
 #pragma GCC pop_options
 
 #pragma GCC push_options
@@ -46,7 +50,10 @@ typedef double vd8 __attribute__((vector_size(64)));
 typedef long long vl8 __attribute__((vector_size(64)));
 #define LW 8
 #define vd vd8
-#define vl vl8
+#define vm vl8
+#define vi vl8
+#include "pair_vector.h"
+#define SPLAT(x) ((vd8)_mm512_set1_pd(x))
 #define GATHER(base, idx) ((vd8)_mm512_i64gather_pd((__m512i)(idx), (base), 8))
 #define LOAD_J(p)                                                                                  \
   ((vl8)_mm512_cvtepu32_epi64(_mm256_loadu_si256((const __m256i *)(const void *)(p))))
@@ -56,10 +63,14 @@ typedef long long vl8 __attribute__((vector_size(64)));
 #define FMADD(a, b, c) ((vd8)_mm512_fmadd_pd((__m512d)(a), (__m512d)(b), (__m512d)(c)))
 #define FNMADD(a, b, c) ((vd8)_mm512_fnmadd_pd((__m512d)(a), (__m512d)(b), (__m512d)(c)))
 #define FN(name) lanes8_##name
-#include "mech_lanes_body.h"
+#include "pair_sweep.h"
+#undef FN
 #pragma GCC pop_options
 
-int mech_lanes_level(void)
+const pair_variant pair_simd_avx2 = {"avx2", 4, lanes4_grad, lanes4_forces};
+const pair_variant pair_simd_avx512 = {"avx512", 8, lanes8_grad, lanes8_forces};
+
+int pair_simd_level(void)
 {
   __builtin_cpu_init();
   if (!__builtin_cpu_supports("fma")) /* the lanes use fused multiply-adds */
@@ -71,44 +82,4 @@ int mech_lanes_level(void)
   return 0;
 }
 
-void mech_lanes_grad(int level, const sphsoil_sim *s, size_t a0, int correct, int summation,
-                     double w0, grad_out *o, size_t *cnt)
-{
-  if (level == 2)
-    lanes8_grad(s, a0, correct, summation, w0, o, cnt);
-  else
-    lanes4_grad(s, a0, correct, summation, w0, o, cnt);
-}
-
-void mech_lanes_forces(int level, sphsoil_sim *s, size_t a0, double *visc_power)
-{
-  if (level == 2)
-    lanes8_forces(s, a0, visc_power);
-  else
-    lanes4_forces(s, a0, visc_power);
-}
-
-#else /* not GCC on x86-64: scalar only */
-
-int mech_lanes_level(void)
-{
-  return 0;
-}
-
-void mech_lanes_grad(int level, const sphsoil_sim *s, size_t a0, int correct, int summation,
-                     double w0, grad_out *o, size_t *cnt)
-{
-  (void)level, (void)s, (void)a0, (void)correct, (void)summation, (void)w0, (void)o, (void)cnt;
-}
-
-void mech_lanes_forces(int level, sphsoil_sim *s, size_t a0, double *visc_power)
-{
-  (void)level, (void)s, (void)a0, (void)visc_power;
-}
-
 #endif
-
-int mech_lanes_width(int level)
-{
-  return level == 2 ? 8 : level == 1 ? 4 : 1;
-}

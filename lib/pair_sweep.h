@@ -1,0 +1,382 @@
+/*
+ * pair_sweep.h -- the two SPH pair passes as sweeps over the rows of LW
+ * particles at once, one particle per lane, built from the laws of
+ * lib/pair_laws.h.  A template: an instance defines the lane operations
+ * (lib/pair_laws.h lists them) and FN(name), includes this file, and gets
+ * FN(grad) and FN(forces), the two sweeps of its row of the variant table
+ * (pair_variant, lib/pair_pass.h); the lane operations are undefined at
+ * the end, ready for the next instance.
+ * Instances: one lane in portable C (lib/pairs.c: the scalar rows and
+ * the last, partial lane group), 4 lanes with AVX2 + FMA and 8 with
+ * AVX-512 (lib/pair_simd.c).  A further variant (other loads, another
+ * width) is one more instance.
+ *
+ * Each lane walks its own particle's row in row order with the same IEEE
+ * operations, so every instance gives every particle the same bits; only
+ * the particles are processed side by side (lanes over neighbours would
+ * need horizontal sums, a different summation order).
+ *
+ * The sweeps are branch-free over the entries of a row: kernel values are
+ * formed for every entry and set to zero outside the support, where they
+ * add exact zeros (x + 0 = x for the nonzero partial sums, and a sum that
+ * starts at +0 never becomes -0), so the sums are bitwise those over the
+ * interacting pairs alone.  Each sweep fetches entry q + 1 before it sums
+ * entry q (software pipelining): the gathers, the square root and the
+ * division, the long-latency part, then overlap the sums of the entry
+ * before.  The sweeps are inlined once per combination of their flags for
+ * the common cases (the tests folded away, registers for the terms they
+ * keep) and once with the flags as variables for the rest.
+ */
+
+#include "pair_laws.h"
+
+/* What the instance's two entries (FN(grad), FN(forces)) carry besides
+ * static, e.g. target clones. */
+#ifndef PAIR_ENTRY
+#define PAIR_ENTRY
+#endif
+
+/* The values v[stride a] of particles a = a0 .. a0 + LW - 1, one per lane. */
+PAIR_INLINE vd FN(lanes_of)(const double *restrict v, size_t stride, size_t a0)
+{
+  vd x = SPLAT(0.0);
+  for (int i = 0; i < LW; i++)
+    LANE(x, i) = v[stride * (a0 + (size_t)i)];
+  return x;
+}
+
+#define grad_entry_t FN(grad_entry)
+#define force_entry_t FN(force_entry)
+#define force_a_t FN(force_a)
+#define force_c_t FN(force_c)
+#define force_src_t FN(force_src)
+
+/* ---- pass 1 ----------------------------------------------------------- */
+
+/* Entry q of the rows as pass 1 needs it. */
+typedef struct {
+  vd rx, ry, vxb, vyb, mb, r2, r;
+} grad_entry_t;
+
+PAIR_INLINE grad_entry_t FN(grad_fetch)(const double *restrict pos, const double *restrict vel,
+                                        const double *restrict mass, const uint32_t *restrict jq,
+                                        vd xa, vd ya, int periodic, vd plen, vd phalf)
+{
+  grad_entry_t e;
+  const vi b = LOAD_J(jq); /* the padding of a short row: b = a, r = 0 */
+  const vi b2 = b + b;
+  e.rx = FN(law_dx)(xa, GATHER(pos, b2), periodic, plen, phalf);
+  e.ry = ya - GATHER(pos + 1, b2);
+  e.vxb = GATHER(vel, b2);
+  e.vyb = GATHER(vel + 1, b2);
+  e.mb = GATHER(mass, b);
+  e.r2 = FN(law_r2)(e.rx, e.ry);
+  e.r = VSQRT(e.r2);
+  return e;
+}
+
+/* Pass 1 over the rows rw: the kernel values of every entry (m_b F into
+ * rw->f, W into rw->w when kept), the row sums into o[i] and the
+ * interacting pairs into cnt[i]. */
+PAIR_INLINE void FN(grad_sweep)(const pair_in *restrict in, const pair_rows *restrict rw,
+                                int periodic, int cubic, int correct, int summation, int keep_w,
+                                pair_sums *restrict o, size_t *restrict cnt)
+{
+  const double *restrict pos = in->pos, *restrict vel = in->vel, *restrict mass = in->mass;
+  const size_t a0 = rw->a0, glen = rw->len;
+  const size_t fs = LW > 1 ? (size_t)LW : rw->fs;
+  const uint32_t *restrict gj = rw->j;
+  double *restrict gf = rw->f, *restrict gw = rw->w;
+  const FN(kcoef) kc = FN(kcoef_of)(in->k);
+  const vd s2v = SPLAT(in->num.support2), zero = SPLAT(0.0);
+  const double plen_s = in->per.xmax - in->per.xmin;
+  const vd plen = SPLAT(plen_s), phalf = SPLAT(0.5 * plen_s);
+  const vd xa = FN(lanes_of)(pos, 2, a0), ya = FN(lanes_of)(pos + 1, 2, a0);
+  const vd vxa = FN(lanes_of)(vel, 2, a0), vya = FN(lanes_of)(vel + 1, 2, a0);
+  vi lenv = {0}, cv = {0};
+  for (int i = 0; i < LW; i++)
+    LANE(lenv, i) = (long long)(rw->start[a0 + (size_t)i + 1] - rw->start[a0 + (size_t)i]);
+  FN(sums) s;
+  s.rs = FN(lanes_of)(mass, 1, a0) * SPLAT(in->num.w0); /* self first, then the row */
+  s.lxx = s.lxy = s.lyx = s.lyy = s.dr = zero;
+  s.mxx = s.mxy = s.myx = s.myy = zero;
+  grad_entry_t nx = {zero, zero, zero, zero, zero, zero, zero};
+  if (glen > 0)
+    nx = FN(grad_fetch)(pos, vel, mass, gj, xa, ya, periodic, plen, phalf);
+  for (size_t q = 0; q < glen; q++) {
+    const grad_entry_t e = nx;
+    if (q + 1 < glen)
+      nx = FN(grad_fetch)(pos, vel, mass, gj + (q + 1) * LW, xa, ya, periodic, plen, phalf);
+    const vm act = ACTIVE(q, lenv); /* the lanes whose row has an entry q */
+    const vm in_s = (e.r2 < s2v) & act;
+    vd w, f;
+    FN(law_kernel)(&kc, cubic, e.r, &w, &f);
+    w = AND(w, in_s);
+    f = AND(f, in_s);
+    COUNT(cv, in_s);
+    if (summation) /* rho = sum m W, else the continuity rate (only one is used) */
+      s.rs = FN(law_density)(s.rs, e.mb, w);
+    const vd mf = e.mb * f;
+    STORE_D(gf + q * fs, mf); /* m_b F for pass 2; 0 in the padding */
+    if (keep_w)
+      STORE_D(gw + q * fs, w);
+    const vd gx = mf * e.rx, gy = mf * e.ry; /* m_b grad_a W_ab */
+    const vd dvx = e.vxb - vxa, dvy = e.vyb - vya;
+    FN(law_gradient)(&s, dvx, dvy, gx, gy);
+    if (!summation)
+      s.dr = FN(law_continuity)(s.dr, dvx, dvy, gx, gy);
+    if (correct)
+      FN(law_correction)(&s, e.rx, e.ry, gx, gy);
+  }
+  /* out of the struct before lanes are taken one by one (a struct with a
+   * lane taken by index would stay in memory through the sweep) */
+  const vd rs = s.rs, lxx = s.lxx, lxy = s.lxy, lyx = s.lyx, lyy = s.lyy, dr = s.dr;
+  const vd mxx = s.mxx, mxy = s.mxy, myx = s.myx, myy = s.myy;
+  for (int i = 0; i < LW; i++) {
+    cnt[i] = (size_t)LANE(cv, i);
+    o[i].rs = LANE(rs, i);
+    o[i].lxx = LANE(lxx, i);
+    o[i].lxy = LANE(lxy, i);
+    o[i].lyx = LANE(lyx, i);
+    o[i].lyy = LANE(lyy, i);
+    o[i].dr = LANE(dr, i);
+    o[i].mxx = LANE(mxx, i);
+    o[i].mxy = LANE(mxy, i);
+    o[i].myx = LANE(myx, i);
+    o[i].myy = LANE(myy, i);
+  }
+}
+
+PAIR_ENTRY static void FN(grad)(const pair_in *in, const pair_rows *rw, pair_sums *o, size_t *cnt)
+{
+  const pair_numerics *nm = &in->num;
+  const int keep_w = rw->w != NULL;
+  if (!in->per.on && nm->cubic && !keep_w) {
+    if (nm->correct && nm->summation)
+      FN(grad_sweep)(in, rw, 0, 1, 1, 1, 0, o, cnt);
+    else if (nm->correct)
+      FN(grad_sweep)(in, rw, 0, 1, 1, 0, 0, o, cnt);
+    else if (nm->summation)
+      FN(grad_sweep)(in, rw, 0, 1, 0, 1, 0, o, cnt);
+    else
+      FN(grad_sweep)(in, rw, 0, 1, 0, 0, 0, o, cnt);
+  } else {
+    FN(grad_sweep)(in, rw, in->per.on, nm->cubic, nm->correct, nm->summation, keep_w, o, cnt);
+  }
+}
+
+/* ---- pass 2 ----------------------------------------------------------- */
+
+/* Entry q of the rows as pass 2 needs it, up to the pair's division. */
+typedef struct {
+  vd mf, rx, ry, sxx, syy, sxy;      /* m_b F, x_ab, sigma_b / rho_b^2 */
+  vd w, rb0, rb1, rb2;               /* W_ab and R_b (artificial stress) */
+  vd rab, cab, vdotr, edotr, dv, dh; /* viscosity and hourglass terms */
+  vd qd;                             /* 1 / (rho_ab dv dh) */
+  vm apv, aph;                       /* viscosity, hourglass damping act */
+} force_entry_t;
+
+/* The per-lane values of particle a that pass 2 holds. */
+typedef struct {
+  vd xa, ya, vxa, vya, axx, ayy, axy, csa, rhoa, ha0, ha1, ha2, ra0, ra1, ra2;
+} force_a_t;
+
+/* The pass's constants in every lane. */
+typedef struct {
+  vd zero, one, half, th2, h, eta, mz, mhg, hth2, plen, phalf;
+} force_c_t;
+
+/* An entry with every term off. */
+PAIR_INLINE force_entry_t FN(force_none)(const force_c_t *c)
+{
+  const vm none = {0};
+  force_entry_t e;
+  e.mf = e.rx = e.ry = e.sxx = e.syy = e.sxy = c->zero;
+  e.w = e.rb0 = e.rb1 = e.rb2 = c->zero;
+  e.rab = e.cab = e.vdotr = e.edotr = e.qd = c->zero;
+  e.dv = e.dh = c->one;
+  e.apv = e.aph = none;
+  return e;
+}
+
+/* The arrays pass 2 reads, in locals of the sweep. */
+typedef struct {
+  const double *restrict pos, *restrict vel, *restrict sr, *restrict rho, *restrict cs;
+  const double *restrict hd, *restrict artR, *restrict f, *restrict w;
+  const uint32_t *restrict j;
+  size_t fs;
+} force_src_t;
+
+PAIR_INLINE force_entry_t FN(force_fetch)(const force_src_t *src, size_t q, const force_a_t *pa,
+                                          const force_c_t *c, int visc, int hgon, int csu,
+                                          int periodic, int art)
+{
+  const double *restrict pos = src->pos, *restrict vel = src->vel, *restrict sr = src->sr;
+  const size_t fs = LW > 1 ? (size_t)LW : src->fs;
+  force_entry_t e = FN(force_none)(c);
+  const vi b = LOAD_J(src->j + q * LW); /* the padding: b = a ... */
+  e.mf = LOAD_D(src->f + q * fs);       /* ... and m_b F = 0 */
+  const vi b2 = b + b, b3 = b2 + b;
+  e.rx = FN(law_dx)(pa->xa, GATHER(pos, b2), periodic, c->plen, c->phalf);
+  e.ry = pa->ya - GATHER(pos + 1, b2);
+  e.sxx = GATHER(sr, b3);
+  e.syy = GATHER(sr + 1, b3);
+  e.sxy = GATHER(sr + 2, b3);
+  if (art) {
+    e.w = LOAD_D(src->w + q * fs);
+    e.rb0 = GATHER(src->artR, b3);
+    e.rb1 = GATHER(src->artR + 1, b3);
+    e.rb2 = GATHER(src->artR + 2, b3);
+  }
+  if (visc || hgon) {
+    const vd vxab = pa->vxa - GATHER(vel, b2), vyab = pa->vya - GATHER(vel + 1, b2);
+    const vd r2 = FN(law_r2)(e.rx, e.ry);
+    e.rab = c->half * (pa->rhoa + GATHER(src->rho, b));
+    e.cab = pa->csa + (csu ? pa->csa : GATHER(src->cs, b)); /* the same sum when c_b = c_a */
+    const vd vr = FMADD(vxab, e.rx, vyab * e.ry);           /* v_ab . x_ab */
+    if (visc) {
+      e.vdotr = vr;
+      e.apv = FN(law_approach)(vr, r2, c->th2, &e.dv);
+    }
+    if (hgon) {
+      const vd hs0 = pa->ha0 + GATHER(src->hd, b3), hs1 = pa->ha1 + GATHER(src->hd + 1, b3);
+      const vd hs2 = pa->ha2 + GATHER(src->hd + 2, b3);
+      e.edotr = FN(law_hourglass_edotr)(vr, e.rx, e.ry, hs0, hs1, hs2);
+      e.aph = FN(law_approach)(e.edotr, r2, c->hth2, &e.dh);
+    }
+    e.qd = c->one / (e.rab * e.dv * e.dh);
+  }
+  return e;
+}
+
+/* Pass 2 over the rows rw: acc and visc_power of lanes i. */
+PAIR_INLINE void FN(force_sweep)(const pair_in *restrict in, const pair_rows *restrict rw,
+                                 const pair_force_out *restrict out, int visc, int hgon, int csu,
+                                 int periodic, int art)
+{
+  const pair_numerics *nm = &in->num;
+  const size_t a0 = rw->a0, glen = rw->len;
+  force_c_t c;
+  c.zero = SPLAT(0.0);
+  c.one = SPLAT(1.0);
+  c.half = SPLAT(0.5);
+  c.th2 = SPLAT(nm->visc_th2);
+  c.h = SPLAT(nm->h);
+  c.eta = SPLAT(nm->eta);
+  c.mz = SPLAT(-nm->zeta * 0.5); /* the first product of -zeta * 0.5 * (...) */
+  c.mhg = SPLAT(-nm->hourglass * 0.5);
+  c.hth2 = SPLAT(0.01 * nm->h * nm->h);
+  const double plen_s = in->per.xmax - in->per.xmin;
+  c.plen = SPLAT(plen_s);
+  c.phalf = SPLAT(0.5 * plen_s);
+  force_a_t pa;
+  pa.xa = FN(lanes_of)(in->pos, 2, a0);
+  pa.ya = FN(lanes_of)(in->pos + 1, 2, a0);
+  pa.vxa = FN(lanes_of)(in->vel, 2, a0);
+  pa.vya = FN(lanes_of)(in->vel + 1, 2, a0);
+  pa.axx = FN(lanes_of)(in->sr, 3, a0);
+  pa.ayy = FN(lanes_of)(in->sr + 1, 3, a0);
+  pa.axy = FN(lanes_of)(in->sr + 2, 3, a0);
+  pa.csa = FN(lanes_of)(in->cs, 1, a0);
+  pa.rhoa = FN(lanes_of)(in->rho, 1, a0);
+  pa.ha0 = FN(lanes_of)(in->hd, 3, a0);
+  pa.ha1 = FN(lanes_of)(in->hd + 1, 3, a0);
+  pa.ha2 = FN(lanes_of)(in->hd + 2, 3, a0);
+  pa.ra0 = pa.ra1 = pa.ra2 = c.zero;
+  if (art) {
+    pa.ra0 = FN(lanes_of)(in->artR, 3, a0);
+    pa.ra1 = FN(lanes_of)(in->artR + 1, 3, a0);
+    pa.ra2 = FN(lanes_of)(in->artR + 2, 3, a0);
+  }
+  vd ax = c.zero, ay = c.zero, vx = c.zero, vy = c.zero;
+  const int vh = visc || hgon;
+  /* with one wave speed the products of the constants and c_a + c_b hoist */
+  const vd mzc = c.mz * (pa.csa + pa.csa), mhgc = c.mhg * (pa.csa + pa.csa);
+  force_src_t src;
+  src.pos = in->pos;
+  src.vel = in->vel;
+  src.sr = in->sr;
+  src.rho = in->rho;
+  src.cs = in->cs;
+  src.hd = in->hd;
+  src.artR = in->artR;
+  src.f = rw->f;
+  src.w = rw->w;
+  src.j = rw->j;
+  src.fs = rw->fs;
+  force_entry_t nx = FN(force_none)(&c);
+  if (glen > 0)
+    nx = FN(force_fetch)(&src, 0, &pa, &c, visc, hgon, csu, periodic, art);
+  for (size_t q = 0; q < glen; q++) {
+    const force_entry_t e = nx;
+    if (q + 1 < glen)
+      nx = FN(force_fetch)(&src, q + 1, &pa, &c, visc, hgon, csu, periodic, art);
+    vd txx = pa.axx + e.sxx;
+    vd tyy = pa.ayy + e.syy;
+    vd txy = pa.axy + e.sxy;
+    if (art) {
+      const vd fn = FN(law_art_fn)(e.w, nm->art_inv_wdx, nm->art_n);
+      FN(law_art_stress)(&txx, &tyy, &txy, pa.ra0, pa.ra1, pa.ra2, e.rb0, e.rb1, e.rb2, fn);
+    }
+    const vd gx = e.mf * e.rx, gy = e.mf * e.ry; /* m_b grad_a W_ab */
+    FN(law_momentum)(&ax, &ay, txx, tyy, txy, gx, gy);
+    if (vh) {
+      const vd irab = e.qd * e.dv * e.dh;
+      vd pi = c.zero;
+      if (visc)
+        pi = FN(law_visc_pi)(e.vdotr, e.qd, e.rab, e.dh, irab, c.h, c.eta, csu ? mzc : c.mz * e.cab,
+                             e.apv);
+      if (hgon)
+        pi += FN(law_hourglass_pi)(e.edotr, e.qd, e.rab, e.dv, irab, c.h,
+                                   csu ? mhgc : c.mhg * e.cab, e.aph);
+      FN(law_visc_acc)(&vx, &vy, pi, gx, gy);
+    }
+  }
+  const vd vxa = pa.vxa, vya = pa.vya; /* out of the struct (see pass 1) */
+  for (int i = 0; i < LW; i++) {
+    const size_t a = a0 + (size_t)i;
+    out->acc[2 * a] = LANE(ax, i) + LANE(vx, i);
+    out->acc[2 * a + 1] = LANE(ay, i) + LANE(vy, i);
+    if (out->visc_power)
+      out->visc_power[a] = in->mass[a] * (LANE(vxa, i) * LANE(vx, i) + LANE(vya, i) * LANE(vy, i));
+  }
+}
+
+PAIR_ENTRY static void FN(forces)(const pair_in *in, const pair_rows *rw, const pair_force_out *out)
+{
+  const pair_numerics *nm = &in->num;
+  const int visc = nm->zeta > 0.0 || nm->eta > 0.0, hgon = nm->hourglass > 0.0;
+  const int csu = nm->cs_uniform, periodic = in->per.on, art = nm->art_eps > 0.0;
+  if (!periodic && !art && visc && hgon && csu)
+    FN(force_sweep)(in, rw, out, 1, 1, 1, 0, 0);
+  else if (!periodic && !art && visc && hgon)
+    FN(force_sweep)(in, rw, out, 1, 1, 0, 0, 0);
+  else
+    FN(force_sweep)(in, rw, out, visc, hgon, csu, periodic, art);
+}
+
+#undef LW
+#undef vd
+#undef vm
+#undef vi
+#undef SPLAT
+#undef LANE
+#undef SEL
+#undef AND
+#undef COUNT
+#undef ACTIVE
+#undef GATHER
+#undef LOAD_J
+#undef LOAD_D
+#undef STORE_D
+#undef VSQRT
+#undef FMADD
+#undef FNMADD
+#undef PAIR_ENTRY
+#undef kcoef_t
+#undef sums_t
+#undef grad_entry_t
+#undef force_entry_t
+#undef force_a_t
+#undef force_c_t
+#undef force_src_t
