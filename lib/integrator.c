@@ -24,7 +24,11 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "sim.h"
+#include "integrator.h"
+#include "loads.h"
+#include "mechanics.h"
+#include "parallel.h"
+#include "sim_state.h"
 
 /* External (body) acceleration of soil particles at stage-local time. */
 static void ext_accel(const sphsoil_sim *s, double t_stage, double g[2])
@@ -51,7 +55,7 @@ void integ_total_accel(sphsoil_sim *s, double t_stage)
   }
 }
 
-/* The skin of a list built now (sim.h, SIM_NBR_SKIN_MIN_OVER_DX). */
+/* The skin of a list built now (sim_state.h, SIM_NBR_SKIN_MIN_OVER_DX). */
 static double list_skin(const sphsoil_sim *s, double dt)
 {
   const double top = s->nbr_skin;

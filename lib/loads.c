@@ -13,7 +13,8 @@
 #include <math.h>
 #include <stdlib.h>
 
-#include "sim.h"
+#include "loads.h"
+#include "sim_state.h"
 
 static double record_interp(const cfg_record *r, double t)
 {

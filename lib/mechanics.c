@@ -23,9 +23,10 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "mechanics.h"
 #include "pairs.h"
 #include "parallel.h"
-#include "sim.h"
+#include "sim_state.h"
 
 /* The pair passes' input: the particle arrays they read and the case's
  * numerics. */

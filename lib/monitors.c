@@ -9,7 +9,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "sim.h"
+#include "monitors.h"
+#include "parallel.h"
+#include "sim_state.h"
 
 static const char *const builtin_names[SER_NBUILTIN] = {"time",
                                                         "step",

@@ -5,7 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "sim.h"
+#include "particles.h"
 
 /* clang-format off */
 #define FIELDS(X)                                                                          \

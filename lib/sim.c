@@ -12,24 +12,9 @@
 
 #include "case.h"
 #include "geometry.h"
-#include "pairs.h"
 #include "sim.h"
 
-/* integrator.c */
-int integ_rates(sphsoil_sim *s, double dt, double *stress_work, long *bad);
-int integ_step(sphsoil_sim *s, double dt);
-int integ_check(sphsoil_sim *s, double *vmax);
-void integ_total_accel(sphsoil_sim *s, double t_stage);
-
 #define TIME_EPS 1e-9 /* relative to dt: times closer than this coincide */
-
-void sim_set_error(sphsoil_sim *s, const char *fmt, ...)
-{
-  va_list ap;
-  va_start(ap, fmt);
-  vsnprintf(s->errmsg, sizeof s->errmsg, fmt, ap);
-  va_end(ap);
-}
 
 static double wall_now(void)
 {

@@ -1,0 +1,50 @@
+/*
+ * particles.h -- the particle arrays of a simulation (internal).
+ *
+ * Particle data are kept as separate arrays (struct of arrays); small
+ * vectors and tensors are interleaved per particle (pos[2a], sig[4a]).
+ * Arrays are in "solver order", which may be a permutation of case order
+ * for memory locality; id[a] is the case-order index of particle a.
+ */
+#ifndef SPHSOIL_PARTICLES_H
+#define SPHSOIL_PARTICLES_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+typedef struct particles {
+  size_t n;
+  /* hot: read in neighbour loops */
+  double *pos;  /* 2n, m */
+  double *vel;  /* 2n, m/s */
+  double *rho;  /* n, kg/m^3 */
+  double *mass; /* n, kg per m */
+  double *sig;  /* 4n, Pa (xx yy zz xy) */
+  double *cs;   /* n, P-wave speed, m/s */
+  double *sr;   /* 3n, sigma / rho^2 (xx yy xy) of the step, for the forces */
+  /* per-step results */
+  double *acc;     /* 2n, total acceleration, m/s^2 */
+  double *acc_int; /* 2n, internal (stress + viscosity) acceleration */
+  double *L;       /* 4n velocity gradient dv_i/dx_j (xx xy yx yy), 1/s */
+  double *hd;      /* 3n, (Lxx / 2, (Lxy + Lyx) / 2, Lyy / 2): what the hourglass
+                      damping needs of L (x . L x), formed with L in the gradient pass */
+  double *drho;    /* n, continuity rate, kg/m^3/s */
+  double *artR;    /* 3n, artificial stress R (xx yy xy), Gray et al. 2001; NULL when off */
+  /* cold: bookkeeping */
+  double *disp;        /* 2n, displacement since the last reset, m */
+  double *eps;         /* 3n, accumulated strain xx yy xy (tensor), since reset */
+  double *kappa;       /* n, accumulated plastic strain */
+  uint32_t *flags;     /* n, MAT_FLAG_* */
+  int32_t *mat;        /* n, material index */
+  int32_t *body;       /* n, body index */
+  uint8_t *kind;       /* n, cfg_kind */
+  uint8_t *constraint; /* n, cfg_constraint */
+  uint32_t *id;        /* n, case-order index */
+} particles;
+
+int particles_alloc(particles *p, size_t n, int art_stress);
+void particles_free(particles *p);
+/* Reorder every array by perm (perm[new] = old). */
+int particles_permute(particles *p, const uint32_t *perm);
+
+#endif
