@@ -8,11 +8,22 @@
 #                   skips when chromium is not installed)
 #   make install PREFIX=/usr/local
 #   make format-check
+#   make check-scalar   the build without SIMD (SIMD=0) gives the default
+#                       build's results (not part of check)
+#   make SIMD=0     a build without intrinsics: the pair passes in portable C
+#                   only (into build-scalar/ unless BUILD is given)
 # Sources are picked up by wildcard: lib/*.c is the library, service/*.c the
 # sphsoil program, tests/test_*.c one Check suite each, bench/*.c the bench.
 
 PREFIX ?= /usr/local
+SIMD ?= 1
+ifeq ($(SIMD),0)
+BUILD ?= build-scalar
+SIMD_CFLAGS := -DSPHSOIL_SIMD=0
+else
 BUILD ?= build
+SIMD_CFLAGS :=
+endif
 CC ?= cc
 PKG_CONFIG ?= pkg-config
 
@@ -25,17 +36,21 @@ LIB_LIBS := $(shell $(PKG_CONFIG) --libs $(DEPS_LIB) 2>/dev/null) -lm
 SVC_LIBS := $(shell $(PKG_CONFIG) --libs $(DEPS_SVC) 2>/dev/null)
 TEST_LIBS := $(shell $(PKG_CONFIG) --libs $(DEPS_TEST) 2>/dev/null)
 
+# x86-64-v2 is the baseline on x86-64 (the SIMD pair passes are chosen at
+# run time); other architectures take the compiler's default target.
+ifneq ($(filter x86_64%,$(shell $(CC) -dumpmachine 2>/dev/null)),)
 OPT ?= -O3 -march=x86-64-v2
-# Link-time optimisation: the material models' small functions (principal
-# stresses, elastic increments, cohesion) inline into the stress loop of
-# mechanics.c (compression case 2, one thread: stress 59 -> 54 ns per
-# particle-step, results bitwise unchanged).  Fat objects keep libsphsoil.a
-# usable by a linker without LTO.  LTO= builds without.
+else
+OPT ?= -O3
+endif
+# Link-time optimisation, so that the material models' small functions
+# inline into the stress loop; fat objects keep libsphsoil.a usable by a
+# linker without LTO.  LTO= builds without.
 LTO ?= -flto=auto -ffat-lto-objects
 AR := gcc-ar
 WARN := -Wall -Wextra -Wpedantic -Wshadow -Wstrict-prototypes -Wno-unknown-pragmas
 CFLAGS_ALL := -std=c99 -ffp-contract=off -D_XOPEN_SOURCE=700 $(OPT) -g $(WARN) -fPIC -fopenmp \
-	-Iinclude -Ilib $(PKG_CFLAGS) $(EXTRA_CFLAGS)
+	-Iinclude -Ilib $(SIMD_CFLAGS) $(PKG_CFLAGS) $(EXTRA_CFLAGS)
 LIB_CFLAGS := $(CFLAGS_ALL) $(LTO) -DSPHSOIL_BUILDING -fvisibility=hidden
 LDFLAGS_ALL := -fopenmp -ffp-contract=off $(OPT) $(LTO) $(EXTRA_LDFLAGS)
 
@@ -56,16 +71,13 @@ SHARED := $(BUILD)/libsphsoil.so
 PROGRAM := $(BUILD)/sphsoil
 
 .PHONY: readme-reference all check asan bench validate install clean format format-check tests test-paraview \
-	test-web
+	test-web check-scalar
 
 all: $(STATIC) $(SHARED) $(PROGRAM) $(BUILD)/sphsoil.pc
 
-# The kicks take an imposed velocity (two doubles in registers) and GCC's
-# SLP vectoriser packs it into one vector through the stack: a 16-byte load
-# of two 8-byte stores, which stalls on store forwarding (perf: 18 % of the
-# second kick). Without SLP in this file the kicks are 3.5 ns per
-# particle-step faster (compression case 2, one thread); results bitwise
-# unchanged.
+# The kicks take an imposed velocity (two doubles in registers), which
+# GCC's SLP vectoriser packs into one vector through the stack, a store
+# forwarding stall: integrator.c is built without SLP.
 $(BUILD)/obj/lib/integrator.o: LIB_CFLAGS += -fno-tree-slp-vectorize
 
 $(BUILD)/obj/lib/%.o: lib/%.c
@@ -135,6 +147,18 @@ $(BENCH_BIN): $(BENCH_SRC:%.c=$(BUILD)/obj/%.o) $(STATIC)
 bench: $(BENCH_BIN)
 	$(BENCH_BIN)
 
+# Compression case 1 and the periodic gravity column with this build and
+# with SIMD=0 (in $(BUILD)-scalar/): every dataset of the two result files
+# must be equal (h5diff, exact).
+SCALAR_CASES := compression_case1 gravity_column
+check-scalar: $(PROGRAM)
+	$(MAKE) SIMD=0 BUILD=$(BUILD)-scalar $(BUILD)-scalar/sphsoil
+	@d=$$(mktemp -d); fail=0; for c in $(SCALAR_CASES); do \
+	  $(PROGRAM) run cases/$$c.json -o $$d/simd.h5 --quiet --threads 2 >/dev/null && \
+	  $(BUILD)-scalar/sphsoil run cases/$$c.json -o $$d/scalar.h5 --quiet --threads 2 >/dev/null && \
+	  h5diff $$d/simd.h5 $$d/scalar.h5 && echo "$$c: SIMD=0 gives the same results" || fail=1; \
+	done; rm -rf $$d; exit $$fail
+
 validate: all
 	./scripts/validate.sh
 
@@ -182,7 +206,7 @@ readme-reference: $(PROGRAM)
 	python3 scripts/readme_reference.py
 
 clean:
-	rm -rf build build-asan
+	rm -rf build build-asan build-scalar
 
 -include $(shell find $(BUILD)/obj -name '*.d' 2>/dev/null)
 include gallery.mk
