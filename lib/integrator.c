@@ -259,32 +259,30 @@ static void kick_book(sphsoil_sim *s, const kick_sums *k, const double *parts, s
     s->energy.damping += par_sum_parts(parts + (size_t)k->dmp * nb, nb);
 }
 
-int integ_step(sphsoil_sim *s, double dt)
+/* What both kicks of a step share. */
+typedef struct kick_ctx {
+  double dt, hdt;  /* the step and half of it, s */
+  double alpha;    /* the stage's viscous damping coefficient, 1/s (0: none) */
+  int damped, dmp; /* stage damping; some kick may damp (damping or constraints) */
+  double *wk[3];   /* per-particle energies of a kick (kick_work) */
+} kick_ctx;
+
+/* Kick 1 and drift of every particle (the imposed ones from the loads at
+ * stage time ts0), the kick's energy sums booked, and the bounding box of
+ * the new positions handed to the neighbour search (nbr_prepare; the same
+ * min / max as its own scan). */
+static void kick_drift(sphsoil_sim *s, const kick_ctx *kc, double ts0, const double g0[2])
 {
   particles *p = &s->p;
   const size_t n = p->n;
-  const cfg_stage *st = &s->cfg->stages[s->stage];
-  const double alpha = st->damping == DAMPING_VISCOUS ? st->damping_coefficient : 0.0;
-  const double ts0 = s->t - s->stage_t0;
-  const double hdt = 0.5 * dt;
-  double *w_ext = s->work, *w_bnd = s->work + n, *w_dmp = s->work + 2 * n;
-  double g0[2], g1[2];
-  ext_accel(s, ts0, g0);
-  ext_accel(s, ts0 + dt, g1);
+  const double dt = kc->dt, hdt = kc->hdt, alpha = kc->alpha;
+  const int damped = kc->damped, dmp = kc->dmp;
+  double *const *wk = kc->wk;
   const nbr_periodic per = s->per;
-  double t0 = timers_now();
-
-  const size_t nb = par_nblocks(n);
+  const int ext = g0[0] != 0.0 || g0[1] != 0.0;
+  const kick_sums ks = kick_sums_of(wk, ext, dmp, NULL);
   double *parts = s->parts;
-  double *const wk[3] = {w_ext, w_bnd, w_dmp};
-  const int damped = alpha != 0.0, dmp = damped || s->any_constraint;
-  const int ext1 = g0[0] != 0.0 || g0[1] != 0.0, ext2 = g1[0] != 0.0 || g1[1] != 0.0;
-  const kick_sums ks1 = kick_sums_of(wk, ext1, dmp, NULL);
-
-  par_split_update(&s->split, n, s->nthreads);
   loads_kick_table(s, s->t, ts0, dt, 1);
-  /* kick 1 and drift, and the bounding box of the new positions for the
-   * neighbour search (nbr_prepare; the same min / max as its own scan) */
   double bx0 = HUGE_VAL, by0 = HUGE_VAL, bx1 = -HUGE_VAL, by1 = -HUGE_VAL;
   int bbad = 0;
 #pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_light) reduction(min              \
@@ -312,7 +310,7 @@ int integ_step(sphsoil_sim *s, double dt)
         vx = vi.x;
         vy = vi.y;
       }
-      kick_work(p, a, hdt, g0, ax, ay, vx0, vy0, vx, vy, ext1, dmp, damped, wk);
+      kick_work(p, a, hdt, g0, ax, ay, vx0, vy0, vx, vy, ext, dmp, damped, wk);
       v[0] = vx;
       v[1] = vy;
       double *x = p->pos + 2 * a;
@@ -334,7 +332,7 @@ int integ_step(sphsoil_sim *s, double dt)
       by0 = yn < by0 ? yn : by0;
       by1 = yn > by1 ? yn : by1;
     }
-    par_block_sums(ks1.v, ks1.n, n, a0, a1, parts); /* the threads share the sums too */
+    par_block_sums(ks.v, ks.n, n, a0, a1, parts); /* the threads share the sums too */
   }
   if (n > 0) {
     const int ok = !bbad && isfinite(bx0) && isfinite(bx1) && isfinite(by0) && isfinite(by1);
@@ -344,37 +342,36 @@ int integ_step(sphsoil_sim *s, double dt)
     s->nbr.bb[3] = by1;
     s->nbr.bb_given = ok ? 1 : -1;
   }
-  kick_book(s, &ks1, parts, nb);
+  kick_book(s, &ks, parts, par_nblocks(n));
+}
 
-  s->t += dt;
-  s->step++;
-  s->timers.steps++;
-  const double ts1 = s->t - s->stage_t0;
-  double sw = 0.0;
-  long bad = -1;
-  timers_lap(&s->timers, PH_INTEGRATE, &t0);
-  int rc = integ_rates(s, dt, &sw, &bad);
-  t0 = timers_now();
-  if (rc != SPHSOIL_OK)
-    return rc;
-  s->energy.stress_work += sw;
-  if (bad >= 0) {
-    snprintf(s->stop_reason, sizeof s->stop_reason,
-             "unstable: the stress of particle %u became non-finite at t = %.6g s (step %ld)",
-             p->id[bad], s->t, s->step);
-    sim_set_error(s, "%s", s->stop_reason);
-    return SPHSOIL_ERR_UNSTABLE;
-  }
-  /* viscous power with the velocities the viscosity saw (mech_forces) */
-  s->energy.viscous -= dt * s->visc_sum;
+/* What kick 2 found of the new state for the blow-up checks of
+ * integ_check: the largest squared speed of the particles that pass and
+ * the lowest index that fails (the same reductions). */
+typedef struct kick_check {
+  double v2max;
+  size_t first_bad;
+} kick_check;
+
+/* Kick 2 at stage time ts1 (the total accelerations of integ_total_accel
+ * formed on the way), the kick's energy sums booked; returns the kinetic
+ * energy of the new velocities, and the checks in *chk. */
+static double kick_final(sphsoil_sim *s, const kick_ctx *kc, double ts1, const double g1[2],
+                         kick_check *chk)
+{
+  particles *p = &s->p;
+  const size_t n = p->n;
+  const double dt = kc->dt, hdt = kc->hdt, alpha = kc->alpha;
+  const int damped = kc->damped, dmp = kc->dmp;
+  double *const *wk = kc->wk;
+  double *parts = s->parts;
+  const size_t nb = par_nblocks(n);
   double ga[2]; /* the total acceleration's body part at ts1 (integ_total_accel) */
   ext_accel(s, ts1, ga);
-
   loads_kick_table(s, s->t, ts1, dt, 0);
-  /* kick 2, and the blow-up checks of integ_check on the new state (its
-   * largest speed and lowest failing index: the same reductions) */
   double *ke = s->work + 3 * n;
-  const kick_sums ks2 = kick_sums_of(wk, ext2, dmp, ke);
+  const int ext = g1[0] != 0.0 || g1[1] != 0.0;
+  const kick_sums ks = kick_sums_of(wk, ext, dmp, ke);
   const double vlim = s->cfg->max_speed_factor * s->c_max;
   const int cbounds = s->cfg->has_bounds;
   const double *cb = s->cfg->bounds;
@@ -412,7 +409,7 @@ int integ_step(sphsoil_sim *s, double dt)
         vy = vi.y;
         ke[a] = 0.0;
       }
-      kick_work(p, a, hdt, g1, ax, ay, vx0, vy0, vx, vy, ext2, dmp, damped, wk);
+      kick_work(p, a, hdt, g1, ax, ay, vx0, vy0, vx, vy, ext, dmp, damped, wk);
       v[0] = vx;
       v[1] = vy;
       if (check_bad(p, a, vlim, cbounds, cb))
@@ -420,30 +417,89 @@ int integ_step(sphsoil_sim *s, double dt)
       else
         cvmax = check_v2(p, a) > cvmax ? check_v2(p, a) : cvmax;
     }
-    par_block_sums(ks2.v, ks2.n, n, a0, a1, parts);
+    par_block_sums(ks.v, ks.n, n, a0, a1, parts);
   }
-  kick_book(s, &ks2, parts, nb);
-  const double kin = par_sum_parts(parts + (size_t)ks2.ke * nb, nb);
+  kick_book(s, &ks, parts, nb);
+  chk->v2max = cvmax;
+  chk->first_bad = cfirst;
+  return par_sum_parts(parts + (size_t)ks.ke * nb, nb);
+}
+
+/* After kick 2: kinetic damping when the stage asks for it and the
+ * kinetic energy kin passed a peak, else the state's checks remembered for
+ * integ_check; the stage's peak. */
+static void step_end(sphsoil_sim *s, double kin, const kick_check *chk)
+{
+  particles *p = &s->p;
+  const cfg_stage *st = &s->cfg->stages[s->stage];
   if (st->damping == DAMPING_KINETIC && kin < s->prev_ke) {
     /* kinetic energy passed a peak: remove it all (Cundall 1987) */
-    for (size_t a = 0; a < n; a++)
+    for (size_t a = 0; a < p->n; a++)
       if (p->kind[a] == KIND_SOIL)
         p->vel[2 * a] = p->vel[2 * a + 1] = 0.0;
     s->energy.damping += kin;
     s->prev_ke = 0.0;
   } else {
     s->prev_ke = kin;
-    if (cfirst == SIZE_MAX) {
+    if (chk->first_bad == SIZE_MAX) {
       /* integ_check of this state will find nothing: tell it so (a failing
        * state, or one whose velocities the damping zeroed, it scans itself) */
       s->check_step = s->step;
       s->check_serial = s->state_serial;
-      s->check_vmax = sqrt(cvmax);
+      s->check_vmax = sqrt(chk->v2max);
     }
   }
   s->prog_ke = kin;
   if (kin > s->stage_ke_peak)
     s->stage_ke_peak = kin;
+}
+
+int integ_step(sphsoil_sim *s, double dt)
+{
+  const size_t n = s->p.n;
+  const cfg_stage *st = &s->cfg->stages[s->stage];
+  kick_ctx kc;
+  kc.dt = dt;
+  kc.hdt = 0.5 * dt;
+  kc.alpha = st->damping == DAMPING_VISCOUS ? st->damping_coefficient : 0.0;
+  kc.damped = kc.alpha != 0.0;
+  kc.dmp = kc.damped || s->any_constraint;
+  kc.wk[0] = s->work;         /* external work */
+  kc.wk[1] = s->work + n;     /* boundary work */
+  kc.wk[2] = s->work + 2 * n; /* damping work */
+  const double ts0 = s->t - s->stage_t0;
+  double g0[2], g1[2];
+  ext_accel(s, ts0, g0);
+  ext_accel(s, ts0 + dt, g1);
+  double t0 = timers_now();
+
+  par_split_update(&s->split, n, s->nthreads);
+  kick_drift(s, &kc, ts0, g0);
+  s->t += dt;
+  s->step++;
+  s->timers.steps++;
+  timers_lap(&s->timers, PH_INTEGRATE, &t0);
+
+  double sw = 0.0;
+  long bad = -1;
+  int rc = integ_rates(s, dt, &sw, &bad);
+  t0 = timers_now();
+  if (rc != SPHSOIL_OK)
+    return rc;
+  s->energy.stress_work += sw;
+  if (bad >= 0) {
+    snprintf(s->stop_reason, sizeof s->stop_reason,
+             "unstable: the stress of particle %u became non-finite at t = %.6g s (step %ld)",
+             s->p.id[bad], s->t, s->step);
+    sim_set_error(s, "%s", s->stop_reason);
+    return SPHSOIL_ERR_UNSTABLE;
+  }
+  /* viscous power with the velocities the viscosity saw (mech_forces) */
+  s->energy.viscous -= dt * s->visc_sum;
+
+  kick_check chk;
+  const double kin = kick_final(s, &kc, s->t - s->stage_t0, g1, &chk);
+  step_end(s, kin, &chk);
   timers_lap(&s->timers, PH_INTEGRATE, &t0);
   return SPHSOIL_OK;
 }
