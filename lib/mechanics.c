@@ -256,9 +256,8 @@ static inline int stress_constitutive(sphsoil_sim *restrict s, size_t a, const s
  * kinematics of particle a + 1 (short, independent, division-latency
  * bound) go before the constitutive update of a, so the two overlap
  * instead of each particle waiting on its own chain; the same operations
- * on the same operands (compression case 2 short run, one thread: stress
- * 52 -> 42 ns per particle-step).  Returns the lowest index whose stress
- * is not finite, or SIZE_MAX. */
+ * on the same operands.  Returns the lowest index whose stress is not
+ * finite, or SIZE_MAX. */
 static size_t stress_range(sphsoil_sim *restrict s, size_t a0, size_t a1, double dt,
                            double *restrict work)
 {
