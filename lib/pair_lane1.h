@@ -23,7 +23,7 @@
 #define AND(a, m) ((m) ? (a) : 0.0)
 #define COUNT(c, m) ((c) += (size_t)(m))
 #define ACTIVE(q, len) ((void)(len), 1)
-#define GATHER(base, idx) ((base)[idx])
+#define GATHER(base, idx, k) ((base)[(idx) + (k)])
 #define LOAD_J(p) ((size_t)(p)[0])
 #define LOAD_D(p) ((p)[0])
 #define STORE_D(p, v) ((p)[0] = (v))

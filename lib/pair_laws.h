@@ -11,7 +11,8 @@
  * (LW masks, what a comparison of two vd gives) and vi (LW indices);
  * SPLAT(x) (x in every lane), LANE(v, i) (lane i, an lvalue), SEL(m, a, b)
  * (a where m, else b), AND(a, m) (a where m, else +0), COUNT(c, m) (c + 1
- * where m), ACTIVE(q, len) (the lanes with an entry q), GATHER(base, idx),
+ * where m), ACTIVE(q, len) (the lanes with an entry q), GATHER(base, idx, k)
+ * (base[idx + k], k a small constant),
  * LOAD_J(p) (LW uint32 at p as indices), LOAD_D(p) / STORE_D(p, v) (LW
  * doubles at p), VSQRT(x), FMADD(a, b, c) = a b + c and FNMADD(a, b, c) =
  * -a b + c, fused (one rounding) in the pair instances.  No other

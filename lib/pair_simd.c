@@ -32,7 +32,7 @@ static inline vd4 gather4(const double *b, vl4 i)
 {
   return (vd4){b[i[0]], b[i[1]], b[i[2]], b[i[3]]};
 }
-#define GATHER(base, idx) gather4((base), (idx))
+#define GATHER(base, idx, k) gather4((base) + (k), (idx))
 #define LOAD_J(p) ((vl4)_mm256_cvtepu32_epi64(_mm_loadu_si128((const __m128i *)(const void *)(p))))
 #define LOAD_D(p) ((vd4)_mm256_loadu_pd(p))
 #define STORE_D(p, v) _mm256_storeu_pd((p), (__m256d)(v))
@@ -54,7 +54,9 @@ typedef long long vl8 __attribute__((vector_size(64)));
 #define vi vl8
 #include "pair_vector.h"
 #define SPLAT(x) ((vd8)_mm512_set1_pd(x))
-#define GATHER(base, idx) ((vd8)_mm512_i64gather_pd((__m512i)(idx), (base), 8))
+/* hardware gathers; the offset k in the indices, not in the base (a base
+ * pointer per offset would hold a register each through the sweep) */
+#define GATHER(base, idx, k) ((vd8)_mm512_i64gather_pd((__m512i)((idx) + (k)), (base), 8))
 #define LOAD_J(p)                                                                                  \
   ((vl8)_mm512_cvtepu32_epi64(_mm256_loadu_si256((const __m256i *)(const void *)(p))))
 #define LOAD_D(p) ((vd8)_mm512_loadu_pd(p))

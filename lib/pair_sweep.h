@@ -36,12 +36,14 @@
 #define PAIR_ENTRY
 #endif
 
-/* The values v[stride a] of particles a = a0 .. a0 + LW - 1, one per lane. */
-PAIR_INLINE vd FN(lanes_of)(const double *restrict v, size_t stride, size_t a0)
+/* The values v[stride a + k] of particles a = a0 .. a0 + LW - 1, one per
+ * lane.  (k apart from v: a pointer v + k formed here would be shared with
+ * the sweep's gathers at v + k and hold a register through the sweep.) */
+PAIR_INLINE vd FN(lanes_of)(const double *restrict v, size_t stride, size_t k, size_t a0)
 {
   vd x = SPLAT(0.0);
   for (int i = 0; i < LW; i++)
-    LANE(x, i) = v[stride * (a0 + (size_t)i)];
+    LANE(x, i) = v[stride * (a0 + (size_t)i) + k];
   return x;
 }
 
@@ -49,7 +51,6 @@ PAIR_INLINE vd FN(lanes_of)(const double *restrict v, size_t stride, size_t a0)
 #define force_entry_t FN(force_entry)
 #define force_a_t FN(force_a)
 #define force_c_t FN(force_c)
-#define force_src_t FN(force_src)
 
 /* ---- pass 1 ----------------------------------------------------------- */
 
@@ -65,11 +66,11 @@ PAIR_INLINE grad_entry_t FN(grad_fetch)(const double *restrict pos, const double
   grad_entry_t e;
   const vi b = LOAD_J(jq); /* the padding of a short row: b = a, r = 0 */
   const vi b2 = b + b;
-  e.rx = FN(law_dx)(xa, GATHER(pos, b2), periodic, plen, phalf);
-  e.ry = ya - GATHER(pos + 1, b2);
-  e.vxb = GATHER(vel, b2);
-  e.vyb = GATHER(vel + 1, b2);
-  e.mb = GATHER(mass, b);
+  e.rx = FN(law_dx)(xa, GATHER(pos, b2, 0), periodic, plen, phalf);
+  e.ry = ya - GATHER(pos, b2, 1);
+  e.vxb = GATHER(vel, b2, 0);
+  e.vyb = GATHER(vel, b2, 1);
+  e.mb = GATHER(mass, b, 0);
   e.r2 = FN(law_r2)(e.rx, e.ry);
   e.r = VSQRT(e.r2);
   return e;
@@ -91,13 +92,13 @@ PAIR_INLINE void FN(grad_sweep)(const pair_in *restrict in, const pair_rows *res
   const vd s2v = SPLAT(in->num.support2), zero = SPLAT(0.0);
   const double plen_s = in->per.xmax - in->per.xmin;
   const vd plen = SPLAT(plen_s), phalf = SPLAT(0.5 * plen_s);
-  const vd xa = FN(lanes_of)(pos, 2, a0), ya = FN(lanes_of)(pos + 1, 2, a0);
-  const vd vxa = FN(lanes_of)(vel, 2, a0), vya = FN(lanes_of)(vel + 1, 2, a0);
+  const vd xa = FN(lanes_of)(pos, 2, 0, a0), ya = FN(lanes_of)(pos, 2, 1, a0);
+  const vd vxa = FN(lanes_of)(vel, 2, 0, a0), vya = FN(lanes_of)(vel, 2, 1, a0);
   vi lenv = {0}, cv = {0};
   for (int i = 0; i < LW; i++)
     LANE(lenv, i) = (long long)(rw->start[a0 + (size_t)i + 1] - rw->start[a0 + (size_t)i]);
   FN(sums) s;
-  s.rs = FN(lanes_of)(mass, 1, a0) * SPLAT(in->num.w0); /* self first, then the row */
+  s.rs = FN(lanes_of)(mass, 1, 0, a0) * SPLAT(in->num.w0); /* self first, then the row */
   s.lxx = s.lxy = s.lyx = s.lyy = s.dr = zero;
   s.mxx = s.mxy = s.myx = s.myy = zero;
   grad_entry_t nx = {zero, zero, zero, zero, zero, zero, zero};
@@ -199,48 +200,42 @@ PAIR_INLINE force_entry_t FN(force_none)(const force_c_t *c)
   return e;
 }
 
-/* The arrays pass 2 reads, in locals of the sweep. */
-typedef struct {
-  const double *restrict pos, *restrict vel, *restrict sr, *restrict rho, *restrict cs;
-  const double *restrict hd, *restrict artR, *restrict f, *restrict w;
-  const uint32_t *restrict j;
-  size_t fs;
-} force_src_t;
-
-PAIR_INLINE force_entry_t FN(force_fetch)(const force_src_t *src, size_t q, const force_a_t *pa,
-                                          const force_c_t *c, int visc, int hgon, int csu,
-                                          int periodic, int art)
+PAIR_INLINE force_entry_t FN(force_fetch)(const double *restrict pos, const double *restrict vel,
+                                          const double *restrict sr, const double *restrict rho,
+                                          const double *restrict cs, const double *restrict hd,
+                                          const double *restrict artR, const uint32_t *restrict jq,
+                                          const double *restrict fq, const double *restrict wq,
+                                          const force_a_t *pa, const force_c_t *c, int visc,
+                                          int hgon, int csu, int periodic, int art)
 {
-  const double *restrict pos = src->pos, *restrict vel = src->vel, *restrict sr = src->sr;
-  const size_t fs = LW > 1 ? (size_t)LW : src->fs;
   force_entry_t e = FN(force_none)(c);
-  const vi b = LOAD_J(src->j + q * LW); /* the padding: b = a ... */
-  e.mf = LOAD_D(src->f + q * fs);       /* ... and m_b F = 0 */
+  const vi b = LOAD_J(jq); /* the padding: b = a ... */
+  e.mf = LOAD_D(fq);       /* ... and m_b F = 0 */
   const vi b2 = b + b, b3 = b2 + b;
-  e.rx = FN(law_dx)(pa->xa, GATHER(pos, b2), periodic, c->plen, c->phalf);
-  e.ry = pa->ya - GATHER(pos + 1, b2);
-  e.sxx = GATHER(sr, b3);
-  e.syy = GATHER(sr + 1, b3);
-  e.sxy = GATHER(sr + 2, b3);
+  e.rx = FN(law_dx)(pa->xa, GATHER(pos, b2, 0), periodic, c->plen, c->phalf);
+  e.ry = pa->ya - GATHER(pos, b2, 1);
+  e.sxx = GATHER(sr, b3, 0);
+  e.syy = GATHER(sr, b3, 1);
+  e.sxy = GATHER(sr, b3, 2);
   if (art) {
-    e.w = LOAD_D(src->w + q * fs);
-    e.rb0 = GATHER(src->artR, b3);
-    e.rb1 = GATHER(src->artR + 1, b3);
-    e.rb2 = GATHER(src->artR + 2, b3);
+    e.w = LOAD_D(wq);
+    e.rb0 = GATHER(artR, b3, 0);
+    e.rb1 = GATHER(artR, b3, 1);
+    e.rb2 = GATHER(artR, b3, 2);
   }
   if (visc || hgon) {
-    const vd vxab = pa->vxa - GATHER(vel, b2), vyab = pa->vya - GATHER(vel + 1, b2);
+    const vd vxab = pa->vxa - GATHER(vel, b2, 0), vyab = pa->vya - GATHER(vel, b2, 1);
     const vd r2 = FN(law_r2)(e.rx, e.ry);
-    e.rab = c->half * (pa->rhoa + GATHER(src->rho, b));
-    e.cab = pa->csa + (csu ? pa->csa : GATHER(src->cs, b)); /* the same sum when c_b = c_a */
-    const vd vr = FMADD(vxab, e.rx, vyab * e.ry);           /* v_ab . x_ab */
+    e.rab = c->half * (pa->rhoa + GATHER(rho, b, 0));
+    e.cab = pa->csa + (csu ? pa->csa : GATHER(cs, b, 0)); /* the same sum when c_b = c_a */
+    const vd vr = FMADD(vxab, e.rx, vyab * e.ry);         /* v_ab . x_ab */
     if (visc) {
       e.vdotr = vr;
       e.apv = FN(law_approach)(vr, r2, c->th2, &e.dv);
     }
     if (hgon) {
-      const vd hs0 = pa->ha0 + GATHER(src->hd, b3), hs1 = pa->ha1 + GATHER(src->hd + 1, b3);
-      const vd hs2 = pa->ha2 + GATHER(src->hd + 2, b3);
+      const vd hs0 = pa->ha0 + GATHER(hd, b3, 0), hs1 = pa->ha1 + GATHER(hd, b3, 1);
+      const vd hs2 = pa->ha2 + GATHER(hd, b3, 2);
       e.edotr = FN(law_hourglass_edotr)(vr, e.rx, e.ry, hs0, hs1, hs2);
       e.aph = FN(law_approach)(e.edotr, r2, c->hth2, &e.dh);
     }
@@ -270,47 +265,43 @@ PAIR_INLINE void FN(force_sweep)(const pair_in *restrict in, const pair_rows *re
   c.plen = SPLAT(plen_s);
   c.phalf = SPLAT(0.5 * plen_s);
   force_a_t pa;
-  pa.xa = FN(lanes_of)(in->pos, 2, a0);
-  pa.ya = FN(lanes_of)(in->pos + 1, 2, a0);
-  pa.vxa = FN(lanes_of)(in->vel, 2, a0);
-  pa.vya = FN(lanes_of)(in->vel + 1, 2, a0);
-  pa.axx = FN(lanes_of)(in->sr, 3, a0);
-  pa.ayy = FN(lanes_of)(in->sr + 1, 3, a0);
-  pa.axy = FN(lanes_of)(in->sr + 2, 3, a0);
-  pa.csa = FN(lanes_of)(in->cs, 1, a0);
-  pa.rhoa = FN(lanes_of)(in->rho, 1, a0);
-  pa.ha0 = FN(lanes_of)(in->hd, 3, a0);
-  pa.ha1 = FN(lanes_of)(in->hd + 1, 3, a0);
-  pa.ha2 = FN(lanes_of)(in->hd + 2, 3, a0);
+  pa.xa = FN(lanes_of)(in->pos, 2, 0, a0);
+  pa.ya = FN(lanes_of)(in->pos, 2, 1, a0);
+  pa.vxa = FN(lanes_of)(in->vel, 2, 0, a0);
+  pa.vya = FN(lanes_of)(in->vel, 2, 1, a0);
+  pa.axx = FN(lanes_of)(in->sr, 3, 0, a0);
+  pa.ayy = FN(lanes_of)(in->sr, 3, 1, a0);
+  pa.axy = FN(lanes_of)(in->sr, 3, 2, a0);
+  pa.csa = FN(lanes_of)(in->cs, 1, 0, a0);
+  pa.rhoa = FN(lanes_of)(in->rho, 1, 0, a0);
+  pa.ha0 = FN(lanes_of)(in->hd, 3, 0, a0);
+  pa.ha1 = FN(lanes_of)(in->hd, 3, 1, a0);
+  pa.ha2 = FN(lanes_of)(in->hd, 3, 2, a0);
   pa.ra0 = pa.ra1 = pa.ra2 = c.zero;
   if (art) {
-    pa.ra0 = FN(lanes_of)(in->artR, 3, a0);
-    pa.ra1 = FN(lanes_of)(in->artR + 1, 3, a0);
-    pa.ra2 = FN(lanes_of)(in->artR + 2, 3, a0);
+    pa.ra0 = FN(lanes_of)(in->artR, 3, 0, a0);
+    pa.ra1 = FN(lanes_of)(in->artR, 3, 1, a0);
+    pa.ra2 = FN(lanes_of)(in->artR, 3, 2, a0);
   }
   vd ax = c.zero, ay = c.zero, vx = c.zero, vy = c.zero;
   const int vh = visc || hgon;
   /* with one wave speed the products of the constants and c_a + c_b hoist */
   const vd mzc = c.mz * (pa.csa + pa.csa), mhgc = c.mhg * (pa.csa + pa.csa);
-  force_src_t src;
-  src.pos = in->pos;
-  src.vel = in->vel;
-  src.sr = in->sr;
-  src.rho = in->rho;
-  src.cs = in->cs;
-  src.hd = in->hd;
-  src.artR = in->artR;
-  src.f = rw->f;
-  src.w = rw->w;
-  src.j = rw->j;
-  src.fs = rw->fs;
+  const double *restrict pos = in->pos, *restrict vel = in->vel, *restrict sr = in->sr;
+  const double *restrict rho = in->rho, *restrict cs = in->cs, *restrict hd = in->hd;
+  const double *restrict artR = in->artR;
+  const uint32_t *restrict gj = rw->j;
+  const double *restrict gf = rw->f, *restrict gw = rw->w;
+  const size_t fs = LW > 1 ? (size_t)LW : rw->fs;
   force_entry_t nx = FN(force_none)(&c);
   if (glen > 0)
-    nx = FN(force_fetch)(&src, 0, &pa, &c, visc, hgon, csu, periodic, art);
+    nx = FN(force_fetch)(pos, vel, sr, rho, cs, hd, artR, gj, gf, gw, &pa, &c, visc, hgon, csu,
+                         periodic, art);
   for (size_t q = 0; q < glen; q++) {
     const force_entry_t e = nx;
     if (q + 1 < glen)
-      nx = FN(force_fetch)(&src, q + 1, &pa, &c, visc, hgon, csu, periodic, art);
+      nx = FN(force_fetch)(pos, vel, sr, rho, cs, hd, artR, gj + (q + 1) * LW, gf + (q + 1) * fs,
+                           gw ? gw + (q + 1) * fs : NULL, &pa, &c, visc, hgon, csu, periodic, art);
     vd txx = pa.axx + e.sxx;
     vd tyy = pa.ayy + e.syy;
     vd txy = pa.axy + e.sxy;
@@ -379,4 +370,3 @@ PAIR_ENTRY static void FN(forces)(const pair_in *in, const pair_rows *rw, const 
 #undef force_entry_t
 #undef force_a_t
 #undef force_c_t
-#undef force_src_t
