@@ -36,17 +36,6 @@
 #define PAIR_ENTRY
 #endif
 
-/* The values v[stride a + k] of particles a = a0 .. a0 + LW - 1, one per
- * lane.  (k apart from v: a pointer v + k formed here would be shared with
- * the sweep's gathers at v + k and hold a register through the sweep.) */
-PAIR_INLINE vd FN(lanes_of)(const double *restrict v, size_t stride, size_t k, size_t a0)
-{
-  vd x = SPLAT(0.0);
-  for (int i = 0; i < LW; i++)
-    LANE(x, i) = v[stride * (a0 + (size_t)i) + k];
-  return x;
-}
-
 #define grad_entry_t FN(grad_entry)
 #define force_entry_t FN(force_entry)
 #define force_a_t FN(force_a)
@@ -92,13 +81,21 @@ PAIR_INLINE void FN(grad_sweep)(const pair_in *restrict in, const pair_rows *res
   const vd s2v = SPLAT(in->num.support2), zero = SPLAT(0.0);
   const double plen_s = in->per.xmax - in->per.xmin;
   const vd plen = SPLAT(plen_s), phalf = SPLAT(0.5 * plen_s);
-  const vd xa = FN(lanes_of)(pos, 2, 0, a0), ya = FN(lanes_of)(pos, 2, 1, a0);
-  const vd vxa = FN(lanes_of)(vel, 2, 0, a0), vya = FN(lanes_of)(vel, 2, 1, a0);
+  /* the lanes' own values, in one loop over the lanes (which the
+   * compiler turns into whole-vector loads and shuffles) */
+  vd xa = zero, ya = zero, vxa = zero, vya = zero, rs0 = zero;
   vi lenv = {0}, cv = {0};
-  for (int i = 0; i < LW; i++)
-    LANE(lenv, i) = (long long)(rw->start[a0 + (size_t)i + 1] - rw->start[a0 + (size_t)i]);
-  FN(sums) s;
-  s.rs = FN(lanes_of)(mass, 1, 0, a0) * SPLAT(in->num.w0); /* self first, then the row */
+  for (int i = 0; i < LW; i++) {
+    const size_t a = a0 + (size_t)i;
+    LANE(lenv, i) = (long long)(rw->start[a + 1] - rw->start[a]);
+    LANE(xa, i) = pos[2 * a];
+    LANE(ya, i) = pos[2 * a + 1];
+    LANE(vxa, i) = vel[2 * a];
+    LANE(vya, i) = vel[2 * a + 1];
+    LANE(rs0, i) = mass[a] * in->num.w0; /* self first, then the row */
+  }
+  sums_t s;
+  s.rs = rs0;
   s.lxx = s.lxy = s.lyx = s.lyy = s.dr = zero;
   s.mxx = s.mxy = s.myx = s.myy = zero;
   grad_entry_t nx = {zero, zero, zero, zero, zero, zero, zero};
@@ -264,25 +261,47 @@ PAIR_INLINE void FN(force_sweep)(const pair_in *restrict in, const pair_rows *re
   const double plen_s = in->per.xmax - in->per.xmin;
   c.plen = SPLAT(plen_s);
   c.phalf = SPLAT(0.5 * plen_s);
-  force_a_t pa;
-  pa.xa = FN(lanes_of)(in->pos, 2, 0, a0);
-  pa.ya = FN(lanes_of)(in->pos, 2, 1, a0);
-  pa.vxa = FN(lanes_of)(in->vel, 2, 0, a0);
-  pa.vya = FN(lanes_of)(in->vel, 2, 1, a0);
-  pa.axx = FN(lanes_of)(in->sr, 3, 0, a0);
-  pa.ayy = FN(lanes_of)(in->sr, 3, 1, a0);
-  pa.axy = FN(lanes_of)(in->sr, 3, 2, a0);
-  pa.csa = FN(lanes_of)(in->cs, 1, 0, a0);
-  pa.rhoa = FN(lanes_of)(in->rho, 1, 0, a0);
-  pa.ha0 = FN(lanes_of)(in->hd, 3, 0, a0);
-  pa.ha1 = FN(lanes_of)(in->hd, 3, 1, a0);
-  pa.ha2 = FN(lanes_of)(in->hd, 3, 2, a0);
-  pa.ra0 = pa.ra1 = pa.ra2 = c.zero;
-  if (art) {
-    pa.ra0 = FN(lanes_of)(in->artR, 3, 0, a0);
-    pa.ra1 = FN(lanes_of)(in->artR, 3, 1, a0);
-    pa.ra2 = FN(lanes_of)(in->artR, 3, 2, a0);
+  /* the lanes' own values, in one loop over the lanes (which the
+   * compiler turns into whole-vector loads and shuffles) */
+  vd xa = c.zero, ya = c.zero, vxa = c.zero, vya = c.zero, axx = c.zero, ayy = c.zero;
+  vd axy = c.zero, csa = c.zero, rhoa = c.zero, ha0 = c.zero, ha1 = c.zero, ha2 = c.zero;
+  vd ra0 = c.zero, ra1 = c.zero, ra2 = c.zero;
+  for (int i = 0; i < LW; i++) {
+    const size_t a = a0 + (size_t)i;
+    LANE(xa, i) = in->pos[2 * a];
+    LANE(ya, i) = in->pos[2 * a + 1];
+    LANE(vxa, i) = in->vel[2 * a];
+    LANE(vya, i) = in->vel[2 * a + 1];
+    LANE(axx, i) = in->sr[3 * a];
+    LANE(ayy, i) = in->sr[3 * a + 1];
+    LANE(axy, i) = in->sr[3 * a + 2];
+    LANE(csa, i) = in->cs[a];
+    LANE(rhoa, i) = in->rho[a];
+    LANE(ha0, i) = in->hd[3 * a];
+    LANE(ha1, i) = in->hd[3 * a + 1];
+    LANE(ha2, i) = in->hd[3 * a + 2];
+    if (art) {
+      LANE(ra0, i) = in->artR[3 * a];
+      LANE(ra1, i) = in->artR[3 * a + 1];
+      LANE(ra2, i) = in->artR[3 * a + 2];
+    }
   }
+  force_a_t pa;
+  pa.xa = xa;
+  pa.ya = ya;
+  pa.vxa = vxa;
+  pa.vya = vya;
+  pa.axx = axx;
+  pa.ayy = ayy;
+  pa.axy = axy;
+  pa.csa = csa;
+  pa.rhoa = rhoa;
+  pa.ha0 = ha0;
+  pa.ha1 = ha1;
+  pa.ha2 = ha2;
+  pa.ra0 = ra0;
+  pa.ra1 = ra1;
+  pa.ra2 = ra2;
   vd ax = c.zero, ay = c.zero, vx = c.zero, vy = c.zero;
   const int vh = visc || hgon;
   /* with one wave speed the products of the constants and c_a + c_b hoist */
@@ -323,7 +342,6 @@ PAIR_INLINE void FN(force_sweep)(const pair_in *restrict in, const pair_rows *re
       FN(law_visc_acc)(&vx, &vy, pi, gx, gy);
     }
   }
-  const vd vxa = pa.vxa, vya = pa.vya; /* out of the struct (see pass 1) */
   for (int i = 0; i < LW; i++) {
     const size_t a = a0 + (size_t)i;
     out->acc[2 * a] = LANE(ax, i) + LANE(vx, i);
