@@ -1,8 +1,9 @@
 /*
  * test_threads.c -- results do not depend on the thread count, on the
  * neighbour-list skin or on the SIMD path: the same case on 1 and 2
- * threads (static and dynamic schedules), with the list rebuilt every step, and with the scalar pair
- * passes gives the same bits in every field and every series; slow
+ * threads (static and dynamic schedules), with the list rebuilt every step, and with the one-lane
+ * pair sweeps (the portable C instance of lib/pair_sweep.h, all that a SIMD=0 build has) gives the
+ * same bits in every field and every series; slow
  * loading takes a small skin and keeps the bits of a list without one.  The cases have more than 5000 particles, so that every parallel
  * loop of the solver runs on both threads, yield (Mohr-Coulomb with K0
  * stresses below the active limit), move across cells (neighbour-list
@@ -22,8 +23,8 @@
 /* A 75 x 70 Mohr-Coulomb block on a 3-row base (5475 particles), the
  * block sliding at 1.7 m/s, K0 = 0.23.  The second variant is periodic in
  * x, with continuity density, the Wendland kernel, artificial stress and
- * the plain gradient (the solver's generic pass instead of its specialised
- * copy). */
+ * the plain gradient: the sweeps' copy with the flags as variables (W kept
+ * per entry, in the lane layout too) instead of a constant-folded one. */
 static const char block_case[] =
     "{\"schema_version\": 1, \"name\": \"threads\","
     " \"lattice\": {\"dx\": 0.02}, \"kernel\": \"%s\","
@@ -87,6 +88,8 @@ static void run_case(int variant, int threads, double skin_over_dx, int lanes, r
   if (threads == 3)
     s->dynamic_min = 0;
   ck_assert_msg(sphsoil_sim_run(s) == SPHSOIL_OK, "run: %s", sphsoil_sim_errmsg(s));
+  /* every variant of the case ran on the lanes asked for (the list laid out for them) */
+  ck_assert_int_eq(s->nbr.lw, s->lanes > 0 ? pair_lanes_width(s->lanes) : 0);
   r->n = sphsoil_sim_particle_count(s);
   ck_assert_uint_gt(r->n, 5000);
   r->steps = sphsoil_sim_step(s);
@@ -165,9 +168,9 @@ static void threads_variant(int variant)
   run_case(variant, 2, 0.0, -1, &fresh);
   ck_assert_int_ge(fresh.rebuilds, fresh.steps);
   assert_same_bits(&one, &fresh, "skin vs no skin");
-  /* the SIMD lanes (when this CPU has them) give the scalar bits */
+  /* the SIMD lanes (when this CPU has them) give the one-lane bits */
   run_case(variant, 2, -1.0, 0, &scalar);
-  assert_same_bits(&one, &scalar, "SIMD lanes vs scalar");
+  assert_same_bits(&one, &scalar, "SIMD lanes vs one lane");
   /* the 4-lane AVX2 version too (the widest lanes ran above); the case
    * leaves a partial group at the end for both widths (n % 8 = 4 or more
    * odd: the scalar rows of the last group read the lane layout) */
