@@ -77,7 +77,7 @@ PAIR_INLINE void FN(grad_sweep)(const pair_in *restrict in, const pair_rows *res
   const size_t fs = LW > 1 ? (size_t)LW : rw->fs;
   const uint32_t *restrict gj = rw->j;
   double *restrict gf = rw->f, *restrict gw = rw->w;
-  const FN(kcoef) kc = FN(kcoef_of)(in->k);
+  const kcoef_t kc = FN(kcoef_of)(in->k);
   const vd s2v = SPLAT(in->num.support2), zero = SPLAT(0.0);
   const double plen_s = in->per.xmax - in->per.xmin;
   const vd plen = SPLAT(plen_s), phalf = SPLAT(0.5 * plen_s);

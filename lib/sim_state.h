@@ -128,7 +128,7 @@ struct sphsoil_sim {
   energy_book energy;
   sim_timers timers;          /* phase times and counters (bench/bench.c reads them) */
   double *work;               /* 4n doubles of scratch for fixed-order sums */
-  double *parts;              /* 4 x sim_nblocks(n) block partials of those sums */
+  double *parts;              /* 4 x par_nblocks(n) block partials of those sums */
   double visc_sum;            /* sum of the viscous power of the last mech_forces */
   par_split split;            /* the particle loops' static split (par_split_span) */
   uint32_t *inv_id;           /* case-order index -> solver index */
