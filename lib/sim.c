@@ -13,25 +13,10 @@
 #include "case.h"
 #include "fields.h"
 #include "geometry.h"
-#include "mech_lanes.h"
 #include "series.h"
 #include "sim.h"
 
-/* integrator.c */
-int integ_rates(sphsoil_sim *s, double dt, double *stress_work, long *bad);
-int integ_step(sphsoil_sim *s, double dt);
-int integ_check(sphsoil_sim *s, double *vmax);
-void integ_total_accel(sphsoil_sim *s, double t_stage);
-
 #define TIME_EPS 1e-9 /* relative to dt: times closer than this coincide */
-
-void sim_set_error(sphsoil_sim *s, const char *fmt, ...)
-{
-  va_list ap;
-  va_start(ap, fmt);
-  vsnprintf(s->errmsg, sizeof s->errmsg, fmt, ap);
-  va_end(ap);
-}
 
 static double wall_now(void)
 {
@@ -182,7 +167,7 @@ sphsoil_status sphsoil_sim_create(const sphsoil_case *c, sphsoil_sim **out, char
   s->omp_min_light = SIM_OMP_MIN_LIGHT;
   s->dynamic_min = SIM_DYNAMIC_MIN;
   s->nbr.omp_min = SIM_OMP_MIN_LIGHT;
-  s->lanes = mech_lanes_level();
+  s->lanes = pair_lanes_level();
   s->check_step = -1;
   s->reorder_every = 100;
   s->progress_interval = 1.0;
@@ -217,7 +202,7 @@ sphsoil_status sphsoil_sim_create(const sphsoil_case *c, sphsoil_sim **out, char
     FAIL(SPHSOIL_ERR_NOMEM, "out of memory for %zu particles", g.n);
   const size_t n = g.n;
   s->work = calloc(4 * (n ? n : 1), sizeof *s->work);
-  s->parts = calloc(4 * sim_nblocks(n) + 1, sizeof *s->parts);
+  s->parts = calloc(4 * par_nblocks(n) + 1, sizeof *s->parts);
   s->inv_id = calloc(n ? n : 1, sizeof *s->inv_id);
   s->body_vel = calloc(cf->nbodies ? cf->nbodies : 1, sizeof *s->body_vel);
   s->body_uniform = calloc(cf->nbodies ? cf->nbodies : 1, sizeof *s->body_uniform);

@@ -1,8 +1,9 @@
 /*
  * test_threads.c -- results do not depend on the thread count, on the
  * neighbour-list skin or on the SIMD path: the same case on 1 and 2
- * threads (static and dynamic schedules), with the list rebuilt every step, and with the scalar pair
- * passes gives the same bits in every field and every series; slow
+ * threads (static and dynamic schedules), with the list rebuilt every step, and with the one-lane
+ * pair sweeps (the portable C instance of lib/pair_sweep.h, all that a SIMD=0 build has) gives the
+ * same bits in every field and every series; slow
  * loading takes a small skin and keeps the bits of a list without one.  The cases have more than 5000 particles, so that every parallel
  * loop of the solver runs on both threads, yield (Mohr-Coulomb with K0
  * stresses below the active limit), move across cells (neighbour-list
@@ -22,8 +23,8 @@
 /* A 75 x 70 Mohr-Coulomb block on a 3-row base (5475 particles), the
  * block sliding at 1.7 m/s, K0 = 0.23.  The second variant is periodic in
  * x, with continuity density, the Wendland kernel, artificial stress and
- * the plain gradient (the solver's generic pass instead of its specialised
- * copy). */
+ * the plain gradient: the sweeps' copy with the flags as variables (W kept
+ * per entry, in the lane layout too) instead of a constant-folded one. */
 static const char block_case[] =
     "{\"schema_version\": 1, \"name\": \"threads\","
     " \"lattice\": {\"dx\": 0.02}, \"kernel\": \"%s\","
@@ -87,6 +88,8 @@ static void run_case(int variant, int threads, double skin_over_dx, int lanes, r
   if (threads == 3)
     s->dynamic_min = 0;
   ck_assert_msg(sphsoil_sim_run(s) == SPHSOIL_OK, "run: %s", sphsoil_sim_errmsg(s));
+  /* every variant of the case ran on the lanes asked for (the list laid out for them) */
+  ck_assert_int_eq(s->nbr.lw, s->lanes > 0 ? pair_lanes_width(s->lanes) : 0);
   r->n = sphsoil_sim_particle_count(s);
   ck_assert_uint_gt(r->n, 5000);
   r->steps = sphsoil_sim_step(s);
@@ -165,9 +168,9 @@ static void threads_variant(int variant)
   run_case(variant, 2, 0.0, -1, &fresh);
   ck_assert_int_ge(fresh.rebuilds, fresh.steps);
   assert_same_bits(&one, &fresh, "skin vs no skin");
-  /* the SIMD lanes (when this CPU has them) give the scalar bits */
+  /* the SIMD lanes (when this CPU has them) give the one-lane bits */
   run_case(variant, 2, -1.0, 0, &scalar);
-  assert_same_bits(&one, &scalar, "SIMD lanes vs scalar");
+  assert_same_bits(&one, &scalar, "SIMD lanes vs one lane");
   /* the 4-lane AVX2 version too (the widest lanes ran above); the case
    * leaves a partial group at the end for both widths (n % 8 = 4 or more
    * odd: the scalar rows of the last group read the lane layout) */
@@ -262,18 +265,18 @@ static void check_cuts(const size_t *cut, size_t n, size_t nt)
   ck_assert_uint_eq(cut[nt], n);
   for (size_t t = 0; t < nt; t++) {
     ck_assert(cut[t + 1] >= cut[t]);
-    ck_assert(cut[t] == n || cut[t] % SIM_SUM_BLOCK == 0);
+    ck_assert(cut[t] == n || cut[t] % PAR_SUM_BLOCK == 0);
   }
 }
 
 /* The static split of the particle loops (even, and measured with uneven
  * shares) and the block sums that follow them: the partial sums of 1 to
- * 3 threads over their spans give sim_sum's bits. */
+ * 3 threads over their spans give par_sum's bits. */
 START_TEST(span_block_sums)
 {
   const size_t sizes[] = {0, 1, 15, 16, 17, 64, 1113, 5003};
   double *v = malloc(2 * 5003 * sizeof *v);
-  double *part = malloc(2 * sim_nblocks(5003) * sizeof *part);
+  double *part = malloc(2 * par_nblocks(5003) * sizeof *part);
   ck_assert_ptr_nonnull(v);
   ck_assert_ptr_nonnull(part);
   uint64_t x = 88172645463325252ull; /* xorshift: values of mixed sign and size */
@@ -282,17 +285,17 @@ START_TEST(span_block_sums)
     v[i] = ((double)(x >> 11) / 9007199254740992.0 - 0.3) * (double)(1u << (x % 20));
   }
   for (size_t k = 0; k < sizeof sizes / sizeof *sizes; k++) {
-    const size_t n = sizes[k], nb = sim_nblocks(n);
+    const size_t n = sizes[k], nb = par_nblocks(n);
     for (size_t nt = 1; nt <= 3; nt++) {
       for (int uneven = 0; uneven < 2; uneven++) {
-        sim_split sp;
+        par_split sp;
         memset(&sp, 0, sizeof sp);
-        sim_split_update(&sp, n, (int)nt); /* the even split (none for one thread) */
+        par_split_update(&sp, n, (int)nt); /* the even split (none for one thread) */
         size_t cut[4];
         cut[0] = 0;
         for (size_t t = 0; t < nt; t++) {
           size_t a0, a1;
-          sim_span(n, nt, t, &a0, &a1);
+          par_span(n, nt, t, &a0, &a1);
           ck_assert_uint_eq(a0, cut[t]);
           cut[t + 1] = a1;
           if (nt > 1) {
@@ -308,7 +311,7 @@ START_TEST(span_block_sums)
             sum += sh[t];
           for (size_t t = 0; t < nt; t++)
             sp.share[t] = sh[t] / sum;
-          sim_split_cuts(&sp, n, (int)nt);
+          par_split_cuts(&sp, n, (int)nt);
           check_cuts(sp.cut, n, nt);
         }
         const double *const arr[2] = {v, v + n};
@@ -317,13 +320,13 @@ START_TEST(span_block_sums)
 #pragma omp parallel num_threads((int)nt)
         {
           size_t a0, a1;
-          sim_split_span(&sp, n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(), &a0,
+          par_split_span(&sp, n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(), &a0,
                          &a1);
-          sim_block_sums(arr, 2, n, a0, a1, part);
+          par_block_sums(arr, 2, n, a0, a1, part);
         }
         for (int j = 0; j < 2; j++) {
-          const double want = sim_sum(arr[j], n);
-          const double got = sim_sum_parts(part + (size_t)j * nb, nb);
+          const double want = par_sum(arr[j], n);
+          const double got = par_sum_parts(part + (size_t)j * nb, nb);
           ck_assert_int_eq(memcmp(&want, &got, sizeof want), 0);
         }
       }
@@ -339,17 +342,17 @@ END_TEST
  * without measurements keeps the split. */
 START_TEST(split_follows_speed)
 {
-  sim_split sp;
+  par_split sp;
   memset(&sp, 0, sizeof sp);
   const size_t n = 1113;
-  sim_split_update(&sp, n, 2);
+  par_split_update(&sp, n, 2);
   ck_assert_uint_eq(sp.cut[1], 560);
   for (int period = 0; period < 12; period++) {
-    for (int k = 0; k < SIM_SPLIT_EVERY; k++) {
+    for (int k = 0; k < PAR_SPLIT_EVERY; k++) {
       /* seconds per particle: 1 ns on thread 0, 2 ns on thread 1 */
       sp.sec[0] += 1e-9 * (double)(sp.cut[1] - sp.cut[0]);
       sp.sec[1] += 2e-9 * (double)(sp.cut[2] - sp.cut[1]);
-      sim_split_update(&sp, n, 2);
+      par_split_update(&sp, n, 2);
     }
     check_cuts(sp.cut, n, 2);
   }
@@ -358,10 +361,10 @@ START_TEST(split_follows_speed)
   ck_assert_double_eq_tol(sp.share[0], 2.0 / 3.0, 0.01);
   ck_assert(sp.cut[1] >= 720 && sp.cut[1] <= 768);
   const size_t kept = sp.cut[1];
-  for (int k = 0; k < SIM_SPLIT_EVERY; k++)
-    sim_split_update(&sp, n, 2); /* no seconds measured */
+  for (int k = 0; k < PAR_SPLIT_EVERY; k++)
+    par_split_update(&sp, n, 2); /* no seconds measured */
   ck_assert_uint_eq(sp.cut[1], kept);
-  sim_split_update(&sp, 997, 2); /* a new n: the even split again (63 blocks: 32 + 31) */
+  par_split_update(&sp, 997, 2); /* a new n: the even split again (63 blocks: 32 + 31) */
   ck_assert_uint_eq(sp.cut[1], 512);
   ck_assert_uint_eq(sp.cut[2], 997);
 }
