@@ -77,7 +77,7 @@ SPHSOIL_API const char *sphsoil_version_string(void);
 /* ------------------------------------------------------------------------
  * Cases
  *
- * A case is a JSON document (see README, "Case reference").  A case handle
+ * A case is a JSON document (docs/cases.md is its reference).  A case handle
  * holds the document, the list of validation errors, and, when valid, the
  * compiled configuration.  It can be built from JSON text, from a file, or
  * in code: start from sphsoil_case_new (an empty document) or from any JSON

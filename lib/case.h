@@ -2,9 +2,9 @@
  * case.h -- JSON case parsing and validation (internal).
  *
  * One schema table (lib/schema.c) drives validation, defaults, the
- * effective JSON, `sphsoil check` output and the README's parameter
- * reference.  Every error names the JSON path and the rule; all errors of
- * a case are collected, not only the first.
+ * effective JSON, `sphsoil check` output and the parameter reference in
+ * docs/cases.md.  Every error names the JSON path and the rule; all errors
+ * of a case are collected, not only the first.
  */
 #ifndef SPHSOIL_CASE_H
 #define SPHSOIL_CASE_H

@@ -12,7 +12,7 @@
  * (count, then fill) so that the list is one contiguous block and every
  * row is written by exactly one thread.
  *
- * Why a Verlet list (measured with bench/bench.c, README "Performance"):
+ * Why a Verlet list (measured with bench/bench.c):
  * the cell search visits 9 cells of side 2h, 9 / pi = 2.9 candidates per
  * neighbour, and it ran twice per step (count, fill): 48 % of the step on
  * 1e3 particles.  With the skin the search runs once every many steps, and
