@@ -105,6 +105,52 @@ static void set_omp(sphsoil_sim *s)
     s->lanes = (int)lanes;
 }
 
+/* The machine and the pair passes' variant, printed before the rows: the
+ * figures of one CPU say little about another (docs/performance.md). */
+static void print_machine(void)
+{
+  char model[256] = "unknown";
+  long family = -1, mod = -1;
+  FILE *f = fopen("/proc/cpuinfo", "r");
+  if (f) {
+    char line[512];
+    while (fgets(line, sizeof line, f)) {
+      const char *colon = strchr(line, ':');
+      if (!colon)
+        continue;
+      if (!strncmp(line, "model name", 10)) {
+        snprintf(model, sizeof model, "%s", colon + 2);
+        model[strcspn(model, "\n")] = '\0';
+      } else if (!strncmp(line, "cpu family", 10)) {
+        family = atol(colon + 1);
+      } else if (!strncmp(line, "model\t", 6)) {
+        mod = atol(colon + 1);
+      } else if (line[0] == '\n') {
+        break; /* the first processor's block */
+      }
+    }
+    fclose(f);
+  }
+  printf("cpu: %s (family %ld, model %ld), %ld online\n", model, family, mod,
+         sysconf(_SC_NPROCESSORS_ONLN));
+  const int best = pair_lanes_level();
+#if defined(__x86_64__) && defined(__GNUC__)
+  __builtin_cpu_init();
+  printf("cpu flags: fma %s, avx2 %s, avx512f %s\n", __builtin_cpu_supports("fma") ? "yes" : "no",
+         __builtin_cpu_supports("avx2") ? "yes" : "no",
+         __builtin_cpu_supports("avx512f") ? "yes" : "no");
+#endif
+  if (lanes < 0)
+    printf("pair passes: %s (level %d), the widest variant this build has and the CPU runs "
+           "(chosen from the CPU flags, not measured)\n",
+           pair_lanes_name(best), best);
+  else if (lanes <= best)
+    printf("pair passes: %s (level %ld), forced by --lanes\n", pair_lanes_name((int)lanes), lanes);
+  else
+    printf("pair passes: --lanes %ld is not supported here; %s (level %d) runs\n", lanes,
+           pair_lanes_name(best), best);
+}
+
 static int run_row(long n_target, int threads, long steps, long warmup, double speed, long reorder,
                    double skin)
 {
@@ -314,6 +360,7 @@ int main(int argc, char **argv)
   exe[len] = '\0';
   char *rows[128];
   int nrows = 0;
+  print_machine();
   printf("%9s %7s %6s %9s %12s %14s %7s %9s %7s   ns per particle-step: %s %s %s %s %s %s "
          "%s other\n",
          "particles", "threads", "steps", "wall s", "p-steps/s", "interactions/s", "nbrs", "B/part",

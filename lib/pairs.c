@@ -48,6 +48,11 @@ int pair_lanes_width(int level)
   return variant_of(level)->width;
 }
 
+const char *pair_lanes_name(int level)
+{
+  return variant_of(level)->name;
+}
+
 int pair_level_for(size_t n, int level)
 {
   return level > 0 && n < ((size_t)1 << 28) ? level : 0;

@@ -23,6 +23,8 @@ int pair_lanes_level(void);
 
 /* Lanes of the variant of a level (1 for level 0). */
 int pair_lanes_width(int level);
+/* The name of the variant run at a level ("scalar", "avx2", "avx512"). */
+const char *pair_lanes_name(int level);
 
 /* The level the passes take for n particles at most `level` (the lane
  * variants index with int32 offsets: up to 2^28 particles). */
