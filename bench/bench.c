@@ -360,7 +360,13 @@ int main(int argc, char **argv)
   exe[len] = '\0';
   char *rows[128];
   int nrows = 0;
+  /* the rows (child processes) wait as the sphsoil program's runs do */
+  if (!getenv("OMP_WAIT_POLICY") && !getenv("GOMP_SPINCOUNT"))
+    setenv("OMP_WAIT_POLICY", "passive", 1);
   print_machine();
+  printf("openmp waits: OMP_WAIT_POLICY=%s%s\n",
+         getenv("OMP_WAIT_POLICY") ? getenv("OMP_WAIT_POLICY") : "(unset)",
+         getenv("GOMP_SPINCOUNT") ? ", GOMP_SPINCOUNT set" : "");
   printf("%9s %7s %6s %9s %12s %14s %7s %9s %7s   ns per particle-step: %s %s %s %s %s %s "
          "%s other\n",
          "particles", "threads", "steps", "wall s", "p-steps/s", "interactions/s", "nbrs", "B/part",

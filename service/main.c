@@ -287,8 +287,27 @@ static int cmd_run(int argc, char **argv)
   }
 }
 
+/* OpenMP threads that wait at a barrier spin by default (libgomp: about
+ * 3e5 iterations) before they sleep.  On a machine shared with other jobs
+ * the spinning thread holds a core the descheduled one needs, and 2 threads
+ * ran compression case 2 ten to forty times slower than 1 (docs/performance.md,
+ * "Loaded machines").  The wait policy is read once, when libgomp is loaded,
+ * before main: so, unless the user chose one, the program runs itself again
+ * with OMP_WAIT_POLICY=passive.  SPHSOIL_KEEP_OMP_ENV=1 keeps the
+ * environment as it is. */
+static void passive_waits(char **argv)
+{
+  if (getenv("OMP_WAIT_POLICY") || getenv("GOMP_SPINCOUNT") || getenv("SPHSOIL_KEEP_OMP_ENV"))
+    return;
+  if (setenv("OMP_WAIT_POLICY", "passive", 1) != 0)
+    return;
+  execv("/proc/self/exe", argv);
+  unsetenv("OMP_WAIT_POLICY"); /* no /proc: run on as we are */
+}
+
 int main(int argc, char **argv)
 {
+  passive_waits(argv);
   if (argc < 2) {
     fputs(usage_text, stderr);
     return EXIT_USAGE;

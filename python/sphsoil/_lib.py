@@ -81,6 +81,11 @@ def candidates():
 
 
 def _load():
+    # Passive OpenMP waits on shared machines, as the sphsoil program sets
+    # them (docs/performance.md, "Loaded machines"): libgomp reads the policy
+    # when it is loaded, that is, with the library below.
+    if not any(k in os.environ for k in ("OMP_WAIT_POLICY", "GOMP_SPINCOUNT", "SPHSOIL_KEEP_OMP_ENV")):
+        os.environ["OMP_WAIT_POLICY"] = "passive"
     tried = []
     for source, path in candidates():
         if os.sep in path and not os.path.exists(path):
