@@ -18,6 +18,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include "cli.h"
 #include "render.h"
@@ -39,7 +40,7 @@ static const char help_text[] =
     "                            service prints \"listening on http://ADDR:PORT\" to stdout\n"
     "  --data DIR                job folders live in DIR/jobs (./sphsoil-data)\n"
     "  --workers N               jobs that run at the same time (1)\n"
-    "  --threads N               OpenMP threads per job (1)\n"
+    "  --threads N               OpenMP threads per job (cores / workers, at least 1)\n"
     "  --max-body BYTES          largest POST body, suffix K, M or G allowed (8M)\n"
     "  --max-particles N         particles per job (2e6)\n"
     "  --max-particle-steps N    particles x estimated time steps per job (1e12)\n"
@@ -336,7 +337,7 @@ int serve_main(int argc, char **argv)
                     .port = 8080,
                     .data_dir = "./sphsoil-data",
                     .workers = 1,
-                    .threads = 1,
+                    .threads = 0, /* 0: the cores shared out among the workers */
                     .max_body = (size_t)8 << 20,
                     .max_particles = 2e6,
                     .max_particle_steps = 1e12,
@@ -352,6 +353,16 @@ int serve_main(int argc, char **argv)
     rc = resolve_config(&cfg, allow_arg, cases_arg, allow_real, cases_real);
   if (rc >= 0)
     return rc;
+  /* Workers and their jobs' threads sized together: N jobs at once do not
+   * oversubscribe the machine unless the user asks for it. */
+  long cores = sysconf(_SC_NPROCESSORS_ONLN);
+  cores = cores < 1 ? 1 : cores;
+  if (cfg.threads == 0)
+    cfg.threads = cores / cfg.workers > 1 ? (int)(cores / cfg.workers) : 1;
+  else if ((long)cfg.workers * cfg.threads > cores)
+    svc_log("warning: %d workers x %d threads > %ld cores: concurrent jobs will wait for "
+            "each other's cores",
+            cfg.workers, cfg.threads, cores);
 
   /* Before any thread exists: every thread inherits the blocked set, and
    * only the sigwait in run_service receives these signals. */
