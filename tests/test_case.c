@@ -1356,6 +1356,12 @@ int main(void)
   tcase_add_test(cases, shipped_cases_validate);
   tcase_add_test(cases, case_reference_is_current);
 
+  /* Check's default of 4 s is too short for the mutation sweep under the
+   * sanitizers on a loaded machine; a timeout is not a speed assertion. */
+  tcase_set_timeout(basics, 120);
+  tcase_set_timeout(rules, 120);
+  tcase_set_timeout(defaults, 120);
+  tcase_set_timeout(cases, 120);
   suite_add_tcase(s, basics);
   suite_add_tcase(s, rules);
   suite_add_tcase(s, defaults);
