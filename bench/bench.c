@@ -101,8 +101,10 @@ static void set_omp(sphsoil_sim *s)
     s->omp_min_heavy = (size_t)omp_heavy;
   if (omp_light >= 0)
     s->omp_min_light = s->nbr.omp_min = (size_t)omp_light;
-  if (lanes >= 0 && lanes <= s->lanes)
+  if (lanes >= 0 && lanes <= s->lanes) {
     s->lanes = (int)lanes;
+    calib_force(&s->calib, s->lanes);
+  }
 }
 
 /* The machine and the pair passes' variant, printed before the rows: the
@@ -140,9 +142,12 @@ static void print_machine(void)
          __builtin_cpu_supports("avx2") ? "yes" : "no",
          __builtin_cpu_supports("avx512f") ? "yes" : "no");
 #endif
-  if (lanes < 0)
-    printf("pair passes: %s (level %d), the widest variant this build has and the CPU runs "
-           "(chosen from the CPU flags, not measured)\n",
+  if (lanes < 0 && best >= 2)
+    printf("pair passes: timed at the start of each row, the fastest of avx2 .. %s runs "
+           "(columns variant, calib_ns_*); --lanes forces one\n",
+           pair_lanes_name(best));
+  else if (lanes < 0)
+    printf("pair passes: %s (level %d), the only SIMD variant this build has and the CPU runs\n",
            pair_lanes_name(best), best);
   else if (lanes <= best)
     printf("pair passes: %s (level %ld), forced by --lanes\n", pair_lanes_name((int)lanes), lanes);
@@ -207,6 +212,10 @@ static int run_row(long n_target, int threads, long steps, long warmup, double s
          n, threads, tm->steps, wall, cpu, ps / wall, (double)tm->pairs / wall,
          (double)tm->pairs / ps, (double)tm->list_pairs / ps, bytes, tm->rebuilds, tm->reorders,
          (double)plastic / (double)n, create_s);
+  printf(", \"variant\": \"%s\", \"variant_why\": \"%s\"", pair_lanes_name(s->lanes), s->calib.why);
+  for (int lv = 1; lv < CALIB_LEVELS; lv++)
+    if (s->calib.best[lv] > 0.0 && s->calib.best[lv] < HUGE_VAL)
+      printf(", \"calib_ns_%s\": %.4g", pair_lanes_name(lv), 1e9 * s->calib.best[lv] / (double)n);
   double sum = 0.0;
   for (int i = 0; i < PH_COUNT; i++) {
     printf(", \"ns_%s\": %.4g", phase_names[i], 1e9 * tm->sec[i] / ps);
@@ -404,7 +413,11 @@ int main(int argc, char **argv)
           snprintf(key, sizeof key, "ns_%s", phase_names[ph]);
           printf(" %7.1f", json_num(line, key));
         }
-        printf(" %7.1f\n", json_num(line, "ns_other"));
+        char variant[64] = "?";
+        const char *v = strstr(line, "\"variant\": \"");
+        if (v)
+          sscanf(v + 12, "%63[^\"]", variant);
+        printf(" %7.1f  %s\n", json_num(line, "ns_other"), variant);
         fflush(stdout);
       }
       if (pclose(f) != 0 || !got) {

@@ -587,7 +587,11 @@ sphsoil_status sphsoil_sim_advance(sphsoil_sim *s, double t_target, long max_ste
     if (s->t + dt > t_end_stage - TIME_EPS * dt)
       dt = t_end_stage - s->t;
     s->dt = dt;
+    if (!s->calib.ready) /* the variant measured on this problem (calibrate.h) */
+      calib_init(&s->calib, s->lanes, s->p.n, s->nthreads);
+    s->lanes = calib_level(&s->calib);
     rc = integ_step(s, dt);
+    calib_after_step(&s->calib, &s->timers);
     taken++;
     if (rc == SPHSOIL_OK)
       rc = integ_check(s, &vmax);

@@ -13,6 +13,7 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "calibrate.h"
 #include "config.h"
 #include "h5out.h"
 #include "kernel.h"
@@ -91,10 +92,11 @@ struct sphsoil_sim {
   size_t omp_min_heavy, omp_min_light; /* SIM_OMP_MIN_* (the bench varies them) */
   size_t dynamic_min;                  /* SIM_DYNAMIC_MIN (par_chunk) */
   int lanes;                           /* SIMD level of the pair passes (pairs.h); 0: one lane */
-  int cs_uniform;                /* every particle has the same wave speed p.cs (one material, or
+  pair_calib calib;   /* the level measured at the start of a run (calibrate.h); lanes caps it */
+  int cs_uniform;     /* every particle has the same wave speed p.cs (one material, or
                        several with the same E, nu, rho0): the forces need not gather it */
-  int any_constraint;            /* some particle has a velocity constraint (p.constraint) */
-  long state_serial;             /* bumped when fields are set from outside the step */
+  int any_constraint; /* some particle has a velocity constraint (p.constraint) */
+  long state_serial;  /* bumped when fields are set from outside the step */
   long check_step, check_serial; /* state of the last passed blow-up check ... */
   double check_vmax;             /* ... and its largest speed (integ_check) */
 

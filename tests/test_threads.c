@@ -63,7 +63,9 @@ static const char *const field_names[] = {
     "density",  "mass",     "plastic_strain", "shear_strain", "material",
     "kind",     "body",     "failed",         "acceleration", "velocity_gradient"};
 
-/* lanes: -1 the library's SIMD level, else at most this level (0 scalar, 1 AVX2) */
+/* lanes: -1 the widest SIMD level the CPU runs, -2 the level the library
+ * measures at the start (calibrate.h), else at most this level (0 scalar,
+ * 1 AVX2) */
 static void run_case(int variant, int threads, double skin_over_dx, int lanes, run *r)
 {
   char json[8192];
@@ -85,11 +87,16 @@ static void run_case(int variant, int threads, double skin_over_dx, int lanes, r
   }
   if (lanes >= 0 && lanes < s->lanes)
     s->lanes = lanes; /* narrower lanes, or the scalar pair passes */
+  if (lanes != -2)
+    calib_force(&s->calib, s->lanes);
   if (threads == 3)
     s->dynamic_min = 0;
   ck_assert_msg(sphsoil_sim_run(s) == SPHSOIL_OK, "run: %s", sphsoil_sim_errmsg(s));
   /* every variant of the case ran on the lanes asked for (the list laid out for them) */
   ck_assert_int_eq(s->nbr.lw, s->lanes > 0 ? pair_lanes_width(s->lanes) : 0);
+  if (lanes == -2 && pair_lanes_level() >= 2) /* two SIMD variants: one was chosen by timing */
+    ck_assert_msg(!s->calib.on && !strncmp(s->calib.why, "measured", 8), "calibration: %s",
+                  s->calib.why);
   r->n = sphsoil_sim_particle_count(s);
   ck_assert_uint_gt(r->n, 5000);
   r->steps = sphsoil_sim_step(s);
@@ -153,7 +160,7 @@ static void free_run(run *r)
 
 static void threads_variant(int variant)
 {
-  run one, two, fresh, scalar, avx2;
+  run one, two, fresh, scalar, avx2, calibrated;
   run_case(variant, 1, -1.0, -1, &one);
   run_case(variant, 2, -1.0, -1, &two);
   assert_same_bits(&one, &two, "1 vs 2 threads");
@@ -177,6 +184,11 @@ static void threads_variant(int variant)
   ck_assert_uint_ne(one.n % 4, 0);
   run_case(variant, 2, -1.0, 1, &avx2);
   assert_same_bits(&one, &avx2, "AVX2 lanes vs scalar");
+  /* the library's own choice: the variants timed in turn over the first
+   * steps, then the fastest (calibrate.h) */
+  run_case(variant, 2, -1.0, -2, &calibrated);
+  assert_same_bits(&one, &calibrated, "calibrated lanes vs one lane");
+  free_run(&calibrated);
   free_run(&one);
   free_run(&two);
   free_run(&fresh);

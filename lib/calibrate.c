@@ -1,0 +1,120 @@
+/*
+ * calibrate.c -- the pair passes' variant chosen by measuring them; see
+ * calibrate.h.  The measurement is the wall time of the two pair passes
+ * (timers PH_GRADIENT + PH_FORCES) per step, the best of CALIB_ROUNDS
+ * blocks per variant: a block slowed by another job on the machine loses
+ * to the same variant's quieter block, not to another variant.  The one
+ * lane (level 0) is not measured when a SIMD variant exists: it ran 3 to 5
+ * times slower on every CPU measured (docs/performance.md), and its steps
+ * would cost a large case seconds.
+ */
+#include "calibrate.h"
+
+#include <math.h>
+
+#define CALIB_CLASSES 40 /* log2 N up to 2^39 */
+
+/* the choices of this process, by size class and threads (1, or more) */
+static int cache_level[CALIB_CLASSES][2];
+static int cache_set[CALIB_CLASSES][2];
+
+static int size_class(size_t n)
+{
+  int k = 0;
+  while (n > 1 && k < CALIB_CLASSES - 1) {
+    n >>= 1;
+    k++;
+  }
+  return k;
+}
+
+static double pair_seconds(const sim_timers *tm)
+{
+  return tm->sec[PH_GRADIENT] + tm->sec[PH_FORCES];
+}
+
+void calib_init(pair_calib *c, int max_level, size_t n, int nthreads)
+{
+  *c = (pair_calib){0};
+  c->ready = 1;
+  c->max_level = max_level < 0 ? 0 : max_level >= CALIB_LEVELS ? CALIB_LEVELS - 1 : max_level;
+  c->level = c->max_level;
+  c->why = "the only variant";
+  c->key = -1;
+  if (c->max_level <= 1)
+    return; /* one SIMD variant at most: nothing to choose */
+  const int k = size_class(n), t = nthreads > 1;
+  int hit = 0, lv = 0;
+#pragma omp critical(sphsoil_calib)
+  {
+    hit = cache_set[k][t];
+    lv = cache_level[k][t];
+  }
+  if (hit) {
+    c->level = lv;
+    c->why = "measured earlier in this process";
+    return;
+  }
+  c->key = 2 * k + t;
+  c->on = 1;
+  c->level = c->max_level;
+  for (int i = 0; i < CALIB_LEVELS; i++)
+    c->best[i] = INFINITY;
+  c->why = "measuring";
+}
+
+void calib_force(pair_calib *c, int level)
+{
+  c->ready = 1;
+  c->on = 0;
+  c->key = -1;
+  c->level = level;
+  c->why = "forced";
+}
+
+int calib_level(const pair_calib *c)
+{
+  return c->level;
+}
+
+void calib_after_step(pair_calib *c, const sim_timers *tm)
+{
+  if (!c->on)
+    return;
+  c->step++;
+  if (c->step == 1) { /* the first step of a block lays the list out */
+    c->t0 = pair_seconds(tm);
+    return;
+  }
+  if (pair_seconds(tm) < c->t0) { /* the timers were reset: the block again */
+    c->step = 0;
+    return;
+  }
+  if (c->step < CALIB_BLOCK)
+    return;
+  const double per_step = (pair_seconds(tm) - c->t0) / (CALIB_BLOCK - 1);
+  if (per_step < c->best[c->level])
+    c->best[c->level] = per_step;
+  c->step = 0;
+  if (c->level > 1) { /* the next variant, widest first, down to AVX2 */
+    c->level--;
+    return;
+  }
+  if (++c->round < CALIB_ROUNDS) {
+    c->level = c->max_level;
+    return;
+  }
+  int pick = c->max_level;
+  for (int lv = c->max_level - 1; lv >= 1; lv--)
+    if (c->best[lv] < c->best[pick])
+      pick = lv;
+  c->level = pick;
+  c->on = 0;
+  c->why = "measured";
+  const int k = c->key / 2, t = c->key % 2;
+#pragma omp critical(sphsoil_calib)
+  {
+    cache_level[k][t] = pick;
+    cache_set[k][t] = 1;
+  }
+}
