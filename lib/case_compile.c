@@ -443,6 +443,13 @@ static void compile_body(case_vctx *v, const cJSON *root, const cJSON *b, size_t
   }
   out->kind = (cfg_kind)enum_of(b, "kind", "bodies[].kind", KIND_SOIL);
   out->constraint = (cfg_constraint)enum_of(b, "constraint", "bodies[].constraint", 0);
+  out->wall = (cfg_wall)enum_of(b, "wall", "bodies[].wall", WALL_MATERIAL);
+  if (out->kind == KIND_SOIL)
+    out->wall = WALL_MATERIAL;
+  if (out->wall == WALL_FRICTION) {
+    out->wall_tan_delta = tan(num(b, "delta", 0.0) * DEG2RAD);
+    out->wall_adhesion = num(b, "adhesion", 0.0);
+  }
   vec(b, "initial_velocity", out->initial_velocity, 2);
   xmin = compile_shape(v, get(b, "shape"), path, out, shape_ok);
   if (cJSON_IsObject(prof)) {
@@ -878,13 +885,54 @@ static int compile_monitors(case_vctx *v, const cJSON *root, cfg_case *cfg)
   const cJSON *mons = get(root, "monitors");
   void *mem;
   size_t i, n;
+  size_t nwall = 0, k;
   check_unique(v, mons, "monitors");
-  if (alloc_entries(mons, sizeof *cfg->monitors, &mem, &n) != 0)
+  for (k = 0; k < cfg->nbodies; k++)
+    nwall += cfg->bodies[k].wall != WALL_MATERIAL;
+  n = cJSON_IsArray(mons) ? (size_t)cJSON_GetArraySize(mons) : 0;
+  mem = n + 2 * nwall ? calloc(n + 2 * nwall, sizeof *cfg->monitors) : NULL;
+  if (n + 2 * nwall && !mem)
     return -1;
   cfg->monitors = mem;
   cfg->nmonitors = n;
   for (i = 0; i < n; i++)
     compile_monitor(v, root, array_item(mons, i), i, &cfg->monitors[i]);
+  /* every wall body's reaction, both components, in N/m (after the
+   * case's own monitors, whose names they must not take) */
+  for (k = 0; k < cfg->nbodies; k++) {
+    const cfg_body *b = &cfg->bodies[k];
+    if (b->wall == WALL_MATERIAL)
+      continue;
+    for (int c = 0; c < 2; c++) {
+      cfg_monitor *m = &cfg->monitors[cfg->nmonitors];
+      char nm[CFG_NAME_MAX + 16];
+      snprintf(nm, sizeof nm, "%s_reaction_%c", b->name, c ? 'y' : 'x');
+      if (c == 0 && strlen(nm) >= CFG_NAME_MAX) {
+        char p[CASE_PATH_LEN];
+        case_pathf(p, "bodies[%zu].name", k);
+        case_add_error(v, p,
+                       "a wall body's name must have at most %d characters (its reaction "
+                       "series is <name>_reaction_x)",
+                       CFG_NAME_MAX - 1 - 11);
+      }
+      for (i = 0; i < n; i++)
+        if (strcmp(cfg->monitors[i].name, nm) == 0) {
+          char p[CASE_PATH_LEN];
+          case_pathf(p, "monitors[%zu].name", i);
+          case_add_error(v, p,
+                         "'%s' is the reaction series of wall body '%s' (recorded for every "
+                         "wall); choose another name",
+                         nm, b->name);
+        }
+      case_copy_name(m->name, nm);
+      m->type = MONITOR_REACTION;
+      m->body = (int)k;
+      m->component = c;
+      m->scale = 1.0;
+      m->width = 1.0;
+      cfg->nmonitors++;
+    }
+  }
   return 0;
 }
 

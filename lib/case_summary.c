@@ -59,10 +59,16 @@ char *case_summary_text(const cfg_case *cfg, size_t nparticles, double est_steps
   case_bprintf(&b, "case %s: %zu particles in %zu bodies\n", cfg->name, nparticles, cfg->nbodies);
   for (i = 0; i < cfg->nbodies; i++) {
     const cfg_body *bd = &cfg->bodies[i];
-    case_bprintf(&b, "  body %s: %s, material %s, %zu particles\n", bd->name,
+    case_bprintf(&b, "  body %s: %s, material %s, %zu particles", bd->name,
                  enum_name("bodies[].kind", bd->kind, e1, sizeof e1),
                  bd->material >= 0 ? cfg->materials[bd->material].name : "?",
                  geom_count_body(cfg, i));
+    if (bd->wall != WALL_MATERIAL)
+      case_bprintf(&b, ", wall %s", enum_name("bodies[].wall", (int)bd->wall, e2, sizeof e2));
+    if (bd->wall == WALL_FRICTION)
+      case_bprintf(&b, " (tan delta = %.6g, adhesion %.6g Pa)", bd->wall_tan_delta,
+                   bd->wall_adhesion);
+    case_bprintf(&b, "\n");
   }
   for (i = 0; i < cfg->nmaterials; i++) {
     const cfg_material *m = &cfg->materials[i];

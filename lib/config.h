@@ -17,6 +17,15 @@ typedef enum { KERNEL_CUBIC_SPLINE = 0, KERNEL_WENDLAND_C2 = 1 } cfg_kernel;
 typedef enum { DENSITY_SUMMATION = 0, DENSITY_CONTINUITY = 1 } cfg_density;
 typedef enum { KIND_SOIL = 0, KIND_FIXED = 1, KIND_PRESCRIBED = 2 } cfg_kind;
 typedef enum { CONSTRAINT_NONE = 0, CONSTRAINT_FIX_X = 1, CONSTRAINT_FIX_Y = 2 } cfg_constraint;
+/* The boundary condition of an imposed body (lib/walls.h): WALL_MATERIAL,
+ * the paper's (its particles integrate the material law); the others are
+ * walls whose stress and velocity are extrapolated from the soil. */
+typedef enum {
+  WALL_MATERIAL = 0,
+  WALL_NO_SLIP = 1,
+  WALL_FREE_SLIP = 2,
+  WALL_FRICTION = 3
+} cfg_wall;
 typedef enum { SHAPE_RECTANGLE = 0, SHAPE_POLYGON = 1, SHAPE_POINTS = 2 } cfg_shape_type;
 typedef enum {
   MOTION_CONSTANT = 0, /* v = velocity */
@@ -81,6 +90,9 @@ typedef struct cfg_body {
   int material; /* index into cfg_case.materials */
   cfg_kind kind;
   cfg_constraint constraint; /* soil particles only */
+  cfg_wall wall;             /* imposed bodies only */
+  double wall_tan_delta;     /* friction walls: tan of the wall friction angle */
+  double wall_adhesion;      /* friction walls: adhesion, Pa */
   cfg_shape_type shape;
   double rect[4];         /* xmin, ymin, xmax, ymax (rectangle) */
   size_t nvert;           /* polygon vertices */

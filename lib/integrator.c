@@ -29,6 +29,7 @@
 #include "mechanics.h"
 #include "parallel.h"
 #include "sim_state.h"
+#include "walls.h"
 
 /* External (body) acceleration of soil particles at stage-local time. */
 static void ext_accel(const sphsoil_sim *s, double t_stage, double g[2])
@@ -118,6 +119,7 @@ int integ_rates(sphsoil_sim *s, double dt, double *stress_work, long *bad)
     return SPHSOIL_ERR_CASE;
   }
   timers_lap(tm, PH_SEARCH, &t0);
+  walls_velocity(s, dt);
   uint64_t pairs = 0;
   mech_fused_stress fs = {dt, 0, 0.0, -1, 0.0, 0.0};
   if (mech_gradient(s, &pairs, dt > 0.0 ? &fs : NULL)) {
@@ -149,7 +151,13 @@ int integ_rates(sphsoil_sim *s, double dt, double *stress_work, long *bad)
     }
     timers_lap(tm, PH_STRESS, &t0);
   }
+  if (s->nwall) {
+    double g[2];
+    ext_accel(s, s->t - s->stage_t0, g);
+    walls_stress(s, g);
+  }
   mech_forces(s, s->work + s->p.n);
+  walls_restore(s);
   timers_lap(tm, PH_FORCES, &t0);
   return SPHSOIL_OK;
 }

@@ -219,6 +219,10 @@ static inline int stress_constitutive(sphsoil_sim *restrict s, size_t a, const s
                                       double *restrict work)
 {
   particles *restrict p = &s->p;
+  if (p->wall[a]) { /* a wall: its stress is the soil's, extrapolated (lib/walls.c) */
+    work[a] = 0.0;
+    return 0;
+  }
   const double art = s->cfg->art_stress;
   double *sg = p->sig + 4 * a;
   double nsg[4];

@@ -40,6 +40,9 @@ typedef struct particles {
   uint8_t *kind;       /* n, cfg_kind */
   uint8_t *constraint; /* n, cfg_constraint */
   uint32_t *id;        /* n, case-order index */
+  uint8_t *wall;       /* n, cfg_wall of the particle's body (0: not a wall, lib/walls.h) */
+  double *wvel;        /* 2n, a wall particle's imposed velocity at the last rates, m/s
+                          (its acceleration, lib/walls.c) */
 } particles;
 
 int particles_alloc(particles *p, size_t n, int art_stress);

@@ -169,6 +169,19 @@ static const schema_key base_keys[] = {
      .when = "type=points", .units = "m^2", .help = "Volume (area) of each particle."},
     {"bodies[].constraint", T(ENUM), DEF("\"none\""), .values = "none|fix_x|fix_y",
      .when = "kind=soil", .help = "Fix one velocity component of the body's particles."},
+    {"bodies[].wall", T(ENUM), DEF("\"material\""),
+     .values = "material|no_slip|free_slip|friction", .when = "kind=fixed|prescribed",
+     .help = "Boundary condition of an imposed body (docs/design.md section 2.11).  material: "
+             "the paper's, its particles integrate the material law from the velocity "
+             "gradient they see; no_slip, free_slip, friction: a wall, its particles' stress "
+             "and velocity extrapolated from the adjacent soil each step (after Adami, Hu & "
+             "Adams 2012); free_slip transmits no tangential traction, friction at most "
+             "sigma_n tan(delta) + adhesion.  A wall body records its reaction as the series "
+             "<name>_reaction_x and <name>_reaction_y (N/m)."},
+    {"bodies[].delta", T(NUMBER), REQ, GE(0), LT(90), .when = "wall=friction", .units = "deg",
+     .help = "Wall friction angle delta."},
+    {"bodies[].adhesion", T(NUMBER), DEF("0"), GE(0), .when = "wall=friction", .units = "Pa",
+     .help = "Adhesion: the tangential traction the wall transmits at zero normal stress."},
     {"bodies[].initial_velocity", VEC(2), DEF("[0, 0]"), .when = "kind=soil", .units = "m/s",
      .help = "Initial velocity."},
     {"bodies[].initial_velocity_profile", T(OBJECT), OPT, .when = "kind=soil",

@@ -15,6 +15,7 @@
 #include "geometry.h"
 #include "series.h"
 #include "sim.h"
+#include "walls.h"
 
 #define TIME_EPS 1e-9 /* relative to dt: times closer than this coincide */
 
@@ -222,6 +223,7 @@ sphsoil_status sphsoil_sim_create(const sphsoil_case *c, sphsoil_sim **out, char
     p->body[a] = g.body[a];
     p->kind[a] = (uint8_t)b->kind;
     p->constraint[a] = (uint8_t)(b->kind == KIND_SOIL ? b->constraint : CONSTRAINT_NONE);
+    p->wall[a] = (uint8_t)(b->kind == KIND_SOIL ? WALL_MATERIAL : b->wall);
     p->id[a] = (uint32_t)a;
     s->inv_id[a] = (uint32_t)a;
     if (b->kind == KIND_SOIL) {
@@ -270,6 +272,8 @@ sphsoil_status sphsoil_sim_create(const sphsoil_case *c, sphsoil_sim **out, char
       p->vel[2 * a + 1] = v.y;
     }
   }
+  if (walls_init(s))
+    FAIL(SPHSOIL_ERR_NOMEM, "out of memory");
   double sw;
   long bad;
   int rc = integ_rates(s, 0.0, &sw, &bad);
@@ -732,6 +736,7 @@ void sphsoil_sim_destroy(sphsoil_sim *s)
   free(s->series.data);
   free(s->mats);
   free(s->work);
+  free(s->wall_buf);
   free(s->parts);
   free(s->inv_id);
   free(s->frame_buf);

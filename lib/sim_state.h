@@ -143,6 +143,11 @@ struct sphsoil_sim {
   size_t base_n;              /* entries, uniformly spaced by base_step from the stage start */
   double base_step;           /* s */
 
+  /* walls (lib/walls.h) */
+  size_t nwall;     /* wall particles */
+  double *wall_buf; /* normal, acceleration, mean soil velocity of the walls (lib/walls.c) */
+  int wall_primed;  /* p->wvel holds the imposed velocity of the last step */
+
   /* monitors */
   size_t *monitor_point; /* per monitor: case-order particle index or SIZE_MAX */
   double *monitor_v0;    /* per monitor: initial value (volume) */

@@ -1,0 +1,242 @@
+/*
+ * walls.c -- walls whose stress and velocity are extrapolated from the
+ * adjacent soil (see walls.h; the equations are docs/design.md section
+ * 2.11).
+ *
+ * For a wall particle w and the soil particles f in its support, with
+ * W_wf the kernel, S = sum_f W_wf and r_wf = x_w - x_f:
+ *
+ *   n        = the unit normal from the wall into the soil: one per wall
+ *              body, the direction of sum_w -sum_f r_wf W_wf over its
+ *              particles (a wall is a plane: a wall of several faces is
+ *              several bodies)
+ *   v~       = sum_f v_f W_wf / S
+ *   sigma~   = sum_f sigma_f W_wf / S
+ *   d        = sum_f rho_f (r_wf . n) W_wf / S       (<= 0: mass-weighted depth)
+ *   b        = a_w - g
+ *   sigma_w  = sigma~ + d (b (x) n + n (x) b - (b . n) n (x) n)
+ *
+ * The last term is Adami, Hu & Adams (2012, eq. 23) for a stress tensor:
+ * it puts the traction sigma_w n = sigma~ n + d b that the equilibrium
+ * div sigma = rho (a - g) gives across the layer between the soil and
+ * the wall (for a pressure, sigma = -p I, eq. 23 itself).  Then the
+ * condition, on the tangential traction tau = t . sigma_w n (t = e_z x n):
+ *   no_slip    as is; v_w = 2 v_imposed - v~ (eq. 22: the mirror)
+ *   free_slip  tau_w = -tau (the mirror image: the traction on the wall
+ *              plane is zero); the normal part of v mirrored, the
+ *              tangential part v~'s
+ *   friction   as no_slip while |tau| <= tau_max = max(0, -sigma_n tan
+ *              delta + adhesion); beyond, tau_w = 2 sign(tau) tau_max - tau
+ *              (the mean over the plane is tau_max) and v_t free as in
+ *              free_slip until the traction falls back within the bound.
+ * A wall particle with no soil in its support carries no stress and its
+ * imposed velocity.
+ */
+#include <math.h>
+#include <omp.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "walls.h"
+
+#include "sim_state.h"
+
+/* Per particle in s->wall_buf: the normal, the imposed acceleration and
+ * v~ of this step (then 2 per body: the body's normal). */
+#define WALL_BUF 6
+
+int walls_init(sphsoil_sim *s)
+{
+  particles *p = &s->p;
+  s->nwall = 0;
+  for (size_t a = 0; a < p->n; a++) {
+    s->nwall += p->wall[a] != WALL_MATERIAL;
+    p->wvel[2 * a] = p->vel[2 * a];
+    p->wvel[2 * a + 1] = p->vel[2 * a + 1];
+  }
+  s->wall_primed = 1; /* p->wvel: the imposed velocities at the start */
+  if (!s->nwall)
+    return 0;
+  s->wall_buf = calloc(WALL_BUF * p->n + 2 * s->cfg->nbodies, sizeof *s->wall_buf);
+  return s->wall_buf ? 0 : -1;
+}
+
+/* The sums of wall particle a over the soil of its row: S, sum v W,
+ * sum r W and (when sig) sum sigma W and sum rho r W. */
+typedef struct {
+  double S, v[2], r[2], sg[4], rr[2];
+} wall_sums;
+
+static wall_sums wall_row(const sphsoil_sim *s, size_t a, int sig)
+{
+  const particles *p = &s->p;
+  const nbr_list *nb = &s->nbr;
+  wall_sums w;
+  memset(&w, 0, sizeof w);
+  const double xa = p->pos[2 * a], ya = p->pos[2 * a + 1];
+  for (uint64_t q = nb->start[a]; q < nb->start[a + 1]; q++) {
+    const size_t b = nb->j[q];
+    if (p->kind[b] != KIND_SOIL)
+      continue;
+    const double rx = nbr_dx(&s->per, xa, p->pos[2 * b]), ry = ya - p->pos[2 * b + 1];
+    const double wk = kernel_w(&s->k, sqrt(rx * rx + ry * ry));
+    if (!(wk > 0.0))
+      continue;
+    w.S += wk;
+    w.r[0] += rx * wk;
+    w.r[1] += ry * wk;
+    if (sig) {
+      const double *sb = p->sig + 4 * b;
+      for (int i = 0; i < 4; i++)
+        w.sg[i] += sb[i] * wk;
+      w.rr[0] += p->rho[b] * rx * wk;
+      w.rr[1] += p->rho[b] * ry * wk;
+    } else {
+      w.v[0] += p->vel[2 * b] * wk;
+      w.v[1] += p->vel[2 * b + 1] * wk;
+    }
+  }
+  return w;
+}
+
+void walls_velocity(sphsoil_sim *s, double dt)
+{
+  if (!s->nwall)
+    return;
+  particles *p = &s->p;
+  nbr_list *nb = &s->nbr;
+  const size_t n = p->n, nbod = s->cfg->nbodies;
+  double *bn = s->wall_buf + WALL_BUF * n; /* 2 per body: the normal */
+  /* the acceleration from the imposed velocities of two evaluations */
+  const int primed = dt > 0.0 && s->wall_primed;
+  s->wall_primed = 1;
+  /* the walls' rows in summation order (as pass 1 would put them; a
+   * re-sorted row marks its lane group for copying) */
+  for (size_t a = 0; a < n; a++)
+    if (p->wall[a] && nbr_fix_row(nb, a) && nb->lw > 0 && nb->gstale)
+      nb->gstale[a / (size_t)nb->lw] = 1;
+#pragma omp parallel for num_threads(s->nthreads) schedule(static) if (n > s->omp_min_light)
+  for (size_t a = 0; a < n; a++) {
+    if (!p->wall[a])
+      continue;
+    double *v = p->vel + 2 * a, *wv = p->wvel + 2 * a, *buf = s->wall_buf + WALL_BUF * a;
+    buf[2] = primed ? (v[0] - wv[0]) / dt : 0.0;
+    buf[3] = primed ? (v[1] - wv[1]) / dt : 0.0;
+    wv[0] = v[0]; /* imposed at this time */
+    wv[1] = v[1];
+    const wall_sums w = wall_row(s, a, 0);
+    buf[0] = -w.r[0]; /* towards the soil */
+    buf[1] = -w.r[1];
+    buf[4] = w.S > 0.0 ? w.v[0] / w.S : NAN; /* v~ */
+    buf[5] = w.S > 0.0 ? w.v[1] / w.S : NAN;
+  }
+  /* one normal per wall body (a wall is a plane, docs/design.md section
+   * 2.11), summed in solver order */
+  for (size_t k = 0; k < 2 * nbod; k++)
+    bn[k] = 0.0;
+  for (size_t a = 0; a < n; a++)
+    if (p->wall[a]) {
+      bn[2 * (size_t)p->body[a]] += s->wall_buf[WALL_BUF * a];
+      bn[2 * (size_t)p->body[a] + 1] += s->wall_buf[WALL_BUF * a + 1];
+    }
+  for (size_t k = 0; k < nbod; k++) {
+    const double m = hypot(bn[2 * k], bn[2 * k + 1]);
+    bn[2 * k] = m > 0.0 ? bn[2 * k] / m : 0.0;
+    bn[2 * k + 1] = m > 0.0 ? bn[2 * k + 1] / m : 0.0;
+  }
+  for (size_t a = 0; a < n; a++) {
+    if (!p->wall[a])
+      continue;
+    double *v = p->vel + 2 * a, *buf = s->wall_buf + WALL_BUF * a;
+    const double nr[2] = {bn[2 * (size_t)p->body[a]], bn[2 * (size_t)p->body[a] + 1]};
+    buf[0] = nr[0];
+    buf[1] = nr[1];
+    if (isnan(buf[4]))
+      continue; /* no soil near: the imposed velocity */
+    const double vi[2] = {v[0], v[1]}, vt[2] = {buf[4], buf[5]};
+    const int slip = p->wall[a] == WALL_FREE_SLIP ||
+                     (p->wall[a] == WALL_FRICTION && (p->flags[a] & WALL_FLAG_SLIDING));
+    if (!slip) {
+      v[0] = 2.0 * vi[0] - vt[0];
+      v[1] = 2.0 * vi[1] - vt[1];
+    } else {
+      /* v_n mirrored about the imposed one, v_t = v~_t */
+      const double un = 2.0 * (vi[0] * nr[0] + vi[1] * nr[1]) - (vt[0] * nr[0] + vt[1] * nr[1]);
+      const double ut = -vt[0] * nr[1] + vt[1] * nr[0];
+      v[0] = un * nr[0] - ut * nr[1];
+      v[1] = un * nr[1] + ut * nr[0];
+    }
+  }
+}
+
+void walls_stress(sphsoil_sim *s, const double g[2])
+{
+  if (!s->nwall)
+    return;
+  particles *p = &s->p;
+  const size_t n = p->n;
+#pragma omp parallel for num_threads(s->nthreads) schedule(static) if (n > s->omp_min_light)
+  for (size_t a = 0; a < n; a++) {
+    if (!p->wall[a])
+      continue;
+    const cfg_body *bd = &s->cfg->bodies[p->body[a]];
+    const double *buf = s->wall_buf + WALL_BUF * a;
+    double *sg = p->sig + 4 * a;
+    const double rho = s->mats[p->mat[a]].rho0;
+    p->rho[a] = rho;
+    const wall_sums w = wall_row(s, a, 1);
+    if (!(w.S > 0.0)) {
+      sg[0] = sg[1] = sg[2] = sg[3] = 0.0;
+    } else {
+      const double iS = 1.0 / w.S, nx = buf[0], ny = buf[1];
+      const double bx = buf[2] - g[0], by = buf[3] - g[1];
+      const double d = (w.rr[0] * nx + w.rr[1] * ny) * iS;
+      const double bn = bx * nx + by * ny;
+      double sxx = w.sg[0] * iS + d * (2.0 * bx * nx - bn * nx * nx);
+      double syy = w.sg[1] * iS + d * (2.0 * by * ny - bn * ny * ny);
+      double sxy = w.sg[3] * iS + d * (bx * ny + by * nx - bn * nx * ny);
+      const double tx = -ny, ty = nx;
+      const double tau = tx * (sxx * nx + sxy * ny) + ty * (sxy * nx + syy * ny);
+      double tau_w = tau;
+      if (p->wall[a] == WALL_FREE_SLIP) {
+        tau_w = -tau;
+      } else if (p->wall[a] == WALL_FRICTION) {
+        const double sn = nx * (sxx * nx + sxy * ny) + ny * (sxy * nx + syy * ny);
+        const double lim = fmax(0.0, -sn * bd->wall_tan_delta + bd->wall_adhesion);
+        if (fabs(tau) > lim) {
+          tau_w = 2.0 * copysign(lim, tau) - tau;
+          p->flags[a] |= WALL_FLAG_SLIDING;
+        } else {
+          p->flags[a] &= ~WALL_FLAG_SLIDING;
+        }
+      }
+      /* tau replaced: sigma += (tau_w - tau) (n (x) t + t (x) n) */
+      const double dt = tau_w - tau;
+      sxx += dt * 2.0 * nx * tx;
+      syy += dt * 2.0 * ny * ty;
+      sxy += dt * (nx * ty + ny * tx);
+      sg[0] = sxx;
+      sg[1] = syy;
+      sg[2] = w.sg[2] * iS;
+      sg[3] = sxy;
+    }
+    const double ir2 = 1.0 / (rho * rho);
+    p->sr[3 * a] = sg[0] * ir2;
+    p->sr[3 * a + 1] = sg[1] * ir2;
+    p->sr[3 * a + 2] = sg[3] * ir2;
+    if (p->artR)
+      p->artR[3 * a] = p->artR[3 * a + 1] = p->artR[3 * a + 2] = 0.0;
+  }
+}
+
+void walls_restore(sphsoil_sim *s)
+{
+  if (!s->nwall)
+    return;
+  particles *p = &s->p;
+  for (size_t a = 0; a < p->n; a++)
+    if (p->wall[a]) {
+      p->vel[2 * a] = p->wvel[2 * a];
+      p->vel[2 * a + 1] = p->wvel[2 * a + 1];
+    }
+}

@@ -1,0 +1,238 @@
+/*
+ * test_walls.c -- walls whose stress and velocity are extrapolated from
+ * the soil (docs/design.md section 2.11, lib/walls.c):
+ *  - cases/gravity_column_wall.json, a laterally confined elastic column
+ *    on a no-slip wall base: every row's mean sigma_yy within 1 % of
+ *    rho g H of rho g depth, the base reaction the column's weight;
+ *  - cases/compression_free_slip.json, unconfined plane-strain
+ *    compression between free-slip walls: a uniform state whose sigma_yy
+ *    peaks at the plane-strain limit 2 c cos(phi) / (1 - sin(phi)) within
+ *    1 %, no shear on the platen, and the volume growing after failure;
+ *  - the case's old behaviour ("wall": "material") is the default, and the
+ *    rules of the wall keys name their JSON path.
+ */
+#define _GNU_SOURCE
+#include <check.h>
+#include <fenv.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "testutil.h"
+
+/* Index of series name, or SIZE_MAX. */
+static size_t series_index(const sphsoil_sim *s, const char *name)
+{
+  for (size_t i = 0; i < sphsoil_sim_series_count(s); i++)
+    if (strcmp(sphsoil_sim_series_name(s, i), name) == 0)
+      return i;
+  return SIZE_MAX;
+}
+
+START_TEST(gravity_column_rows)
+{
+  feenableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW);
+  sphsoil_case *c = tu_case_file("cases/gravity_column_wall.json");
+  sphsoil_sim *s = tu_sim(c);
+  sphsoil_case_destroy(c);
+  sphsoil_sim_set_threads(s, 2);
+  ck_assert_int_eq(sphsoil_sim_run(s), SPHSOIL_OK);
+  const double rho = 1800, g = 9.81, H = 2.0, dx = 0.05, B = 0.5;
+  const size_t np = sphsoil_sim_particle_count(s);
+  double *x = tu_field(s, "position"), *u = tu_field(s, "displacement");
+  double *sg = tu_field(s, "stress"), *kind = tu_field(s, "kind");
+  double worst = 0.0;
+  int worst_row = -1;
+  for (int row = 0; row < 40; row++) {
+    const double y0 = (row + 0.5) * dx;
+    double sum = 0.0;
+    int cnt = 0;
+    for (size_t a = 0; a < np; a++)
+      if (kind[a] == 0 && fabs(x[2 * a + 1] - u[2 * a + 1] - y0) < 1e-6) {
+        sum += sg[4 * a + 1];
+        cnt++;
+      }
+    ck_assert_int_eq(cnt, 10);
+    const double dev = (sum / cnt + rho * g * (H - y0)) / (rho * g * H);
+    if (fabs(dev) > fabs(worst)) {
+      worst = dev;
+      worst_row = row;
+    }
+  }
+  size_t n;
+  double *ry = tu_series(s, "base_reaction_y", &n), *rx = tu_series(s, "base_reaction_x", &n);
+  const size_t iy = series_index(s, "base_reaction_y");
+  ck_assert_uint_ne(iy, SIZE_MAX);
+  ck_assert_str_eq(sphsoil_sim_series_units(s, iy), "N/m");
+  printf("gravity column on a no-slip wall: worst row mean sigma_yy %+.3f %% of rho g H (row %d "
+         "from the base); base reaction %.1f N/m, %.1f N/m in x (weight %.1f N/m)\n",
+         100 * worst, worst_row, ry[n - 1], rx[n - 1], rho * g * H * B);
+  ck_assert_msg(fabs(worst) < 0.01, "row %d: %g of rho g H", worst_row, worst);
+  /* the base carries the column's weight, and no horizontal force */
+  ck_assert_double_eq_tol(ry[n - 1], -rho * g * H * B, 0.005 * rho * g * H * B);
+  ck_assert_double_lt(fabs(rx[n - 1]), 1e-6 * rho * g * H * B);
+  free(ry);
+  free(rx);
+  free(x);
+  free(u);
+  free(sg);
+  free(kind);
+  sphsoil_sim_destroy(s);
+}
+END_TEST
+
+/* Mean and standard deviation of sigma_yy over the soil particles. */
+static void soil_syy(const sphsoil_sim *s, double *mean, double *sd)
+{
+  const size_t np = sphsoil_sim_particle_count(s);
+  double *sg = tu_field(s, "stress"), *kind = tu_field(s, "kind");
+  double s1 = 0, s2 = 0;
+  size_t cnt = 0;
+  for (size_t a = 0; a < np; a++)
+    if (kind[a] == 0) {
+      s1 += sg[4 * a + 1];
+      s2 += sg[4 * a + 1] * sg[4 * a + 1];
+      cnt++;
+    }
+  *mean = s1 / (double)cnt;
+  *sd = sqrt(fmax(0.0, s2 / (double)cnt - *mean * *mean));
+  free(sg);
+  free(kind);
+}
+
+START_TEST(compression_free_slip)
+{
+  feenableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW);
+  sphsoil_case *c = tu_case_file("cases/compression_free_slip.json");
+  sphsoil_sim *s = tu_sim(c);
+  sphsoil_case_destroy(c);
+  sphsoil_sim_set_threads(s, 2);
+  const double cc = 1.0e4, phi = 30.0 * M_PI / 180, psi = 15.0 * M_PI / 180;
+  const double limit = 2 * cc * cos(phi) / (1 - sin(phi));
+  const double rate_ref = 2 * sin(psi) / (1 - sin(psi));
+  /* the specimen's own stress, every 0.05 s through the peak */
+  double peak = 0.0, peak_sd = 0.0, elastic_sd = 0.0, t_peak = 0.0;
+  for (int k = 1; k <= 12; k++) {
+    const double t = 0.05 * k;
+    ck_assert_int_eq(sphsoil_sim_advance(s, t, -1), SPHSOIL_OK);
+    double m, sd;
+    soil_syy(s, &m, &sd);
+    if (k == 4) /* 0.2 s: elastic */
+      elastic_sd = sd / fabs(m);
+    if (-m > peak) {
+      peak = -m;
+      peak_sd = sd / fabs(m);
+      t_peak = t;
+    }
+  }
+  ck_assert_int_eq(sphsoil_sim_run(s), SPHSOIL_OK);
+  size_t n;
+  double *ad = tu_series(s, "axial_displacement", &n), *vc = tu_series(s, "volume_change", &n);
+  double *st = tu_series(s, "axial_stress", &n), *rx = tu_series(s, "platen_reaction_x", &n);
+  double *ry = tu_series(s, "platen_reaction_y", &n);
+  double st_peak = 0.0, rx_max = 0.0;
+  for (size_t i = 0; i < n; i++) {
+    st_peak = fmax(st_peak, st[i]);
+    if (ad[i] < 0.01) /* before the specimen localises */
+      rx_max = fmax(rx_max, fabs(rx[i]) / fmax(fabs(ry[i]), 1.0));
+  }
+  /* volume growth per unit axial strain after failure, a least-squares
+   * slope over axial strains 1 % to 3 % (specimen 0.55 m x 1.05 m) */
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  size_t m = 0;
+  for (size_t i = 0; i < n; i++) {
+    const double ea = ad[i] / 1.05, ev = -vc[i] / (0.55 * 1.05);
+    if (ea < 0.01 || ea > 0.03)
+      continue;
+    sx += ea;
+    sy += ev;
+    sxx += ea * ea;
+    sxy += ea * ev;
+    m++;
+  }
+  ck_assert_uint_gt(m, 10);
+  const double rate = (m * sxy - sx * sy) / (m * sxx - sx * sx);
+  printf("compression between free-slip walls: specimen sigma_yy peak %.0f Pa (%.4f of the limit "
+         "%.0f) at %.2f s, spread %.4f there and %.4f at 0.2 s; axial_stress peak %.0f Pa "
+         "(%.4f); platen shear / normal before 1 %% strain %.2e; volume growth %.4f per unit "
+         "axial strain (%.4f of %.4f)\n",
+         peak, peak / limit, limit, t_peak, peak_sd, elastic_sd, st_peak, st_peak / limit, rx_max,
+         rate, rate / rate_ref, rate_ref);
+  ck_assert_msg(fabs(peak / limit - 1) < 0.01, "peak %g vs %g", peak, limit);
+  ck_assert_msg(elastic_sd < 0.01 && peak_sd < 0.01, "spread %g, %g", elastic_sd, peak_sd);
+  ck_assert_msg(rx_max < 1e-3, "platen shear %g of its normal force", rx_max);
+  /* the reaction over the material width: a few percent under the
+   * specimen's stress (the free edges' kernel sums) */
+  ck_assert_msg(st_peak > 0.95 * limit && st_peak < 1.01 * limit, "axial_stress peak %g", st_peak);
+  ck_assert_msg(rate > 0.5 * rate_ref, "dilation %g", rate);
+  free(ad);
+  free(vc);
+  free(st);
+  free(rx);
+  free(ry);
+  sphsoil_sim_destroy(s);
+}
+END_TEST
+
+/* A wall case with one edit; the error's path and rule. */
+static void expect_error(const char *key, const char *value, const char *path, const char *rule)
+{
+  sphsoil_case *c = tu_case_file("cases/gravity_column_wall.json");
+  if (value[0] == '#')
+    ck_assert_int_eq(sphsoil_case_set_number(c, key, atof(value + 1)), SPHSOIL_OK);
+  else
+    ck_assert_int_eq(sphsoil_case_set_string(c, key, value), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_case_validate(c), SPHSOIL_ERR_CASE);
+  int found = 0;
+  for (size_t i = 0; i < sphsoil_case_error_count(c); i++) {
+    const char *p, *msg;
+    sphsoil_case_error(c, i, &p, &msg);
+    found |= strcmp(p, path) == 0 && strstr(msg, rule) != NULL;
+  }
+  ck_assert_msg(found, "no '%s' at %s in: %s", rule, path, sphsoil_case_errmsg(c));
+  sphsoil_case_destroy(c);
+}
+
+START_TEST(wall_rules)
+{
+  expect_error("bodies[0].wall", "no_slip", "bodies[0].wall", "not used by kind 'soil'");
+  expect_error("bodies[1].wall", "slippery", "bodies[1].wall", "must be one of");
+  expect_error("bodies[1].wall", "friction", "bodies[1].delta", "missing required key");
+  expect_error("bodies[1].delta", "#20", "bodies[1].delta", "not used by wall 'no_slip'");
+  expect_error("monitors[1].name", "base_reaction_x", "monitors[1].name",
+               "reaction series of wall body 'base'");
+  /* a friction wall: delta in [0, 90), adhesion >= 0 */
+  sphsoil_case *c = tu_case_file("cases/gravity_column_wall.json");
+  ck_assert_int_eq(sphsoil_case_set_string(c, "bodies[1].wall", "friction"), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_case_set_number(c, "bodies[1].delta", 90), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_case_set_number(c, "bodies[1].adhesion", -1), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_case_validate(c), SPHSOIL_ERR_CASE);
+  ck_assert_ptr_nonnull(strstr(sphsoil_case_errmsg(c), "bodies[1].delta: must be in [0, 90)"));
+  ck_assert_ptr_nonnull(strstr(sphsoil_case_errmsg(c), "bodies[1].adhesion: must be >= 0"));
+  ck_assert_int_eq(sphsoil_case_set_number(c, "bodies[1].delta", 30), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_case_set_number(c, "bodies[1].adhesion", 100), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_case_validate(c), SPHSOIL_OK);
+  ck_assert_ptr_nonnull(strstr(sphsoil_case_summary(c), "wall friction (tan delta = 0.57735"));
+  sphsoil_case_destroy(c);
+  /* the paper's bodies stay "material" and record no wall series */
+  c = tu_case_file("cases/gravity_column.json");
+  sphsoil_sim *s = tu_sim(c);
+  ck_assert_uint_eq(series_index(s, "base_reaction_y"), SIZE_MAX);
+  ck_assert_ptr_null(strstr(sphsoil_case_summary(c), "wall"));
+  sphsoil_sim_destroy(s);
+  sphsoil_case_destroy(c);
+}
+END_TEST
+
+int main(void)
+{
+  Suite *s = suite_create("walls");
+  TCase *tc = tcase_create("walls");
+  tcase_set_timeout(tc, 600);
+  tcase_add_test(tc, wall_rules);
+  tcase_add_test(tc, gravity_column_rows);
+  tcase_add_test(tc, compression_free_slip);
+  suite_add_tcase(s, tc);
+  return tu_run_suite(s) ? EXIT_FAILURE : EXIT_SUCCESS;
+}
