@@ -26,9 +26,11 @@
  *              plane is zero); the normal part of v mirrored, the
  *              tangential part v~'s
  *   friction   as no_slip while |tau| <= tau_max = max(0, -sigma_n tan
- *              delta + adhesion); beyond, tau_w = 2 sign(tau) tau_max - tau
- *              (the mean over the plane is tau_max) and v_t free as in
- *              free_slip until the traction falls back within the bound.
+ *              delta + adhesion); beyond, the particle slides: tau_w =
+ *              2 s tau_max - tau (the mean over the plane is s tau_max, s
+ *              the sign of tau when it started) and v_t free as in
+ *              free_slip, until the soil's slip along t stops or turns
+ *              against s.
  * A wall particle with no soil in its support carries no stress and its
  * imposed velocity.
  */
@@ -154,6 +156,13 @@ void walls_velocity(sphsoil_sim *s, double dt)
     if (isnan(buf[4]))
       continue; /* no soil near: the imposed velocity */
     const double vi[2] = {v[0], v[1]}, vt[2] = {buf[4], buf[5]};
+    if (p->flags[a] & WALL_FLAG_SLIDING) {
+      /* the soil's slip along t = e_z x n, against the wall; sliding
+       * ends when it stops or turns against the traction's sign */
+      const double slip = -(vt[0] - vi[0]) * nr[1] + (vt[1] - vi[1]) * nr[0];
+      if ((p->flags[a] & WALL_FLAG_SLIDE_NEG) ? slip >= 0.0 : slip <= 0.0)
+        p->flags[a] &= ~(WALL_FLAG_SLIDING | WALL_FLAG_SLIDE_NEG);
+    }
     const int slip = p->wall[a] == WALL_FREE_SLIP ||
                      (p->wall[a] == WALL_FRICTION && (p->flags[a] & WALL_FLAG_SLIDING));
     if (!slip) {
@@ -203,12 +212,10 @@ void walls_stress(sphsoil_sim *s, const double g[2])
       } else if (p->wall[a] == WALL_FRICTION) {
         const double sn = nx * (sxx * nx + sxy * ny) + ny * (sxy * nx + syy * ny);
         const double lim = fmax(0.0, -sn * bd->wall_tan_delta + bd->wall_adhesion);
-        if (fabs(tau) > lim) {
-          tau_w = 2.0 * copysign(lim, tau) - tau;
-          p->flags[a] |= WALL_FLAG_SLIDING;
-        } else {
-          p->flags[a] &= ~WALL_FLAG_SLIDING;
-        }
+        if (!(p->flags[a] & WALL_FLAG_SLIDING) && fabs(tau) > lim)
+          p->flags[a] |= WALL_FLAG_SLIDING | (tau < 0.0 ? WALL_FLAG_SLIDE_NEG : 0u);
+        if (p->flags[a] & WALL_FLAG_SLIDING)
+          tau_w = 2.0 * ((p->flags[a] & WALL_FLAG_SLIDE_NEG) ? -lim : lim) - tau;
       }
       /* tau replaced: sigma += (tau_w - tau) (n (x) t + t (x) n) */
       const double dt = tau_w - tau;

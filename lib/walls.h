@@ -23,10 +23,12 @@
 
 #include "sphsoil.h"
 
-/* A friction wall particle that transmitted its limit traction at the
- * last step (p->flags; the material bits of lib/material.h are not used
- * by wall particles). */
+/* A friction wall particle that slides: its traction reached the limit
+ * and the soil has not come to rest on it since (p->flags; the material
+ * bits of lib/material.h are not used by wall particles). */
 #define WALL_FLAG_SLIDING 0x80000000u
+/* ... and the sign of its tangential traction then was negative. */
+#define WALL_FLAG_SLIDE_NEG 0x40000000u
 
 /* Once the particles have their imposed velocities at the start: those
  * kept, the walls counted, their scratch (6 n + 2 nbodies doubles); 0 or -1 (out of

@@ -8,6 +8,11 @@
  *    compression between free-slip walls: a uniform state whose sigma_yy
  *    peaks at the plane-strain limit 2 c cos(phi) / (1 - sin(phi)) within
  *    1 %, no shear on the platen, and the volume growing after failure;
+ *    the same at dx = 0.025 m (cases/compression_free_slip_case2.json);
+ *  - cases/friction_block.json, an elastic block on a friction wall under
+ *    a slowly ramped horizontal acceleration: it starts to slide at k_h =
+ *    tan(delta) + adhesion / sigma_n within 3 %, the wall's traction never
+ *    above tan(delta) |R_y| + adhesion B before;
  *  - the case's old behaviour ("wall": "material") is the default, and the
  *    rules of the wall keys name their JSON path.
  */
@@ -101,10 +106,10 @@ static void soil_syy(const sphsoil_sim *s, double *mean, double *sd)
   free(kind);
 }
 
-START_TEST(compression_free_slip)
+static void free_slip_run(const char *file, double width, double height)
 {
   feenableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW);
-  sphsoil_case *c = tu_case_file("cases/compression_free_slip.json");
+  sphsoil_case *c = tu_case_file(file);
   sphsoil_sim *s = tu_sim(c);
   sphsoil_case_destroy(c);
   sphsoil_sim_set_threads(s, 2);
@@ -118,7 +123,7 @@ START_TEST(compression_free_slip)
     ck_assert_int_eq(sphsoil_sim_advance(s, t, -1), SPHSOIL_OK);
     double m, sd;
     soil_syy(s, &m, &sd);
-    if (k == 4) /* 0.2 s: elastic */
+    if (k == 6) /* 0.3 s: elastic, the loading wave settled */
       elastic_sd = sd / fabs(m);
     if (-m > peak) {
       peak = -m;
@@ -138,11 +143,11 @@ START_TEST(compression_free_slip)
       rx_max = fmax(rx_max, fabs(rx[i]) / fmax(fabs(ry[i]), 1.0));
   }
   /* volume growth per unit axial strain after failure, a least-squares
-   * slope over axial strains 1 % to 3 % (specimen 0.55 m x 1.05 m) */
+   * slope over axial strains 1 % to 3 % */
   double sx = 0, sy = 0, sxx = 0, sxy = 0;
   size_t m = 0;
   for (size_t i = 0; i < n; i++) {
-    const double ea = ad[i] / 1.05, ev = -vc[i] / (0.55 * 1.05);
+    const double ea = ad[i] / height, ev = -vc[i] / (width * height);
     if (ea < 0.01 || ea > 0.03)
       continue;
     sx += ea;
@@ -153,12 +158,12 @@ START_TEST(compression_free_slip)
   }
   ck_assert_uint_gt(m, 10);
   const double rate = (m * sxy - sx * sy) / (m * sxx - sx * sx);
-  printf("compression between free-slip walls: specimen sigma_yy peak %.0f Pa (%.4f of the limit "
-         "%.0f) at %.2f s, spread %.4f there and %.4f at 0.2 s; axial_stress peak %.0f Pa "
+  printf("%s: specimen sigma_yy peak %.0f Pa (%.4f of the limit "
+         "%.0f) at %.2f s, spread %.4f there and %.4f at 0.3 s; axial_stress peak %.0f Pa "
          "(%.4f); platen shear / normal before 1 %% strain %.2e; volume growth %.4f per unit "
          "axial strain (%.4f of %.4f)\n",
-         peak, peak / limit, limit, t_peak, peak_sd, elastic_sd, st_peak, st_peak / limit, rx_max,
-         rate, rate / rate_ref, rate_ref);
+         file, peak, peak / limit, limit, t_peak, peak_sd, elastic_sd, st_peak, st_peak / limit,
+         rx_max, rate, rate / rate_ref, rate_ref);
   ck_assert_msg(fabs(peak / limit - 1) < 0.01, "peak %g vs %g", peak, limit);
   ck_assert_msg(elastic_sd < 0.01 && peak_sd < 0.01, "spread %g, %g", elastic_sd, peak_sd);
   ck_assert_msg(rx_max < 1e-3, "platen shear %g of its normal force", rx_max);
@@ -169,6 +174,65 @@ START_TEST(compression_free_slip)
   free(ad);
   free(vc);
   free(st);
+  free(rx);
+  free(ry);
+  sphsoil_sim_destroy(s);
+}
+
+START_TEST(compression_free_slip)
+{
+  free_slip_run("cases/compression_free_slip.json", 0.55, 1.05);
+}
+END_TEST
+
+START_TEST(compression_free_slip_case2)
+{
+  free_slip_run("cases/compression_free_slip_case2.json", 0.525, 1.025);
+}
+END_TEST
+
+/* The ramp's k_h at series row i (stage 'settle' lasts 1 s; k_h = 0.05 t
+ * in the ramp). */
+static double ramp_kh(double t)
+{
+  return t > 1.0 ? 0.05 * (t - 1.0) : 0.0;
+}
+
+START_TEST(friction_block_slides)
+{
+  feenableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW);
+  sphsoil_case *c = tu_case_file("cases/friction_block.json");
+  sphsoil_sim *s = tu_sim(c);
+  sphsoil_case_destroy(c);
+  sphsoil_sim_set_threads(s, 2);
+  ck_assert_int_eq(sphsoil_sim_advance(s, 10.8, -1), SPHSOIL_OK); /* k_h 0.49 */
+  const double tand = tan(20.0 * M_PI / 180), ca = 1000.0, B = 1.0;
+  const double sn = 2000 * 9.81 * 0.5, k_ref = tand + ca / sn;
+  size_t n;
+  double *t = tu_series(s, "time", &n), *d = tu_series(s, "block_displacement", &n);
+  double *rx = tu_series(s, "base_reaction_x", &n), *ry = tu_series(s, "base_reaction_y", &n);
+  /* onset: the block's mean velocity first above 2 mm/s (the elastic
+   * block deforms at about 1e-5 m/s before) */
+  double k_on = NAN, over = 0.0, ratio_max = 0.0;
+  for (size_t i = 1; i < n; i++) {
+    const double v = (d[i] - d[i - 1]) / (t[i] - t[i - 1]);
+    if (t[i] > 1.0 && isnan(k_on) && v > 2e-3)
+      k_on = ramp_kh(t[i]);
+    if (isnan(k_on)) {
+      /* the traction stays within the interface's strength */
+      over = fmax(over, fabs(rx[i]) - (tand * fabs(ry[i]) + ca * B));
+      ratio_max = fmax(ratio_max, fabs(rx[i] / ry[i]));
+    }
+  }
+  printf("friction block: starts to slide at k_h = %.4f (%.4f of tan(delta) + adhesion / sigma_n "
+         "= %.4f); largest |R_x / R_y| before %.4f; largest |R_x| - (tan(delta) |R_y| + c B) "
+         "before %.1f N/m\n",
+         k_on, k_on / k_ref, k_ref, ratio_max, over);
+  ck_assert_msg(fabs(k_on / k_ref - 1) < 0.03, "onset k_h %g vs %g", k_on, k_ref);
+  ck_assert_msg(over < 0.01 * ca * B, "traction above the bound by %g N/m", over);
+  ck_assert_msg(d[n - 1] > 0.01, "the block has not slid: %g m", d[n - 1]);
+  free(t);
+  free(d);
   free(rx);
   free(ry);
   sphsoil_sim_destroy(s);
@@ -233,6 +297,8 @@ int main(void)
   tcase_add_test(tc, wall_rules);
   tcase_add_test(tc, gravity_column_rows);
   tcase_add_test(tc, compression_free_slip);
+  tcase_add_test(tc, compression_free_slip_case2);
+  tcase_add_test(tc, friction_block_slides);
   suite_add_tcase(s, tc);
   return tu_run_suite(s) ? EXIT_FAILURE : EXIT_SUCCESS;
 }
