@@ -446,6 +446,18 @@ static void compile_body(case_vctx *v, const cJSON *root, const cJSON *b, size_t
   out->wall = (cfg_wall)enum_of(b, "wall", "bodies[].wall", WALL_MATERIAL);
   if (out->kind == KIND_SOIL)
     out->wall = WALL_MATERIAL;
+  if (out->wall != WALL_MATERIAL && get(b, "normal")) {
+    double nv[2] = {0.0, 0.0};
+    vec(b, "normal", nv, 2);
+    const double m = hypot(nv[0], nv[1]);
+    if (m > 0.0 && isfinite(m)) {
+      out->wall_normal[0] = nv[0] / m;
+      out->wall_normal[1] = nv[1] / m;
+    } else {
+      sub_path(p, path, "normal");
+      case_add_error(v, p, "a wall's normal must not be [0, 0]");
+    }
+  }
   if (out->wall == WALL_FRICTION) {
     out->wall_tan_delta = tan(num(b, "delta", 0.0) * DEG2RAD);
     out->wall_adhesion = num(b, "adhesion", 0.0);

@@ -93,6 +93,7 @@ typedef struct cfg_body {
   cfg_wall wall;             /* imposed bodies only */
   double wall_tan_delta;     /* friction walls: tan of the wall friction angle */
   double wall_adhesion;      /* friction walls: adhesion, Pa */
+  double wall_normal[2];     /* the case's unit normal into the soil; (0, 0): from the soil */
   cfg_shape_type shape;
   double rect[4];         /* xmin, ymin, xmax, ymax (rectangle) */
   size_t nvert;           /* polygon vertices */

@@ -182,6 +182,10 @@ static const schema_key base_keys[] = {
      .help = "Wall friction angle delta."},
     {"bodies[].adhesion", T(NUMBER), DEF("0"), GE(0), .when = "wall=friction", .units = "Pa",
      .help = "Adhesion: the tangential traction the wall transmits at zero normal stress."},
+    {"bodies[].normal", VEC(2), OPT, .when = "wall=no_slip|free_slip|friction",
+     .help = "The wall's normal, into the soil (any length but 0); without it, the direction "
+             "of the soil seen from the wall's particles (a wall is a plane: one normal per "
+             "body)."},
     {"bodies[].initial_velocity", VEC(2), DEF("[0, 0]"), .when = "kind=soil", .units = "m/s",
      .help = "Initial velocity."},
     {"bodies[].initial_velocity_profile", T(OBJECT), OPT, .when = "kind=soil",

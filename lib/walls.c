@@ -7,9 +7,9 @@
  * W_wf the kernel, S = sum_f W_wf and r_wf = x_w - x_f:
  *
  *   n        = the unit normal from the wall into the soil: one per wall
- *              body, the direction of sum_w -sum_f r_wf W_wf over its
- *              particles (a wall is a plane: a wall of several faces is
- *              several bodies)
+ *              body, the case's "normal" or the direction of sum_w -sum_f
+ *              r_wf W_wf over its particles (a wall is a plane: a wall of
+ *              several faces is several bodies)
  *   v~       = sum_f v_f W_wf / S
  *   sigma~   = sum_f sigma_f W_wf / S
  *   d        = sum_f rho_f (r_wf . n) W_wf / S       (<= 0: mass-weighted depth)
@@ -142,6 +142,12 @@ void walls_velocity(sphsoil_sim *s, double dt)
       bn[2 * (size_t)p->body[a] + 1] += s->wall_buf[WALL_BUF * a + 1];
     }
   for (size_t k = 0; k < nbod; k++) {
+    const double *cn = s->cfg->bodies[k].wall_normal;
+    if (cn[0] != 0.0 || cn[1] != 0.0) { /* the case's */
+      bn[2 * k] = cn[0];
+      bn[2 * k + 1] = cn[1];
+      continue;
+    }
     const double m = hypot(bn[2 * k], bn[2 * k + 1]);
     bn[2 * k] = m > 0.0 ? bn[2 * k] / m : 0.0;
     bn[2 * k + 1] = m > 0.0 ? bn[2 * k + 1] / m : 0.0;

@@ -266,6 +266,18 @@ START_TEST(wall_rules)
   expect_error("bodies[1].delta", "#20", "bodies[1].delta", "not used by wall 'no_slip'");
   expect_error("monitors[1].name", "base_reaction_x", "monitors[1].name",
                "reaction series of wall body 'base'");
+  /* a wall's normal: not [0, 0], and only on a wall */
+  sphsoil_case *cn = tu_case_file("cases/gravity_column_wall.json");
+  const double zero[2] = {0, 0}, up[2] = {0, 2};
+  ck_assert_int_eq(sphsoil_case_set_array(cn, "bodies[1].normal", zero, 2), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_case_validate(cn), SPHSOIL_ERR_CASE);
+  ck_assert_ptr_nonnull(strstr(sphsoil_case_errmsg(cn), "bodies[1].normal: a wall's normal"));
+  ck_assert_int_eq(sphsoil_case_set_array(cn, "bodies[1].normal", up, 2), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_case_validate(cn), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_case_set_string(cn, "bodies[1].wall", "material"), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_case_validate(cn), SPHSOIL_ERR_CASE);
+  ck_assert_ptr_nonnull(strstr(sphsoil_case_errmsg(cn), "bodies[1].normal: not used by wall"));
+  sphsoil_case_destroy(cn);
   /* a friction wall: delta in [0, 90), adhesion >= 0 */
   sphsoil_case *c = tu_case_file("cases/gravity_column_wall.json");
   ck_assert_int_eq(sphsoil_case_set_string(c, "bodies[1].wall", "friction"), SPHSOIL_OK);
@@ -292,9 +304,11 @@ END_TEST
 int main(void)
 {
   Suite *s = suite_create("walls");
-  TCase *tc = tcase_create("walls");
+  TCase *tr = tcase_create("rules");
+  tcase_add_test(tr, wall_rules);
+  suite_add_tcase(s, tr);
+  TCase *tc = tcase_create("cases");
   tcase_set_timeout(tc, 600);
-  tcase_add_test(tc, wall_rules);
   tcase_add_test(tc, gravity_column_rows);
   tcase_add_test(tc, compression_free_slip);
   tcase_add_test(tc, compression_free_slip_case2);
