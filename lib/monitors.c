@@ -30,8 +30,12 @@ double sim_strain_energy(const sphsoil_sim *s)
 {
   const particles *p = &s->p;
   double *w = s->work;
+  /* wall particles carry the soil's stress extrapolated (lib/walls.c), no
+   * strain of their own: no strain energy (nor stress work) */
   for (size_t a = 0; a < p->n; a++)
-    w[a] = mat_strain_energy_density(&s->mats[p->mat[a]], p->sig + 4 * a) * p->mass[a] / p->rho[a];
+    w[a] = p->wall[a] ? 0.0
+                      : mat_strain_energy_density(&s->mats[p->mat[a]], p->sig + 4 * a) *
+                            p->mass[a] / p->rho[a];
   return par_sum(w, p->n);
 }
 
