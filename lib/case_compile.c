@@ -642,6 +642,13 @@ static void compile_monitor(case_vctx *v, const cJSON *root, const cJSON *m, siz
   vec(m, "point", out->point, 2);
   out->scale = num(m, "scale", 1.0);
   out->width = num(m, "width", 1.0);
+  /* direction +x|-x|+y|-y, in the schema's order */
+  const int dir = enum_of(m, "direction", "monitors[].direction", 0);
+  out->axis = dir / 2;
+  out->sign = dir % 2 ? -1 : 1;
+  out->fraction = num(m, "fraction", 0.99);
+  out->station = num(m, "x", 0.0);
+  out->base = num(m, "base", 0.0);
 }
 
 double case_estimate_dt(const cfg_case *cfg)

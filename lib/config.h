@@ -37,7 +37,11 @@ typedef enum {
   MONITOR_REACTION = 2,           /* force of the rest of the material on a body / width */
   MONITOR_VOLUME_CHANGE = 3,      /* V0 - V of a body, V = sum m / rho (m^3 per m) */
   MONITOR_FAILED_COUNT = 4,       /* particles of a body (or all) that have yielded */
-  MONITOR_MAX_DISPLACEMENT = 5    /* largest displacement magnitude in a body */
+  MONITOR_MAX_DISPLACEMENT = 5,   /* largest displacement magnitude in a body */
+  MONITOR_COM_DISPLACEMENT = 6,   /* displacement of a body's centre of mass, one component */
+  MONITOR_COM_VELOCITY = 7,       /* velocity of a body's centre of mass, one component */
+  MONITOR_FRONT = 8,              /* position enclosing a fraction of a body's mass */
+  MONITOR_SURFACE_HEIGHT = 9      /* top of a body's column at a station x, above base */
 } cfg_monitor_type;
 
 /* A (time, value) table, e.g. a ground-motion record, times increasing. */
@@ -124,8 +128,13 @@ typedef struct cfg_monitor {
   int body;      /* index, -1 = all particles */
   int component; /* 0 x, 1 y */
   double point[2];
-  double scale; /* multiplies the value (e.g. -1 for "positive down") */
-  double width; /* m, reaction divided by it (1 = force per m) */
+  double scale;    /* multiplies the value (e.g. -1 for "positive down") */
+  double width;    /* m, reaction divided by it (1 = force per m) */
+  int axis;        /* front: 0 x, 1 y */
+  int sign;        /* front: +1 the front moves to +axis, -1 to -axis */
+  double fraction; /* front: of the body's mass, in (0, 1] */
+  double station;  /* m, surface_height: x of the column */
+  double base;     /* m, surface_height: elevation the height is measured above */
 } cfg_monitor;
 
 typedef struct cfg_case {

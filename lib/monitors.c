@@ -44,6 +44,85 @@ static double body_volume(const sphsoil_sim *s, int body)
   return par_sum(w, p->n);
 }
 
+/* Mass-weighted mean of component k of f (pos, disp or vel: 2 per particle)
+ * over a body's particles: the centre of mass's displacement or velocity. */
+static double body_mass_mean(const sphsoil_sim *s, int body, const double *f, int k)
+{
+  const particles *p = &s->p;
+  double *w = s->work;
+  for (size_t a = 0; a < p->n; a++)
+    w[a] = p->body[a] == body ? p->mass[a] : 0.0;
+  const double mtot = par_sum(w, p->n);
+  for (size_t a = 0; a < p->n; a++)
+    w[a] = p->body[a] == body ? p->mass[a] * f[2 * a + k] : 0.0;
+  return mtot > 0.0 ? par_sum(w, p->n) / mtot : 0.0;
+}
+
+static int cmp_coord_mass(const void *pa, const void *pb)
+{
+  const double *a = pa, *b = pb;
+  if (a[0] != b[0])
+    return a[0] < b[0] ? -1 : 1;
+  return a[1] < b[1] ? -1 : a[1] > b[1];
+}
+
+double monitors_front(double *cm, size_t n, double fraction)
+{
+  if (n == 0)
+    return NAN;
+  /* sorted by coordinate, then mass: a total order of the values, so the
+   * running sum below does not depend on the particles' order */
+  qsort(cm, n, 2 * sizeof *cm, cmp_coord_mass);
+  double mtot = 0.0;
+  for (size_t i = 0; i < n; i++)
+    mtot += cm[2 * i + 1];
+  /* fraction 1 stops at the last particle: the running sum there is mtot,
+   * summed in the same order */
+  const double target = fraction * mtot;
+  double run = 0.0;
+  for (size_t i = 0; i < n; i++) {
+    run += cm[2 * i + 1];
+    if (run >= target)
+      return cm[2 * i];
+  }
+  return cm[2 * (n - 1)];
+}
+
+/* The front of monitor mo: coordinates along the direction of motion
+ * (negated for -x, -y), the mass-fraction position, and back. */
+static double front_value(const sphsoil_sim *s, const cfg_monitor *mo)
+{
+  const particles *p = &s->p;
+  double *cm = s->work; /* 2n of the 4n doubles */
+  size_t n = 0;
+  for (size_t a = 0; a < p->n; a++) {
+    if (p->body[a] != mo->body)
+      continue;
+    cm[2 * n] = mo->sign * p->pos[2 * a + mo->axis];
+    cm[2 * n + 1] = p->mass[a];
+    n++;
+  }
+  return mo->sign * monitors_front(cm, n, mo->fraction);
+}
+
+/* The top of a body's column at the station: the highest particle with
+ * x - dx/2 <= x_b < x + dx/2, plus half a lattice spacing (the top of
+ * its dx-square), above base; 0 when the column is empty. */
+static double surface_height(const sphsoil_sim *s, const cfg_monitor *mo)
+{
+  const particles *p = &s->p;
+  const double half = 0.5 * s->cfg->dx;
+  double top = -HUGE_VAL;
+  for (size_t a = 0; a < p->n; a++) {
+    if (p->body[a] != mo->body)
+      continue;
+    const double d = nbr_dx(&s->per, p->pos[2 * a], mo->station);
+    if (d >= -half && d < half && p->pos[2 * a + 1] > top)
+      top = p->pos[2 * a + 1];
+  }
+  return top == -HUGE_VAL ? 0.0 : top + half - mo->base;
+}
+
 int monitors_init(sphsoil_sim *s)
 {
   const cfg_case *c = s->cfg;
@@ -140,6 +219,10 @@ static double monitor_value(sphsoil_sim *s, size_t m)
     }
     return mo->scale * mx;
   }
+  case MONITOR_COM_DISPLACEMENT: return mo->scale * body_mass_mean(s, mo->body, p->disp, k);
+  case MONITOR_COM_VELOCITY: return mo->scale * body_mass_mean(s, mo->body, p->vel, k);
+  case MONITOR_FRONT: return mo->scale * front_value(s, mo);
+  case MONITOR_SURFACE_HEIGHT: return mo->scale * surface_height(s, mo);
   }
   return NAN;
 }

@@ -27,6 +27,10 @@ enum {
 int monitors_init(sphsoil_sim *s);
 int monitors_record(sphsoil_sim *s);
 void monitors_reset(sphsoil_sim *s);
+/* The front of n (coordinate, mass) pairs cm (sorted in place): the
+ * smallest coordinate c with the mass at or below c at least fraction of
+ * the total (0 < fraction <= 1); NaN when n is 0. */
+double monitors_front(double *cm, size_t n, double fraction);
 double sim_kinetic_energy(const sphsoil_sim *s);
 double sim_strain_energy(const sphsoil_sim *s);
 

@@ -249,21 +249,42 @@ static const schema_key base_keys[] = {
      .help = "Unique series name, not one of the built-in series."},
     {"monitors[].type", T(ENUM), REQ,
      .values = "displacement|point_displacement|reaction|volume_change|failed_count|"
-               "max_displacement",
-     .help = "displacement: mean displacement of a body; point_displacement: of the particle "
-             "nearest point; reaction: force of the other particles on a body / width; "
-             "volume_change: V0 - V of a body (m^2, positive in compression); failed_count: "
-             "particles that have yielded; max_displacement: largest displacement "
-             "magnitude."},
+               "max_displacement|center_of_mass_displacement|center_of_mass_velocity|front|"
+               "surface_height",
+     .help = "displacement: mean displacement of a body's particles; point_displacement: of "
+             "the particle nearest point; reaction: force of the other particles on a body / "
+             "width; volume_change: V0 - V of a body (m^2, positive in compression); "
+             "failed_count: particles that have yielded; max_displacement: largest "
+             "displacement magnitude; center_of_mass_displacement, center_of_mass_velocity: "
+             "of a body's centre of mass; front: the position, along direction, that "
+             "encloses fraction of a body's mass; surface_height: the top of a body at the "
+             "station x, above base (one monitor per station of a height profile)."},
     {"monitors[].body", T(STRING), REQ, .len = 63,
-     .when = "type=displacement|reaction|volume_change", .help = "Name of a body."},
+     .when = "type=displacement|reaction|volume_change|center_of_mass_displacement|"
+             "center_of_mass_velocity|front|surface_height",
+     .help = "Name of a body."},
     {"monitors[].body", T(STRING), OPT, .len = 63,
      .when = "type=point_displacement|failed_count|max_displacement",
      .help = "Name of a body; absent: all particles."},
     {"monitors[].component", T(ENUM), REQ, .values = "x|y",
-     .when = "type=displacement|point_displacement|reaction", .help = "Component."},
+     .when = "type=displacement|point_displacement|reaction|center_of_mass_displacement|"
+             "center_of_mass_velocity",
+     .help = "Component."},
     {"monitors[].point", VEC(2), REQ, .when = "type=point_displacement", .units = "m",
-     .help = "The particle nearest this initial position is followed."},
+     .help = "The particle nearest this initial position is followed (by its identity, "
+             "whatever the particles' order)."},
+    {"monitors[].direction", T(ENUM), DEF("\"+x\""), .values = "+x|-x|+y|-y",
+     .when = "type=front",
+     .help = "The front moves this way: +x reports the smallest x with at least fraction of "
+             "the body's mass at or behind it (x_b <= x), -x the largest x with that mass at "
+             "or beyond it (x_b >= x)."},
+    {"monitors[].fraction", T(NUMBER), DEF("0.99"), GT(0), LE(1), .when = "type=front",
+     .help = "Fraction of the body's mass the front encloses (1: the outermost particle)."},
+    {"monitors[].x", T(NUMBER), REQ, .when = "type=surface_height", .units = "m",
+     .help = "Station: the particles of the body with x - dx/2 <= x_b < x + dx/2 are the "
+             "column whose top is reported (highest y_b + dx/2)."},
+    {"monitors[].base", T(NUMBER), DEF("0"), .when = "type=surface_height", .units = "m",
+     .help = "The height is measured above this elevation; an empty column reads 0."},
     {"monitors[].scale", T(NUMBER), DEF("1"),
      .help = "Factor on the value (e.g. -1 for settlement positive downward)."},
     {"monitors[].width", T(NUMBER), DEF("1"), GT(0), .when = "type=reaction", .units = "m",

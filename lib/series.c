@@ -40,6 +40,13 @@ static const struct {
                                         "per m of thickness"},
     [MONITOR_FAILED_COUNT] = {"1", "particles that have reached the failure criterion"},
     [MONITOR_MAX_DISPLACEMENT] = {"m", "largest displacement magnitude in a body"},
+    [MONITOR_COM_DISPLACEMENT] = {"m", "displacement of a body's centre of mass, one "
+                                       "component"},
+    [MONITOR_COM_VELOCITY] = {"m/s", "velocity of a body's centre of mass, one component"},
+    [MONITOR_FRONT] = {"m", "position of a body's front: the coordinate along the direction "
+                            "that has the fraction of the mass at or behind it"},
+    [MONITOR_SURFACE_HEIGHT] = {"m", "top of a body's column at the station x (highest "
+                                     "particle + dx/2) above base, 0 when empty"},
 };
 
 /* A reaction divided by a width other than 1 m is a stress. */
