@@ -540,7 +540,18 @@ static void compile_accel(case_vctx *v, const cJSON *a, const char *path, int is
   out->type = (cfg_accel_type)enum_of(a, "type", pattern, ACCEL_NONE);
   out->scale = 1.0;
   out->start = num(a, "start", 0.0);
-  out->baseline_correct = is_base ? boolean(a, "baseline_correction", 1) : 0;
+  /* The correction is for records (their bias drifts); an analytic history
+   * is integrated exactly and its drift is the motion: c2 t^2 fits a t^2 / 2
+   * of a constant a exactly, and removes a ramp from a sinusoid's. */
+  out->baseline_correct =
+      is_base ? boolean(a, "baseline_correction", out->type == ACCEL_RECORD) : 0;
+  if (out->baseline_correct && out->type != ACCEL_RECORD) {
+    case_pathf(p, "%s.baseline_correction", path);
+    case_add_error(v, p,
+                   "baseline correction is for records only: a %s history is integrated "
+                   "exactly, and the correction would remove its true motion; set it false",
+                   out->type == ACCEL_CONSTANT ? "constant" : "sinusoid");
+  }
   /* The scale is folded into constant and sinusoid histories, so that the
    * cfg scale only ever multiplies records. */
   out->value = num(a, "value", 0.0) * scale;

@@ -216,8 +216,14 @@ static const schema_key base_keys[] = {
     ACCEL_KEYS("stages[].acceleration", "Horizontal body acceleration on every particle"),
     ACCEL_KEYS("stages[].base_acceleration",
                "Horizontal acceleration of the moving base (all fixed particles)"),
-    {"stages[].base_acceleration.baseline_correction", T(BOOL), DEF("true"), .when = NOT_NONE,
-     .help = "Remove the drift of the integrated base velocity."},
+    {"stages[].base_acceleration.baseline_correction", T(BOOL), DEF("true"),
+     .when = "type=record",
+     .help = "Remove the drift of the integrated base velocity (the least-squares c2 t^2 + "
+             "c3 t^3 of the displacement)."},
+    {"stages[].base_acceleration.baseline_correction", T(BOOL), DEF("false"),
+     .when = "type=constant|sinusoid",
+     .help = "Must stay false: a constant or sinusoid is integrated exactly, and the "
+             "correction would remove its true motion (a t^2 / 2 for a constant a)."},
     {"stages[].damping", T(OBJECT), DEF("{}"),
      .help = "Damping of soil particles (dynamic relaxation)."},
     {"stages[].damping.type", T(ENUM), DEF("\"none\""), .values = "none|viscous|kinetic",

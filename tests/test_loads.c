@@ -82,7 +82,7 @@ START_TEST(base_motion_equals_body_force)
   feenableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW);
   sphsoil_sim *sb = layer("{\"name\": \"shake\", \"duration\": 0.25,"
                           " \"base_acceleration\": {\"type\": \"sinusoid\", \"amplitude\": 2.3,"
-                          " \"frequency\": 9.1, \"baseline_correction\": false},"
+                          " \"frequency\": 9.1},"
                           " \"output\": {\"series_interval\": 0.001}}");
   sphsoil_sim *sf = layer("{\"name\": \"shake\", \"duration\": 0.25,"
                           " \"acceleration\": {\"type\": \"sinusoid\", \"amplitude\": -2.3,"
@@ -100,7 +100,8 @@ START_TEST(base_motion_equals_body_force)
     worst = fmax(worst, fabs((tb[i] - bb[i]) - tf[i]));
     ck_assert_double_eq(bf[i], 0.0); /* the fixed base stays put */
   }
-  /* the base really moved: v = A/w (1 - cos wt), d = A/w t - A/w^2 sin wt */
+  /* the base really moved: v = A/w (1 - cos wt), d = A/w t - A/w^2 sin wt
+   * (baseline correction is off by default for a sinusoid) */
   const double w = 2 * M_PI * 9.1, T = 0.25;
   const double dref = 2.3 / w * T - 2.3 / (w * w) * sin(w * T);
   ck_assert_double_eq_tol(bb[n1 - 1], dref, 1e-3 * fabs(dref));
@@ -154,6 +155,63 @@ START_TEST(baseline_correction_removes_drift)
          final_d[0], drift, final_d[1]);
   ck_assert_double_eq_tol(final_d[0], exact, 0.01 * drift);
   ck_assert_msg(fabs(final_d[1]) < 0.1 * drift, "corrected drift %.3g", final_d[1]);
+}
+END_TEST
+
+/* A constant base acceleration a moves the base by a t^2 / 2 at velocity
+ * a t (the paper's 1 G applied as a moving base): no baseline correction
+ * for an analytic history, and a case that asks for one is refused. */
+START_TEST(constant_base_acceleration_moves)
+{
+  feenableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW);
+  const double a = -2.385, T = 0.15;
+  char stage[512];
+  snprintf(stage, sizeof stage,
+           "{\"name\": \"push\", \"duration\": %g, \"base_acceleration\": {\"type\": "
+           "\"constant\", \"value\": %g}}",
+           T, a);
+  sphsoil_sim *s = layer(stage);
+  ck_assert_int_eq(sphsoil_sim_run(s), SPHSOIL_OK);
+  size_t n;
+  double *t = tu_series(s, "time", &n), *d = tu_series(s, "base_x", &n);
+  ck_assert_uint_gt(n, 10);
+  double worst = 0;
+  for (size_t i = 0; i < n; i++)
+    worst = fmax(worst, fabs(d[i] - 0.5 * a * t[i] * t[i]));
+  printf("constant base acceleration: base at %.6g m after %.3g s (a t^2 / 2 = %.6g m), largest "
+         "difference %.3g m\n",
+         d[n - 1], t[n - 1], 0.5 * a * t[n - 1] * t[n - 1], worst);
+  ck_assert_double_eq_tol(t[n - 1], T, 1e-12);
+  ck_assert_msg(worst < 1e-4 * 0.5 * fabs(a) * T * T, "base off a t^2 / 2 by %.3g m", worst);
+  double *v = tu_field(s, "velocity"), *kind = tu_field(s, "kind");
+  for (size_t p = 0; p < sphsoil_sim_particle_count(s); p++)
+    if (kind[p] == 1) /* fixed: the base */
+      ck_assert_double_eq_tol(v[2 * p], a * T, 1e-9);
+  free(v);
+  free(kind);
+  free(t);
+  free(d);
+  sphsoil_sim_destroy(s);
+
+  /* asked for on an analytic history: refused, naming the key */
+  static const char *const analytic[] = {
+      "{\"name\": \"push\", \"duration\": 0.1, \"base_acceleration\": {\"type\": \"constant\","
+      " \"value\": 1, \"baseline_correction\": true}}",
+      "{\"name\": \"push\", \"duration\": 0.1, \"base_acceleration\": {\"type\": \"sinusoid\","
+      " \"amplitude\": 1, \"frequency\": 2, \"baseline_correction\": true}}"};
+  for (int k = 0; k < 2; k++) {
+    char json[8192];
+    snprintf(json, sizeof json, layer_case, analytic[k]);
+    sphsoil_case *c = NULL;
+    sphsoil_case_from_json(json, strlen(json), NULL, &c);
+    ck_assert_int_eq(sphsoil_case_validate(c), SPHSOIL_ERR_CASE);
+    ck_assert_uint_eq(sphsoil_case_error_count(c), 1);
+    const char *path, *msg;
+    ck_assert_int_eq(sphsoil_case_error(c, 0, &path, &msg), SPHSOIL_OK);
+    ck_assert_str_eq(path, "stages[0].base_acceleration.baseline_correction");
+    ck_assert_ptr_nonnull(strstr(msg, "records only"));
+    sphsoil_case_destroy(c);
+  }
 }
 END_TEST
 
@@ -247,6 +305,7 @@ int main(void)
   tcase_add_test(tc, energy_balances);
   tcase_add_test(tc, base_motion_equals_body_force);
   tcase_add_test(tc, baseline_correction_removes_drift);
+  tcase_add_test(tc, constant_base_acceleration_moves);
   tcase_add_test(tc, k0_initial_stress);
   tcase_add_test(tc, stages_in_order);
   suite_add_tcase(s, tc);
