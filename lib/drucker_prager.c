@@ -190,7 +190,7 @@ static double dp_dkappa(void *ctx, double c)
   for (i = 0; i < 4; i++)
     d[i] = x->sb[i] - s[i];
   mat_elastic_strain(x->p, d, e);
-  return mat_equivalent_strain(e);
+  return mat_plastic_shear_strain(e);
 }
 
 int dp_update(const mat_params *p, double sig[4], const double deps[4], double *kappa,
@@ -228,10 +228,10 @@ int dp_update(const mat_params *p, double sig[4], const double deps[4], double *
     d[i] = sb[i] - s[i];
   mat_elastic_strain(p, d, dep);
   if (fl & MAT_FLAG_PLASTIC)
-    *kappa += mat_equivalent_strain(dep);
+    *kappa += mat_plastic_shear_strain(dep);
   if (res) {
     memcpy(res->deps_p, dep, sizeof dep);
-    res->dkappa = (fl & MAT_FLAG_PLASTIC) ? mat_equivalent_strain(dep) : 0.0;
+    res->dkappa = (fl & MAT_FLAG_PLASTIC) ? mat_plastic_shear_strain(dep) : 0.0;
     res->plastic = (fl & MAT_FLAG_PLASTIC) != 0;
   }
   memcpy(sig, s, sizeof s);

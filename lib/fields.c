@@ -73,7 +73,7 @@ const field_def field_table[] = {
    {"xx", "yy", "zz", "xy"}, ARRAY(sig)},
   {"density", 1, FIELD_STORED, "kg/m^3", "mass density",
    {NULL}, ARRAY(rho)},
-  {"plastic_strain", 1, FIELD_STORED | FIELD_SETTABLE, "1", "accumulated plastic shear strain kappa",
+  {"plastic_strain", 1, FIELD_STORED | FIELD_SETTABLE, "1", "accumulated plastic shear strain kappa = sum (deps_p1 - deps_p3)",
    {NULL}, ARRAY(kappa)},
   {"shear_strain", 1, FIELD_STORED, "1", "max shear strain of the accumulated strain",
    {NULL}, DERIVED(fill_shear_strain)},

@@ -127,11 +127,13 @@ double mat_strain_energy_density(const mat_params *p, const double sig[4])
   return tr * tr / (18.0 * p->bulk) + ss / (4.0 * p->mu);
 }
 
-double mat_equivalent_strain(const double de[4])
+double mat_plastic_shear_strain(const double de[4])
 {
-  double m = (de[0] + de[1] + de[2]) / 3.0;
-  double ex = de[0] - m, ey = de[1] - m, ez = de[2] - m;
-  return sqrt(2.0 / 3.0 * (ex * ex + ey * ey + ez * ez + 2.0 * de[3] * de[3]));
+  /* in-plane eigenvalues m +- r of (xx, yy, xy), and zz */
+  const double m = 0.5 * (de[0] + de[1]), hd = 0.5 * (de[0] - de[1]);
+  const double r = sqrt(hd * hd + de[3] * de[3]);
+  const double hi = fmax(m + r, de[2]), lo = fmin(m - r, de[2]);
+  return hi - lo;
 }
 
 void mat_principal_values(const double sig[4], mat_principal *pr)

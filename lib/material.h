@@ -17,7 +17,7 @@
  *
  * The elastic constants and the density are common to every model
  * (materials[].young, poisson, density, k0) and live in mat_params; the
- * helpers below (elasticity, principal stresses, equivalent strain) are
+ * helpers below (elasticity, principal stresses, plastic shear strain) are
  * shared by the model files and call no model.  The c-phi strength with
  * softening and tension cut-off that Mohr-Coulomb and Drucker-Prager share
  * is lib/strength.c.
@@ -110,7 +110,7 @@ struct mat_model {
   void (*prepare)(void *params, const mat_params *el, double dx);
   /* Advance sig (in/out) by the total strain increment deps.  kappa and
    * flags are the point's state (in/out): kappa the model's scalar internal
-   * variable (the equivalent plastic strain of the plastic models), flags
+   * variable (the plastic shear strain of the plastic models), flags
    * the MAT_FLAG_* bits.  res may be NULL.  Returns 0, or -1 when the
    * update failed (never for finite input). */
   int (*update)(const mat_params *p, double sig[4], const double deps[4], double *kappa,
@@ -137,9 +137,12 @@ double mat_strain_energy_density(const mat_params *p, const double sig[4]);
 /* Elastic strain of a stress: eps = C^-1 : sig (tensor shear). */
 void mat_elastic_strain(const mat_params *p, const double sig[4], double eps[4]);
 
-/* Equivalent plastic strain of a plastic strain increment,
- * sqrt(2/3 dev(de):dev(de)) (tensor components, xy counted twice). */
-double mat_equivalent_strain(const double de[4]);
+/* Plastic shear strain of a plastic strain increment (xx yy zz xy, tensor
+ * shear): de_1 - de_3, its largest minus its smallest principal value, the
+ * engineering shear strain on the plane of largest shear.  It is gamma_p
+ * of a simple shear (de_xy = gamma / 2) and 2 dlambda of a Mohr-Coulomb
+ * return whatever the dilatancy angle; an opening de_xx = e counts e. */
+double mat_plastic_shear_strain(const double de[4]);
 
 /* Principal stresses of a plane-strain tensor: s[0] >= s[1] >= s[2] are
  * sigma_zz and the two in-plane eigenvalues; izz is the slot of sigma_zz,

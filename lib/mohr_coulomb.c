@@ -478,12 +478,13 @@ typedef struct mc_ctx {
   double sb[3];
 } mc_ctx;
 
-/* Equivalent plastic strain of the return onto cohesion c (principal space). */
+/* Plastic shear strain e1 - e3 of the return onto cohesion c (principal
+ * space; mat_plastic_shear_strain of the same increment). */
 static double mc_dkappa(void *ctx, double c)
 {
   const mc_ctx *x = ctx;
   const mat_params *p = x->p;
-  double sc[3], d[3], e[3], tr, m, lam_c = p->lambda / (3.0 * p->lambda + 2.0 * p->mu);
+  double sc[3], d[3], e[3], tr, lam_c = p->lambda / (3.0 * p->lambda + 2.0 * p->mu);
   int i;
   mc_return_sorted(p, c, x->sb, sc);
   for (i = 0; i < 3; i++)
@@ -491,9 +492,7 @@ static double mc_dkappa(void *ctx, double c)
   tr = d[0] + d[1] + d[2];
   for (i = 0; i < 3; i++)
     e[i] = (d[i] - lam_c * tr) / (2.0 * p->mu);
-  m = (e[0] + e[1] + e[2]) / 3.0;
-  return sqrt(2.0 / 3.0 *
-              ((e[0] - m) * (e[0] - m) + (e[1] - m) * (e[1] - m) + (e[2] - m) * (e[2] - m)));
+  return fmax(e[0], fmax(e[1], e[2])) - fmin(e[0], fmin(e[1], e[2]));
 }
 
 /*
@@ -533,7 +532,7 @@ static unsigned mc_exact(const mat_params *p, double sig[4], double *kappa, unsi
   for (i = 0; i < 4; i++)
     d[i] = sig[i] - snew[i];
   mat_elastic_strain(p, d, dep);
-  *kappa += mat_equivalent_strain(dep);
+  *kappa += mat_plastic_shear_strain(dep);
   memcpy(sig, snew, sizeof snew);
   return mask | MC_MASK_PLASTIC;
 }
@@ -662,7 +661,7 @@ static int mc_tan_correct(const mat_params *p, double sig[4], double *kappa, uns
   mc_smooth_gradient(sig, q->st.sin_phi, q->st.cos_phi, c, a);
   mc_smooth_gradient(sig, q->st.sin_psi, q->st.cos_psi, c, b);
   mc_dapply(p, b, db);
-  beta = mat_equivalent_strain(b);
+  beta = mat_plastic_shear_strain(b);
   den = mc_ddot(a, db);
   if (f0 > 0.0)
     den += q->st.cos_phi * mc_dcdkappa(p, *kappa) * beta;
@@ -750,7 +749,7 @@ static unsigned mc_tan_substep(const mat_params *p, double sig[4], const double 
   mc_dapply(p, b, db);
   aDb = mc_ddot(a, db);
   aDe = mc_ddot(a, de);
-  beta = mat_equivalent_strain(b);
+  beta = mat_plastic_shear_strain(b);
   den = aDb + q->st.cos_phi * mc_dcdkappa(p, *kappa) * beta;
   if (!(den > 1e-6 * aDb) || !(aDb > 0.0)) {
     /* no usable D_ep (apex with psi = 0, or softening steeper than the

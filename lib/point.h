@@ -20,7 +20,7 @@ struct sphsoil_point {
   double sig[4];       /* Pa, xx yy zz xy */
   double eps[4];       /* accumulated strain, tensor */
   double eps_p[4];     /* accumulated plastic strain, tensor */
-  double kappa;        /* accumulated equivalent plastic strain */
+  double kappa;        /* accumulated plastic shear strain */
   unsigned flags;      /* MAT_FLAG_* */
   int last_iterations; /* Newton iterations of the last mixed-control step */
   char msg[POINT_ERRMSG_MAX];

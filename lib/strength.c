@@ -5,12 +5,15 @@
  * softening law.
  *
  * Softening (docs/design.md section 2): c(kappa) = c_r + (c - c_r) max(0, 1 - kappa / kappa_r).
- * kappa is the accumulated equivalent plastic strain,
- *   dkappa = sqrt(2/3 dev(deps_p) : dev(deps_p)),
- * the von Mises measure of the plastic strain increment (for the plane
- * strain simple shear of a Mohr-Coulomb plane with psi = 0 it is
- * gamma_p / sqrt(3)).  It counts every plastic strain, including the
- * opening of a tension crack: a cracked point loses its cohesion.
+ * kappa is the accumulated plastic shear strain gamma_p,
+ *   dkappa = deps_p1 - deps_p3 (largest minus smallest principal value of
+ *   the plastic strain increment, zz included),
+ * the engineering shear strain on the plane of largest shear: gamma_p of a
+ * simple shear and 2 dlambda of a Mohr-Coulomb return for any dilatancy,
+ * the measure of a direct or simple shear test (docs/design.md section 2
+ * says why it replaced the von Mises measure).  It counts every plastic
+ * strain, including the opening of a tension crack: a cracked point loses
+ * its cohesion.
  * kappa_r = 0 is the paper's sudden drop: the cohesion is the peak value
  * until the point has failed (MAT_FLAG_FAILED, set by the model on the
  * first plastic increment) and c_r after.  With softening_reference_dx,
@@ -88,7 +91,7 @@ double strength_cohesion_linear(const strength_params *s, double kappa)
 }
 
 /* The softening law: c(kappa) = c_r + (c - c_r) max(0, 1 - kappa / kappa_r),
- * kappa = sum sqrt(2/3 dev(deps_p):dev(deps_p)); kappa_r = 0 means c until
+ * kappa = sum (deps_p1 - deps_p3); kappa_r = 0 means c until
  * the point has failed (MAT_FLAG_FAILED) and c_r after. */
 double strength_cohesion(const strength_params *s, double kappa, unsigned flags)
 {

@@ -40,8 +40,8 @@ typedef struct strength_params {
    .units = "Pa", .help = "Residual cohesion c_r, at most cohesion."},                       \
   {"softening_strain", T(NUMBER), DEF("0"), GE(0),                                           \
    .help = "Plastic shear strain kappa_r at which c_r is reached: c = c_r + (c - c_r) "      \
-           "max(0, 1 - kappa / kappa_r); 0 with c_r < c is a sudden drop on first "          \
-           "failure."},                                                                      \
+           "max(0, 1 - kappa / kappa_r), kappa = sum (deps_p1 - deps_p3), gamma_p of a "      \
+           "simple shear; 0 with c_r < c is a sudden drop on first failure."},               \
   {"softening_reference_dx", T(NUMBER), OPT, GT(0), .units = "m",                            \
    .help = "Regularisation of softening: softening_strain holds for this particle "          \
            "spacing and is scaled by softening_reference_dx / dx, so that the energy a "     \
@@ -63,7 +63,7 @@ void strength_summary(const strength_params *s, char *buf, size_t len);
 
 /* Cohesion at plastic strain kappa with the failure flag (docs/design.md section 2):
  * c_r + (c - c_r) max(0, 1 - kappa / kappa_r), kappa the accumulated
- * equivalent plastic strain sum sqrt(2/3 dev(deps_p) : dev(deps_p)) (all
+ * plastic shear strain sum (deps_p1 - deps_p3) (mat_plastic_shear_strain; all
  * plastic strain, tension cracking included); kappa_r = 0: c until the
  * point has failed (MAT_FLAG_FAILED), c_r after.  MAT_FLAG_FAILED is set by
  * the first plastic increment of any model, MAT_FLAG_PLASTIC and
@@ -79,7 +79,7 @@ int strength_has_linear_softening(const strength_params *s);
 
 /* The cohesion at the end of a return with linear softening: the root of
  * c = c_lin(kappa + dkappa(c)) in [c_r, c0] (c0 = the cohesion at kappa),
- * where dkappa(c) is the equivalent plastic strain of the return onto the
+ * where dkappa(c) is the plastic shear strain of the return onto the
  * surface of cohesion c, supplied by the model.  The root is bracketed
  * (c(kappa + dkappa) <= c0 at c0, >= c_r at c_r) and found by the Illinois
  * method to 1e-13 c.  Without linear softening, returns c0. */

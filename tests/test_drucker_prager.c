@@ -121,7 +121,7 @@ START_TEST(test_random_returns)
         ck_assert_double_eq_tol(pm, cc / tan(tu_pst(p)->phi), 1e-9 * c);
         ck_assert(ndev * sqrt(2.0) <= tr / (3.0 * ap) * (1.0 + 1e-9));
       }
-      ck_assert_double_eq_tol(k - k0, mat_equivalent_strain(res.deps_p), 1e-9 * (k - k0));
+      ck_assert_double_eq_tol(k - k0, mat_plastic_shear_strain(res.deps_p), 1e-9 * (k - k0));
     }
   }
   free(p);

@@ -175,11 +175,22 @@ START_TEST(test_elasticity_helpers)
   /* W = 1/2 sigma : eps */
   w = 0.5 * (s[0] * e[0] + s[1] * e[1] + s[2] * e[2] + 2.0 * s[3] * e[3]);
   ck_assert_double_eq_tol(mat_strain_energy_density(p, s), w, 1e-12 * w);
-  /* equivalent strain of (1, -1/2, -1/2) is 1; of pure shear eps_xy = g/2: g / sqrt 3 */
+  /* plastic shear strain e1 - e3: of (1, -1/2, -1/2) 1.5; of a simple shear
+   * eps_xy = g/2: g; of a Mohr-Coulomb flow lambda (1 + sin psi, -(1 - sin psi))
+   * in axes at 30 deg: 2 lambda; of an opening eps_zz = e: e */
   de[0] = 1.0, de[1] = -0.5, de[2] = -0.5, de[3] = 0.0;
-  ck_assert_double_eq_tol(mat_equivalent_strain(de), 1.0, 1e-15);
-  de[0] = de[1] = de[2] = 0.0, de[3] = 0.5;
-  ck_assert_double_eq_tol(mat_equivalent_strain(de), 1.0 / sqrt(3.0), 1e-15);
+  ck_assert_double_eq_tol(mat_plastic_shear_strain(de), 1.5, 1e-15);
+  de[0] = de[1] = de[2] = 0.0, de[3] = 0.5 * 0.0237;
+  ck_assert_double_eq_tol(mat_plastic_shear_strain(de), 0.0237, 1e-17);
+  {
+    const double lam = 0.0113, sp = sin(10.0 * M_PI / 180.0), e1 = lam * (1 + sp),
+                 e3 = -lam * (1 - sp), co = cos(M_PI / 6), si = sin(M_PI / 6);
+    de[0] = e1 * co * co + e3 * si * si, de[1] = e1 * si * si + e3 * co * co, de[2] = 0.0;
+    de[3] = (e1 - e3) * co * si;
+    ck_assert_double_eq_tol(mat_plastic_shear_strain(de), 2 * lam, 1e-16);
+  }
+  de[0] = de[1] = de[3] = 0.0, de[2] = 0.0041;
+  ck_assert_double_eq_tol(mat_plastic_shear_strain(de), 0.0041, 1e-18);
   /* the elastic model never yields: f = 0, what sphsoil_point_yield
    * documents for an elastic material */
   mod = p->model;

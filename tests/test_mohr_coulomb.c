@@ -217,7 +217,7 @@ static void mc_random_returns(mc_integration integ, unsigned long long seed, int
       tu_in_basis(dp, V, x);
       ck_assert(tu_offdiag(s, V) <= 1e-9 * tu_absmax(sc, 3));
       ck_assert(tu_offdiag(dp, V) <= 1e-9 * tu_absmax(x, 3));
-      ck_assert_double_eq_tol(k - k0, mat_equivalent_strain(dp), 1e-9 * (k - k0) + 1e-300);
+      ck_assert_double_eq_tol(k - k0, mat_plastic_shear_strain(dp), 1e-9 * (k - k0) + 1e-300);
       ok = mc_flow_ok(p, cnew, sc, x, tu_absmax(ev, 3), &on_plane, &at_apex);
       if (at_apex && tu_pst(p)->sin_psi == 0.0) {
         /* psi = 0 beyond the apex: no volume-preserving flow reaches the

@@ -123,6 +123,68 @@ START_TEST(test_plastic_bookkeeping)
 }
 END_TEST
 
+/* Softening completes at the documented plastic shear strain: a simple
+ * shear (only eps_xy imposed) from an isotropic -50 kPa keeps the normal
+ * stresses and makes every plastic increment a pure shear, so gamma_p =
+ * 2 eps_p,xy exactly; the shear stress on the Mohr-Coulomb surface (psi =
+ * 0) is tau = c(gamma_p) cos phi + 50 kPa sin phi, and c reaches c_r when
+ * gamma_p reaches softening_strain = 0.0173, for both integrations. */
+START_TEST(test_softening_completes_at_gamma_p)
+{
+  const double c = 1.13e4, cr = 2.1e3, gr = 0.0173, p0 = -5.0e4, phi = 30.0 * M_PI / 180.0;
+  const double dg = 1.1e-5; /* engineering shear strain per step */
+  int integ;
+  tu_traps();
+  for (integ = 0; integ < 2; integ++) {
+    cfg_material m = tu_material("mohr_coulomb", c, 30.0, 0.0);
+    sphsoil_point *pt;
+    double s0[4] = {p0, p0, p0, 0.0}, de[4] = {0.0, 0.0, 0.0, 0.5 * dg}, s[4], e[4], ep[4], k;
+    double half = NAN, done = NAN;
+    int i, plastic = 0;
+    tu_mc(&m)->integration = (mc_integration)integ;
+    tu_strength(&m)->c_res = cr, tu_strength(&m)->softening_strain = gr;
+    ck_assert_int_eq(point_create_from_cfg(&m, &pt), SPHSOIL_OK);
+    cfg_material_clear(&m);
+    ck_assert_int_eq(sphsoil_point_set_stress(pt, s0), SPHSOIL_OK);
+    for (i = 0; i < 4000; i++) {
+      ck_assert_int_eq(sphsoil_point_step(pt, de, NULL, NULL, s), SPHSOIL_OK);
+      sphsoil_point_get_strain(pt, e, ep, &k);
+      /* normal stresses untouched, the plastic strain a pure shear */
+      ck_assert_double_eq_tol(s[0], p0, 1e-6);
+      ck_assert_double_eq_tol(s[1], p0, 1e-6);
+      ck_assert_double_eq_tol(s[2], p0, 1e-6);
+      ck_assert_double_eq_tol(ep[0], 0.0, 1e-12);
+      ck_assert_double_eq_tol(ep[1], 0.0, 1e-12);
+      /* kappa is gamma_p (the tangent integration's kappa follows its
+       * multiplier: within 1e-4 of the plastic strain) */
+      ck_assert_msg(fabs(k - 2.0 * ep[3]) <= (integ ? 1e-4 * k : 1e-12),
+                    "integration %d, step %d: kappa %.12g, 2 eps_p,xy %.12g", integ, i, k,
+                    2 * ep[3]);
+      if (k > 0.0) {
+        const double cg = k >= gr ? cr : cr + (c - cr) * (1.0 - k / gr);
+        ck_assert_msg(fabs(s[3] - (cg * cos(phi) - p0 * sin(phi))) < 1e-7 * c,
+                      "integration %d, step %d: kappa %.9g, tau %.9g Pa, c(kappa) gives %.9g",
+                      integ, i, k, s[3], cg * cos(phi) - p0 * sin(phi));
+        plastic++;
+        if (isnan(half) && k >= 0.5 * gr)
+          half = s[3];
+        if (isnan(done) && k >= gr)
+          done = s[3];
+      }
+    }
+    ck_assert_int_gt(plastic, 1000);
+    ck_assert(k > 1.5 * gr);
+    /* half way the cohesion is (c + c_r) / 2 (within a step), at gamma_p =
+     * softening_strain and after it c_r */
+    ck_assert_double_eq_tol(half, 0.5 * (c + cr) * cos(phi) - p0 * sin(phi),
+                            (c - cr) * dg / gr * 2);
+    ck_assert_double_eq_tol(done, cr * cos(phi) - p0 * sin(phi), 1e-7 * c);
+    ck_assert_double_eq_tol(s[3], cr * cos(phi) - p0 * sin(phi), 1e-7 * c);
+    sphsoil_point_destroy(pt);
+  }
+}
+END_TEST
+
 START_TEST(test_step_errors)
 {
   cfg_material m = tu_material("mohr_coulomb", 1e4, 30.0, 15.0);
@@ -186,6 +248,7 @@ static Suite *point_suite(void)
   tcase_add_test(tc, test_elastic_mixed_control);
   tcase_add_test(tc, test_full_stress_and_strain_control);
   tcase_add_test(tc, test_plastic_bookkeeping);
+  tcase_add_test(tc, test_softening_completes_at_gamma_p);
   tcase_add_test(tc, test_step_errors);
   suite_add_tcase(s, tc);
   return s;
