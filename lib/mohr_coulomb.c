@@ -357,6 +357,15 @@ static void mc_prepare(void *params, const mat_params *p, double dx)
   mc_params *q = params;
   strength_prepare(&q->st, dx);
   mc_prepare_cache(&q->mc, &q->st, p);
+  q->kappa_cut = q->critical_dilation > 0.0 && q->st.sin_psi > 0.0
+                     ? q->critical_dilation / q->st.sin_psi
+                     : HUGE_VAL;
+  /* the twin without dilatancy */
+  q[1] = q[0];
+  q[1].st.dilatancy_angle = 0.0;
+  strength_prepare(&q[1].st, dx);
+  mc_prepare_cache(&q[1].mc, &q[1].st, p);
+  q[1].kappa_cut = HUGE_VAL;
 }
 
 /* Return onto the active set (n <= 3 surfaces, system Y); 0 when the
@@ -849,6 +858,13 @@ int mc_update(const mat_params *p, double sig[4], const double deps[4], double *
         isfinite(deps[0]) && isfinite(deps[1]) && isfinite(deps[2]) && isfinite(deps[3]) &&
         isfinite(*kappa)))
     return -1;
+  if (*kappa >= q->kappa_cut) {
+    /* dilatancy cut-off reached: the same material with psi = 0 */
+    mat_params p0 = *p;
+    p0.block = q + 1;
+    return q->integration == MC_TANGENT ? mc_update_tangent(&p0, sig, deps, kappa, flags, res)
+                                        : mc_update_rm(&p0, sig, deps, kappa, flags, res);
+  }
   if (q->integration == MC_TANGENT)
     return mc_update_tangent(p, sig, deps, kappa, flags, res);
   return mc_update_rm(p, sig, deps, kappa, flags, res);
@@ -865,6 +881,12 @@ static const schema_key mc_keys[] = {
      .help = "return_mapping: exact return in principal stress space; tangent: the paper's "
              "elasto-plastic matrix with drift correction.  (Drucker-Prager always uses "
              "the return mapping.)"},
+    {"critical_dilation", T(NUMBER), OPT, GT(0),
+     .help = "Dilatancy cut-off: psi drops to 0 once sin(psi) kappa, the plastic volumetric "
+             "strain (dilation positive) of Mohr-Coulomb plane returns (deps_v = sin psi "
+             "dkappa), reaches this, so that a failed mass stops dilating at a critical "
+             "state.  The cut-off is checked at the start of each increment.  Absent: psi "
+             "constant."},
 };
 /* clang-format on */
 
@@ -873,6 +895,10 @@ static void mc_parse(void *params, const mat_input *in)
   mc_params *q = params;
   strength_parse(&q->st, in);
   q->integration = (mc_integration)mat_input_choice(in, "integration", MC_RETURN_MAPPING);
+  q->critical_dilation = mat_input_number(in, "critical_dilation", 0.0);
+  if (mat_input_has(in, "critical_dilation") && !(q->st.dilatancy_angle > 0.0))
+    mat_input_error(in, "critical_dilation", "needs dilatancy_angle > 0 (psi = %.10g deg)",
+                    q->st.dilatancy_angle);
 }
 
 static void mc_summary(const void *params, char *buf, size_t len)
@@ -883,7 +909,7 @@ static void mc_summary(const void *params, char *buf, size_t len)
 
 const mat_model mc_model = {
     .name = "mohr_coulomb",
-    .params_size = sizeof(mc_params),
+    .params_size = 2 * sizeof(mc_params), /* the material and its twin (mohr_coulomb.h) */
     .keys = mc_keys,
     .nkeys = sizeof mc_keys / sizeof mc_keys[0],
     .rules = STRENGTH_RULES,

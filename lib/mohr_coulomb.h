@@ -37,11 +37,18 @@ typedef struct mc_cache {
   mc_system sys_mc[4], sys_cut[12]; /* as mc_cand_mc, mc_cand_cut */
 } mc_cache;
 
-/* The parameter block (mat_params.block of a Mohr-Coulomb material). */
+/* The parameter block (mat_params.block of a Mohr-Coulomb material) is
+ * two of these: [0] the material as given, [1] its non-dilatant twin (psi
+ * = 0, prepared from [0]), which the update uses once the dilatancy
+ * cut-off is reached. */
 typedef struct mc_params {
   strength_params st;
   mc_integration integration;
-  mc_cache mc; /* prepared */
+  double critical_dilation; /* plastic volumetric strain sin(psi) kappa at which psi -> 0;
+                               <= 0: no cut-off */
+  double kappa_cut;         /* prepared: kappa at the cut-off, critical_dilation / sin psi
+                               (HUGE_VAL without one) */
+  mc_cache mc;              /* prepared */
 } mc_params;
 
 extern const mat_model mc_model;

@@ -474,6 +474,25 @@ START_TEST(monitor_builtin_name)
 }
 END_TEST
 
+/* The dilatancy cut-off: accepted with psi > 0, refused with psi = 0
+ * and on a model without it, naming the key; 0 is out of range. */
+START_TEST(dilatancy_cutoff_keys)
+{
+  sphsoil_case *c = base();
+  ck_assert_int_eq(sphsoil_case_set_number(c, "materials[0].critical_dilation", 0.0123),
+                   SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_case_validate(c), SPHSOIL_OK);
+  ck_assert_double_eq(((const mc_params *)case_config(c)->materials[0].params)->critical_dilation,
+                      0.0123);
+  ck_assert_int_eq(sphsoil_case_set_number(c, "materials[0].dilatancy_angle", 0), SPHSOIL_OK);
+  EXPECT_INVALID(c);
+  EXPECT_ERROR(c, "materials[0].critical_dilation", "needs dilatancy_angle > 0");
+  sphsoil_case_destroy(c);
+  expect_number_error("materials[0].critical_dilation", 0, "materials[0].critical_dilation", "");
+  expect_number_error("materials[1].critical_dilation", 0.01, "materials[1].critical_dilation", "");
+}
+END_TEST
+
 START_TEST(monitor_keys)
 {
   sphsoil_case *c = base();
@@ -1248,7 +1267,7 @@ START_TEST(material_from_json)
                                            &m, err, sizeof err),
                    0);
   ck_assert_ptr_eq(m.model, &mc_model);
-  ck_assert_uint_eq(m.params_size, sizeof(mc_params));
+  ck_assert_uint_eq(m.params_size, 2 * sizeof(mc_params)); /* the material and its twin */
   ck_assert_double_eq(((const mc_params *)m.params)->st.c_res, 1e4);
   ck_assert_double_eq(((const mc_params *)m.params)->st.dilatancy_angle, 15.0);
   ck_assert_double_eq(((const mc_params *)m.params)->st.tensile_strength, -1.0);
@@ -1327,6 +1346,7 @@ int main(void)
   tcase_add_test(rules, monitor_reference);
   tcase_add_test(rules, monitor_builtin_name);
   tcase_add_test(rules, monitor_keys);
+  tcase_add_test(rules, dilatancy_cutoff_keys);
   tcase_add_test(rules, motion_rules);
   tcase_add_test(rules, rectangle_rule);
   tcase_add_test(rules, empty_geometry);

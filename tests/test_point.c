@@ -185,6 +185,59 @@ START_TEST(test_softening_completes_at_gamma_p)
 }
 END_TEST
 
+/* The dilatancy cut-off: simple shear under constant normal stresses
+ * (sigma_xx = sigma_yy = -50 kPa controlled, eps_zz = 0, eps_xy imposed)
+ * with psi = 12 deg dilates at deps_v = sin psi dgamma_p (plane returns)
+ * until the plastic volumetric strain reaches critical_dilation = 0.0041,
+ * then shears at constant volume; without the key it dilates on. */
+START_TEST(test_dilatancy_cutoff)
+{
+  const double p0 = -5.0e4, psi = 12.0, ecr = 0.0041, dg = 1.1e-5;
+  const double sp = sin(psi * M_PI / 180.0);
+  const int ctl[4] = {1, 1, 0, 0};
+  const double target[4] = {p0, p0, 0.0, 0.0}, de[4] = {0.0, 0.0, 0.0, 0.5 * dg};
+  int cut, integ;
+  tu_traps();
+  for (integ = 0; integ < 2; integ++)
+    for (cut = 0; cut < 2; cut++) {
+      cfg_material m = tu_material("mohr_coulomb", 5.3e3, 30.0, psi);
+      sphsoil_point *pt;
+      double s0[4] = {p0, p0, p0, 0.0}, s[4], e[4], ep[4], k = 0.0, ev = 0.0, kcut = NAN;
+      int i;
+      tu_mc(&m)->integration = (mc_integration)integ;
+      tu_mc(&m)->critical_dilation = cut ? ecr : 0.0;
+      ck_assert_int_eq(point_create_from_cfg(&m, &pt), SPHSOIL_OK);
+      cfg_material_clear(&m);
+      ck_assert_int_eq(sphsoil_point_set_stress(pt, s0), SPHSOIL_OK);
+      for (i = 0; i < 4000; i++) {
+        const double kprev = k;
+        ck_assert_int_eq(sphsoil_point_step(pt, de, ctl, target, s), SPHSOIL_OK);
+        sphsoil_point_get_strain(pt, e, ep, &k);
+        ev = ep[0] + ep[1] + ep[2];
+        if (!cut || kprev * sp < ecr)
+          ck_assert_msg(fabs(ev - sp * k) <= (integ ? 1e-4 : 1e-9) * sp * k + 1e-15,
+                        "integration %d, step %d: eps_v,p %.9g, sin psi kappa %.9g", integ, i, ev,
+                        sp * k);
+        else {
+          if (isnan(kcut))
+            kcut = kprev;
+          /* past the cut-off: no more dilation, by more than one step's */
+          ck_assert_msg(ev >= ecr - 1e-12 && ev <= ecr + 1.01 * sp * dg,
+                        "integration %d, step %d: eps_v,p %.9g past the cut-off %.9g", integ, i, ev,
+                        ecr);
+        }
+      }
+      ck_assert(k > 1.5 * ecr / sp);
+      if (cut) {
+        ck_assert_double_eq_tol(kcut * sp, ecr, 1.01 * sp * dg);
+        ck_assert_double_eq_tol(ev, ecr, 1.01 * sp * dg);
+      } else
+        ck_assert_double_eq_tol(ev, sp * k, (integ ? 1e-4 : 1e-9) * ev); /* dilating on */
+      sphsoil_point_destroy(pt);
+    }
+}
+END_TEST
+
 START_TEST(test_step_errors)
 {
   cfg_material m = tu_material("mohr_coulomb", 1e4, 30.0, 15.0);
@@ -249,6 +302,7 @@ static Suite *point_suite(void)
   tcase_add_test(tc, test_full_stress_and_strain_control);
   tcase_add_test(tc, test_plastic_bookkeeping);
   tcase_add_test(tc, test_softening_completes_at_gamma_p);
+  tcase_add_test(tc, test_dilatancy_cutoff);
   tcase_add_test(tc, test_step_errors);
   suite_add_tcase(s, tc);
   return s;
