@@ -357,6 +357,15 @@ static void mc_prepare(void *params, const mat_params *p, double dx)
   mc_params *q = params;
   strength_prepare(&q->st, dx);
   mc_prepare_cache(&q->mc, &q->st, p);
+  q->kappa_cut = q->critical_dilation > 0.0 && q->st.sin_psi > 0.0
+                     ? q->critical_dilation / q->st.sin_psi
+                     : HUGE_VAL;
+  /* the twin without dilatancy */
+  q[1] = q[0];
+  q[1].st.dilatancy_angle = 0.0;
+  strength_prepare(&q[1].st, dx);
+  mc_prepare_cache(&q[1].mc, &q[1].st, p);
+  q[1].kappa_cut = HUGE_VAL;
 }
 
 /* Return onto the active set (n <= 3 surfaces, system Y); 0 when the
@@ -478,12 +487,13 @@ typedef struct mc_ctx {
   double sb[3];
 } mc_ctx;
 
-/* Equivalent plastic strain of the return onto cohesion c (principal space). */
+/* Plastic shear strain e1 - e3 of the return onto cohesion c (principal
+ * space; mat_plastic_shear_strain of the same increment). */
 static double mc_dkappa(void *ctx, double c)
 {
   const mc_ctx *x = ctx;
   const mat_params *p = x->p;
-  double sc[3], d[3], e[3], tr, m, lam_c = p->lambda / (3.0 * p->lambda + 2.0 * p->mu);
+  double sc[3], d[3], e[3], tr, lam_c = p->lambda / (3.0 * p->lambda + 2.0 * p->mu);
   int i;
   mc_return_sorted(p, c, x->sb, sc);
   for (i = 0; i < 3; i++)
@@ -491,9 +501,7 @@ static double mc_dkappa(void *ctx, double c)
   tr = d[0] + d[1] + d[2];
   for (i = 0; i < 3; i++)
     e[i] = (d[i] - lam_c * tr) / (2.0 * p->mu);
-  m = (e[0] + e[1] + e[2]) / 3.0;
-  return sqrt(2.0 / 3.0 *
-              ((e[0] - m) * (e[0] - m) + (e[1] - m) * (e[1] - m) + (e[2] - m) * (e[2] - m)));
+  return fmax(e[0], fmax(e[1], e[2])) - fmin(e[0], fmin(e[1], e[2]));
 }
 
 /*
@@ -533,7 +541,7 @@ static unsigned mc_exact(const mat_params *p, double sig[4], double *kappa, unsi
   for (i = 0; i < 4; i++)
     d[i] = sig[i] - snew[i];
   mat_elastic_strain(p, d, dep);
-  *kappa += mat_equivalent_strain(dep);
+  *kappa += mat_plastic_shear_strain(dep);
   memcpy(sig, snew, sizeof snew);
   return mask | MC_MASK_PLASTIC;
 }
@@ -662,7 +670,7 @@ static int mc_tan_correct(const mat_params *p, double sig[4], double *kappa, uns
   mc_smooth_gradient(sig, q->st.sin_phi, q->st.cos_phi, c, a);
   mc_smooth_gradient(sig, q->st.sin_psi, q->st.cos_psi, c, b);
   mc_dapply(p, b, db);
-  beta = mat_equivalent_strain(b);
+  beta = mat_plastic_shear_strain(b);
   den = mc_ddot(a, db);
   if (f0 > 0.0)
     den += q->st.cos_phi * mc_dcdkappa(p, *kappa) * beta;
@@ -750,7 +758,7 @@ static unsigned mc_tan_substep(const mat_params *p, double sig[4], const double 
   mc_dapply(p, b, db);
   aDb = mc_ddot(a, db);
   aDe = mc_ddot(a, de);
-  beta = mat_equivalent_strain(b);
+  beta = mat_plastic_shear_strain(b);
   den = aDb + q->st.cos_phi * mc_dcdkappa(p, *kappa) * beta;
   if (!(den > 1e-6 * aDb) || !(aDb > 0.0)) {
     /* no usable D_ep (apex with psi = 0, or softening steeper than the
@@ -850,6 +858,13 @@ int mc_update(const mat_params *p, double sig[4], const double deps[4], double *
         isfinite(deps[0]) && isfinite(deps[1]) && isfinite(deps[2]) && isfinite(deps[3]) &&
         isfinite(*kappa)))
     return -1;
+  if (*kappa >= q->kappa_cut) {
+    /* dilatancy cut-off reached: the same material with psi = 0 */
+    mat_params p0 = *p;
+    p0.block = q + 1;
+    return q->integration == MC_TANGENT ? mc_update_tangent(&p0, sig, deps, kappa, flags, res)
+                                        : mc_update_rm(&p0, sig, deps, kappa, flags, res);
+  }
   if (q->integration == MC_TANGENT)
     return mc_update_tangent(p, sig, deps, kappa, flags, res);
   return mc_update_rm(p, sig, deps, kappa, flags, res);
@@ -866,6 +881,12 @@ static const schema_key mc_keys[] = {
      .help = "return_mapping: exact return in principal stress space; tangent: the paper's "
              "elasto-plastic matrix with drift correction.  (Drucker-Prager always uses "
              "the return mapping.)"},
+    {"critical_dilation", T(NUMBER), OPT, GT(0),
+     .help = "Dilatancy cut-off: psi drops to 0 once sin(psi) kappa, the plastic volumetric "
+             "strain (dilation positive) of Mohr-Coulomb plane returns (deps_v = sin psi "
+             "dkappa), reaches this, so that a failed mass stops dilating at a critical "
+             "state.  The cut-off is checked at the start of each increment.  Absent: psi "
+             "constant."},
 };
 /* clang-format on */
 
@@ -874,6 +895,10 @@ static void mc_parse(void *params, const mat_input *in)
   mc_params *q = params;
   strength_parse(&q->st, in);
   q->integration = (mc_integration)mat_input_choice(in, "integration", MC_RETURN_MAPPING);
+  q->critical_dilation = mat_input_number(in, "critical_dilation", 0.0);
+  if (mat_input_has(in, "critical_dilation") && !(q->st.dilatancy_angle > 0.0))
+    mat_input_error(in, "critical_dilation", "needs dilatancy_angle > 0 (psi = %.10g deg)",
+                    q->st.dilatancy_angle);
 }
 
 static void mc_summary(const void *params, char *buf, size_t len)
@@ -884,7 +909,7 @@ static void mc_summary(const void *params, char *buf, size_t len)
 
 const mat_model mc_model = {
     .name = "mohr_coulomb",
-    .params_size = sizeof(mc_params),
+    .params_size = 2 * sizeof(mc_params), /* the material and its twin (mohr_coulomb.h) */
     .keys = mc_keys,
     .nkeys = sizeof mc_keys / sizeof mc_keys[0],
     .rules = STRENGTH_RULES,
