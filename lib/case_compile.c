@@ -191,6 +191,7 @@ static void compile_lattice(const cJSON *root, cfg_case *cfg)
   cfg->h_over_dx = num(lat, "h_over_dx", 1.5);
   cfg->kernel = (cfg_kernel)enum_of(root, "kernel", "kernel", 0);
   cfg->density = (cfg_density)enum_of(nm, "density", "numerics.density", 0);
+  cfg->formulation = (cfg_formulation)enum_of(nm, "formulation", "numerics.formulation", 0);
   cfg->visc_zeta = num(visc, "zeta", 1.0);
   cfg->visc_eta = num(visc, "eta", 1.0);
   cfg->visc_theta = num(visc, "theta", 10.0);

@@ -15,6 +15,9 @@
 
 typedef enum { KERNEL_CUBIC_SPLINE = 0, KERNEL_WENDLAND_C2 = 1 } cfg_kernel;
 typedef enum { DENSITY_SUMMATION = 0, DENSITY_CONTINUITY = 1 } cfg_density;
+/* The SPH operators (docs/design.md section 2.10): the variational pair of the corrected
+ * gradient with reference volumes, or the paper's eq. (25) and (26) as they were. */
+typedef enum { FORMULATION_CONSISTENT = 0, FORMULATION_PAPER = 1 } cfg_formulation;
 typedef enum { KIND_SOIL = 0, KIND_FIXED = 1, KIND_PRESCRIBED = 2 } cfg_kind;
 typedef enum { CONSTRAINT_NONE = 0, CONSTRAINT_FIX_X = 1, CONSTRAINT_FIX_Y = 2 } cfg_constraint;
 typedef enum { SHAPE_RECTANGLE = 0, SHAPE_POLYGON = 1, SHAPE_POINTS = 2 } cfg_shape_type;
@@ -35,7 +38,7 @@ typedef enum {
   MONITOR_DISPLACEMENT = 0,       /* mean displacement of a body, one component */
   MONITOR_POINT_DISPLACEMENT = 1, /* displacement of the particle nearest a point */
   MONITOR_REACTION = 2,           /* force of the rest of the material on a body / width */
-  MONITOR_VOLUME_CHANGE = 3,      /* V0 - V of a body, V = sum m / rho (m^3 per m) */
+  MONITOR_VOLUME_CHANGE = 3,      /* V0 - V of a body, V = sum V0 det F (m^3 per m) */
   MONITOR_FAILED_COUNT = 4,       /* particles of a body (or all) that have yielded */
   MONITOR_MAX_DISPLACEMENT = 5    /* largest displacement magnitude in a body */
 } cfg_monitor_type;
@@ -141,6 +144,7 @@ typedef struct cfg_case {
 
   /* numerics */
   cfg_density density;
+  cfg_formulation formulation;
   double visc_zeta, visc_eta, visc_theta; /* Monaghan viscosity, paper eq. (29)-(32) */
   double art_stress;                      /* Gray-Monaghan-Swift epsilon; 0 = off */
   double art_stress_n;                    /* exponent n of f = W(r)/W(dx) */

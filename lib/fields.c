@@ -85,6 +85,8 @@ const field_def field_table[] = {
    {"xx", "yy", "xy"}, ARRAY(eps)},
   {"mass", 1, 0, "kg/m", "mass per m of thickness",
    {NULL}, ARRAY(mass)},
+  {"volume", 1, 0, "m^3/m", "V0 det F, the particle's volume (consistent formulation)",
+   {NULL}, ARRAY(vol)},
   {"body", 1, 0, "1", "index into the case's bodies",
    {NULL}, DERIVED(fill_body)},
   {"failed", 1, 0, "1", "1 once the particle has reached the failure criterion, else 0",

@@ -42,12 +42,16 @@ static pair_in pair_input(const sphsoil_sim *s)
   in.rho = p->rho;
   in.cs = p->cs;
   in.sr = p->sr;
+  in.st = p->st;
   in.hd = p->hd;
   in.artR = p->artR;
   in.k = &s->k;
   in.per = s->per;
   pair_numerics *nm = &in.num;
   nm->cubic = s->k.type == KERNEL_CUBIC_SPLINE;
+  nm->consistent = c->formulation == FORMULATION_CONSISTENT;
+  /* (the consistent formulation's density is m / V, stress_span; its
+   * summation only judges the correction, grad_finish) */
   nm->summation = c->density == DENSITY_SUMMATION;
   nm->correct = c->gradient_correction;
   nm->w0 = kernel_w(&s->k, 0.0);
@@ -70,7 +74,8 @@ int mech_gradient(sphsoil_sim *s, uint64_t *pairs, mech_fused_stress *fs)
 {
   const size_t n = s->p.n;
   const pair_in in = pair_input(s);
-  const pair_grad_out out = {s->p.rho, s->p.L, s->p.hd, s->p.drho};
+  const pair_grad_out out = {s->p.rho, s->p.L, s->p.hd, s->p.drho,
+                             s->cfg->formulation == FORMULATION_CONSISTENT ? s->p.mi : NULL};
   const int lv = pair_level_for(n, s->lanes);
   const size_t W = (size_t)pair_lanes_width(lv);
   nbr_list *nb = &s->nbr;
@@ -151,6 +156,29 @@ static void art_stress_R(double eps_art, const double sig[4], double rho, double
   R[0] = rm + rd * c2;
   R[1] = rm - rd * c2;
   R[2] = rd * s2t;
+}
+
+/* The stress term of particle a for the forces: sigma / rho^2 (paper
+ * formulation), or S = sigma Mh^-T / rho (consistent, lib/pair_laws.h). */
+static inline void stress_term(sphsoil_sim *restrict s, size_t a)
+{
+  particles *restrict p = &s->p;
+  const double *sg = p->sig + 4 * a;
+  if (s->cfg->formulation == FORMULATION_CONSISTENT) {
+    const double *mi = p->mi + 4 * a;
+    const double ir = 1.0 / p->rho[a];
+    const double sxx = sg[0] * ir, syy = sg[1] * ir, sxy = sg[3] * ir;
+    double *t = p->st + 4 * a;
+    t[0] = sxx * mi[0] + sxy * mi[1]; /* S_ij = sigma_ik Mh^-1_jk / rho */
+    t[1] = sxx * mi[2] + sxy * mi[3];
+    t[2] = sxy * mi[0] + syy * mi[1];
+    t[3] = sxy * mi[2] + syy * mi[3];
+  } else {
+    const double ir2 = 1.0 / (p->rho[a] * p->rho[a]);
+    p->sr[3 * a] = sg[0] * ir2;
+    p->sr[3 * a + 1] = sg[1] * ir2;
+    p->sr[3 * a + 2] = sg[3] * ir2;
+  }
 }
 
 /* The stress update of particle a over dt (its own data only), in two
@@ -242,13 +270,7 @@ static inline int stress_constitutive(sphsoil_sim *restrict s, size_t a, const s
   p->flags[a] = (fl & MAT_FLAG_TENSION) ? fl | MAT_FLAG_CRACKED : fl;
   if (art > 0.0)
     art_stress_R(art, sg, p->rho[a], p->artR + 3 * a);
-  {
-    /* sigma / rho^2 for the forces (mech_stress_ratio) */
-    const double ir2 = 1.0 / (p->rho[a] * p->rho[a]);
-    p->sr[3 * a] = sg[0] * ir2;
-    p->sr[3 * a + 1] = sg[1] * ir2;
-    p->sr[3 * a + 2] = sg[3] * ir2;
-  }
+  stress_term(s, a);
   return rc != 0 || !isfinite(sg[0]) || !isfinite(sg[1]) || !isfinite(sg[2]) || !isfinite(sg[3]);
 }
 
@@ -281,12 +303,32 @@ static size_t stress_range(sphsoil_sim *restrict s, size_t a0, size_t a1, double
  * update fused into pass 1 runs.  Returns stress_range's index. */
 static size_t stress_span(sphsoil_sim *s, size_t a0, size_t a1, double dt)
 {
+  particles *p = &s->p;
+  size_t bad = SIZE_MAX;
+  if (dt > 0.0 && s->cfg->formulation == FORMULATION_CONSISTENT) {
+    /* V^{n+1} = V^n / det(I - dt L): L, taken at x^{n+1} with v^{n+1/2},
+     * is B (I + dt B)^-1 for a linear field v^{n+1/2} = B x^n, whose step
+     * x^{n+1} = (I + dt B) x^n has det(I + dt B) = 1 / det(I - dt L).  So
+     * V = V0 det F exactly for homogeneous deformation, wherever the
+     * corrected gradient is exact; the summation density is m / V then
+     * (docs/design.md section 2.4). */
+    const int summation = s->cfg->density == DENSITY_SUMMATION;
+    for (size_t a = a0; a < a1; a++) {
+      const double *L = p->L + 4 * a;
+      const double det = (1.0 - dt * L[0]) * (1.0 - dt * L[3]) - dt * dt * (L[1] * L[2]);
+      if (!(det > 0.0) && bad == SIZE_MAX)
+        bad = a;
+      p->vol[a] /= det;
+      if (summation)
+        p->rho[a] = p->mass[a] / p->vol[a];
+    }
+  }
   if (dt > 0.0 && s->cfg->density == DENSITY_CONTINUITY) {
-    particles *p = &s->p;
     for (size_t a = a0; a < a1; a++)
       p->rho[a] += dt * p->drho[a];
   }
-  return stress_range(s, a0, a1, dt, s->work);
+  const size_t b = stress_range(s, a0, a1, dt, s->work);
+  return b < bad ? b : bad;
 }
 
 int mech_stress_update(sphsoil_sim *s, double dt, double *stress_work, long *bad)
@@ -328,17 +370,10 @@ int mech_stress_update(sphsoil_sim *s, double dt, double *stress_work, long *bad
  * update forms it as it goes, this is for the rates without one. */
 void mech_stress_ratio(sphsoil_sim *s)
 {
-  particles *restrict p = &s->p;
-  const size_t n = p->n;
-  const double *restrict rho = p->rho, *restrict sig = p->sig;
-  double *restrict sr = p->sr;
+  const size_t n = s->p.n;
 #pragma omp parallel for num_threads(s->nthreads) schedule(static) if (n > s->omp_min_light)
-  for (size_t a = 0; a < n; a++) {
-    const double ir2 = 1.0 / (rho[a] * rho[a]);
-    sr[3 * a] = sig[4 * a] * ir2;
-    sr[3 * a + 1] = sig[4 * a + 1] * ir2;
-    sr[3 * a + 2] = sig[4 * a + 3] * ir2;
-  }
+  for (size_t a = 0; a < n; a++)
+    stress_term(s, a);
 }
 
 /* Pair pass 2 (needs p->sr of this step). */

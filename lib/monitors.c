@@ -35,12 +35,16 @@ double sim_strain_energy(const sphsoil_sim *s)
   return par_sum(w, p->n);
 }
 
+/* The volume of a body: sum V0 det F (consistent formulation, exact for
+ * homogeneous deformation), or sum m / rho (paper formulation, biased at
+ * O(dx) at free surfaces with the summation density). */
 static double body_volume(const sphsoil_sim *s, int body)
 {
   const particles *p = &s->p;
   double *w = s->work;
+  const int cons = s->cfg->formulation == FORMULATION_CONSISTENT;
   for (size_t a = 0; a < p->n; a++)
-    w[a] = (body < 0 || p->body[a] == body) ? p->mass[a] / p->rho[a] : 0.0;
+    w[a] = (body < 0 || p->body[a] == body) ? (cons ? p->vol[a] : p->mass[a] / p->rho[a]) : 0.0;
   return par_sum(w, p->n);
 }
 

@@ -140,12 +140,20 @@ PAIR_INLINE void FN(law_correction)(sums_t *s, vd rx, vd ry, vd gx, vd gy)
 
 /* ---- pass 2: momentum, viscosity, hourglass, artificial stress ------- */
 
-/* Momentum, eq. (25): a_a = sum_b (sigma_a / rho_a^2 + sigma_b / rho_b^2
- * + ...) . m_b grad_a W_ab, t the pair's tensor (xx yy xy). */
-PAIR_INLINE void FN(law_momentum)(vd *ax, vd *ay, vd txx, vd tyy, vd txy, vd gx, vd gy)
+/* Momentum: a_a = sum_b T_ab . m_b grad_a W_ab, t the pair's tensor T_ab
+ * (xx xy yx yy).  The paper's eq. (25): T_ab = sigma_a / rho_a^2 +
+ * sigma_b / rho_b^2 (+ ...), symmetric (txy = tyx).  The consistent form
+ * (Bonet & Lok 1999, the variational dual of the corrected gradient L_a =
+ * sum_b m_b (v_b - v_a) (x) Mh_a^-T grad_a W_ab): the stress power
+ * sum_a V_a sigma_a : L_a is -sum_a m_a v_a . a_a for every velocity field
+ * when T_ab = S_a + S_b, S = sigma Mh^-T / rho = sigma Mh^-T V / m, so a
+ * uniform stress is carried across any section as sigma n exactly
+ * wherever the gradient is exact, free surfaces included; without the
+ * correction (Mh^-1 = I / rho) it is eq. (25). */
+PAIR_INLINE void FN(law_momentum)(vd *ax, vd *ay, vd txx, vd txy, vd tyx, vd tyy, vd gx, vd gy)
 {
   *ax = FMADD(txx, gx, FMADD(txy, gy, *ax));
-  *ay = FMADD(txy, gx, FMADD(tyy, gy, *ay));
+  *ay = FMADD(tyx, gx, FMADD(tyy, gy, *ay));
 }
 
 /* f_ab^n = (W_ab / W(dx))^n of the artificial stress, lane by lane. */
@@ -158,13 +166,16 @@ PAIR_INLINE vd FN(law_art_fn)(vd w, double inv_wdx, double n)
 }
 
 /* Artificial stress (Gray, Monaghan & Swift 2001, eq. 23-26): the pair's
- * tensor gains (R_a + R_b) f_ab^n. */
-PAIR_INLINE void FN(law_art_stress)(vd *txx, vd *tyy, vd *txy, vd ra0, vd ra1, vd ra2, vd rb0,
-                                    vd rb1, vd rb2, vd fn)
+ * tensor gains (R_a + R_b) f_ab^n, in both off-diagonal places when they
+ * differ (the consistent form, `full`). */
+PAIR_INLINE void FN(law_art_stress)(vd *txx, vd *tyy, vd *txy, vd *tyx, int full, vd ra0, vd ra1,
+                                    vd ra2, vd rb0, vd rb1, vd rb2, vd fn)
 {
+  const vd rxy = (ra2 + rb2) * fn;
   *txx += (ra0 + rb0) * fn;
   *tyy += (ra1 + rb1) * fn;
-  *txy += (ra2 + rb2) * fn;
+  *tyx = full ? *tyx + rxy : *txy + rxy;
+  *txy += rxy;
 }
 
 /* Whether the viscosity acts (the pair approaches: u = v_ab . x_ab < 0)
@@ -174,6 +185,21 @@ PAIR_INLINE vm FN(law_approach)(vd u, vd r2, vd eps_h2, vd *den)
 {
   const vm ap = u < SPLAT(0.0);
   *den = SEL(ap, r2 + eps_h2, SPLAT(1.0));
+  return ap;
+}
+
+/* Whether the hourglass damping acts and its denominator (as
+ * law_approach): where e_ab . x_ab < 0, and with `dissipative` only where
+ * the pair also approaches (v_ab . x_ab < 0).  Its pair force is -m_a m_b
+ * Pi_h grad_a W_ab with Pi_h > 0, its power -m_a m_b Pi_h F_ab (v_ab .
+ * x_ab) (F_ab <= 0): <= 0, pair by pair, only when v_ab . x_ab <= 0; the
+ * paper formulation keeps the first condition alone. */
+PAIR_INLINE vm FN(law_hourglass_gate)(vd edotr, vd vdotr, vd r2, vd hth2, int dissipative, vd *den)
+{
+  vm ap = edotr < SPLAT(0.0);
+  if (dissipative)
+    ap = ap & (vdotr < SPLAT(0.0));
+  *den = SEL(ap, r2 + hth2, SPLAT(1.0));
   return ap;
 }
 

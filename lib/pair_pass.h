@@ -34,6 +34,8 @@ typedef struct pair_numerics {
   double art_eps, art_n; /* artificial stress epsilon (0: off) and exponent n */
   double art_inv_wdx;    /* 1 / W(dx) of the artificial stress, m^2 */
   int cs_uniform;        /* every particle has the wave speed cs[0] */
+  int consistent;        /* the consistent formulation: momentum from st (4 components), the
+                            hourglass damping only where the pair approaches */
 } pair_numerics;
 
 /* The arrays and constants the passes read (solver order, interleaved
@@ -45,7 +47,8 @@ typedef struct pair_in {
   const double *mass; /* n, kg per m */
   const double *rho;  /* n, kg/m^3 (pass 2) */
   const double *cs;   /* n, P-wave speed, m/s (pass 2) */
-  const double *sr;   /* 3n, sigma / rho^2 (xx yy xy) (pass 2) */
+  const double *sr;   /* 3n, sigma / rho^2 (xx yy xy) (pass 2, paper formulation) */
+  const double *st;   /* 4n, sigma Mh^-T / rho (xx xy yx yy) (pass 2, consistent) */
   const double *hd;   /* 3n, symmetric part of L / 2 (pass 2, hourglass damping) */
   const double *artR; /* 3n, artificial stress R (pass 2; NULL when off) */
   const kernel *k;
@@ -60,6 +63,7 @@ typedef struct pair_grad_out {
   double *L;    /* 4n: velocity gradient (xx xy yx yy), 1/s */
   double *hd;   /* 3n: (Lxx, (Lxy + Lyx), Lyy) / 2 */
   double *drho; /* n: continuity rate, kg/m^3/s */
+  double *mi;   /* 4n: Mh^-1 (consistent formulation; NULL otherwise) */
 } pair_grad_out;
 
 /* What pass 2 writes per particle. */

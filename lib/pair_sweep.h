@@ -167,7 +167,7 @@ PAIR_ENTRY static void FN(grad)(const pair_in *in, const pair_rows *rw, pair_sum
 
 /* Entry q of the rows as pass 2 needs it, up to the pair's division. */
 typedef struct {
-  vd mf, rx, ry, sxx, syy, sxy;      /* m_b F, x_ab, sigma_b / rho_b^2 */
+  vd mf, rx, ry, sxx, sxy, syx, syy; /* m_b F, x_ab, the stress term of b (sr or st) */
   vd w, rb0, rb1, rb2;               /* W_ab and R_b (artificial stress) */
   vd rab, cab, vdotr, edotr, dv, dh; /* viscosity and hourglass terms */
   vd qd;                             /* 1 / (rho_ab dv dh) */
@@ -176,7 +176,7 @@ typedef struct {
 
 /* The per-lane values of particle a that pass 2 holds. */
 typedef struct {
-  vd xa, ya, vxa, vya, axx, ayy, axy, csa, rhoa, ha0, ha1, ha2, ra0, ra1, ra2;
+  vd xa, ya, vxa, vya, axx, axy, ayx, ayy, csa, rhoa, ha0, ha1, ha2, ra0, ra1, ra2;
 } force_a_t;
 
 /* The pass's constants in every lane. */
@@ -189,7 +189,7 @@ PAIR_INLINE force_entry_t FN(force_none)(const force_c_t *c)
 {
   const vm none = {0};
   force_entry_t e;
-  e.mf = e.rx = e.ry = e.sxx = e.syy = e.sxy = c->zero;
+  e.mf = e.rx = e.ry = e.sxx = e.sxy = e.syx = e.syy = c->zero;
   e.w = e.rb0 = e.rb1 = e.rb2 = c->zero;
   e.rab = e.cab = e.vdotr = e.edotr = e.qd = c->zero;
   e.dv = e.dh = c->one;
@@ -198,12 +198,13 @@ PAIR_INLINE force_entry_t FN(force_none)(const force_c_t *c)
 }
 
 PAIR_INLINE force_entry_t FN(force_fetch)(const double *restrict pos, const double *restrict vel,
-                                          const double *restrict sr, const double *restrict rho,
-                                          const double *restrict cs, const double *restrict hd,
-                                          const double *restrict artR, const uint32_t *restrict jq,
-                                          const double *restrict fq, const double *restrict wq,
-                                          const force_a_t *pa, const force_c_t *c, int visc,
-                                          int hgon, int csu, int periodic, int art)
+                                          const double *restrict sr, const double *restrict st,
+                                          const double *restrict rho, const double *restrict cs,
+                                          const double *restrict hd, const double *restrict artR,
+                                          const uint32_t *restrict jq, const double *restrict fq,
+                                          const double *restrict wq, const force_a_t *pa,
+                                          const force_c_t *c, int visc, int hgon, int csu,
+                                          int periodic, int art, int cons)
 {
   force_entry_t e = FN(force_none)(c);
   const vi b = LOAD_J(jq); /* the padding: b = a ... */
@@ -211,9 +212,18 @@ PAIR_INLINE force_entry_t FN(force_fetch)(const double *restrict pos, const doub
   const vi b2 = b + b, b3 = b2 + b;
   e.rx = FN(law_dx)(pa->xa, GATHER(pos, b2, 0), periodic, c->plen, c->phalf);
   e.ry = pa->ya - GATHER(pos, b2, 1);
-  e.sxx = GATHER(sr, b3, 0);
-  e.syy = GATHER(sr, b3, 1);
-  e.sxy = GATHER(sr, b3, 2);
+  if (cons) {
+    const vi b4 = b2 + b2;
+    e.sxx = GATHER(st, b4, 0);
+    e.sxy = GATHER(st, b4, 1);
+    e.syx = GATHER(st, b4, 2);
+    e.syy = GATHER(st, b4, 3);
+  } else {
+    e.sxx = GATHER(sr, b3, 0);
+    e.syy = GATHER(sr, b3, 1);
+    e.sxy = GATHER(sr, b3, 2);
+    e.syx = e.sxy;
+  }
   if (art) {
     e.w = LOAD_D(wq);
     e.rb0 = GATHER(artR, b3, 0);
@@ -234,7 +244,7 @@ PAIR_INLINE force_entry_t FN(force_fetch)(const double *restrict pos, const doub
       const vd hs0 = pa->ha0 + GATHER(hd, b3, 0), hs1 = pa->ha1 + GATHER(hd, b3, 1);
       const vd hs2 = pa->ha2 + GATHER(hd, b3, 2);
       e.edotr = FN(law_hourglass_edotr)(vr, e.rx, e.ry, hs0, hs1, hs2);
-      e.aph = FN(law_approach)(e.edotr, r2, c->hth2, &e.dh);
+      e.aph = FN(law_hourglass_gate)(e.edotr, vr, r2, c->hth2, cons, &e.dh);
     }
     e.qd = c->one / (e.rab * e.dv * e.dh);
   }
@@ -244,7 +254,7 @@ PAIR_INLINE force_entry_t FN(force_fetch)(const double *restrict pos, const doub
 /* Pass 2 over the rows rw: acc and visc_power of lanes i. */
 PAIR_INLINE void FN(force_sweep)(const pair_in *restrict in, const pair_rows *restrict rw,
                                  const pair_force_out *restrict out, int visc, int hgon, int csu,
-                                 int periodic, int art)
+                                 int periodic, int art, int cons)
 {
   const pair_numerics *nm = &in->num;
   const size_t a0 = rw->a0, glen = rw->len;
@@ -264,7 +274,8 @@ PAIR_INLINE void FN(force_sweep)(const pair_in *restrict in, const pair_rows *re
   /* the lanes' own values, in one loop over the lanes (which the
    * compiler turns into whole-vector loads and shuffles) */
   vd xa = c.zero, ya = c.zero, vxa = c.zero, vya = c.zero, axx = c.zero, ayy = c.zero;
-  vd axy = c.zero, csa = c.zero, rhoa = c.zero, ha0 = c.zero, ha1 = c.zero, ha2 = c.zero;
+  vd axy = c.zero, ayx = c.zero, csa = c.zero, rhoa = c.zero, ha0 = c.zero, ha1 = c.zero,
+     ha2 = c.zero;
   vd ra0 = c.zero, ra1 = c.zero, ra2 = c.zero;
   for (int i = 0; i < LW; i++) {
     const size_t a = a0 + (size_t)i;
@@ -272,9 +283,17 @@ PAIR_INLINE void FN(force_sweep)(const pair_in *restrict in, const pair_rows *re
     LANE(ya, i) = in->pos[2 * a + 1];
     LANE(vxa, i) = in->vel[2 * a];
     LANE(vya, i) = in->vel[2 * a + 1];
-    LANE(axx, i) = in->sr[3 * a];
-    LANE(ayy, i) = in->sr[3 * a + 1];
-    LANE(axy, i) = in->sr[3 * a + 2];
+    if (cons) {
+      LANE(axx, i) = in->st[4 * a];
+      LANE(axy, i) = in->st[4 * a + 1];
+      LANE(ayx, i) = in->st[4 * a + 2];
+      LANE(ayy, i) = in->st[4 * a + 3];
+    } else {
+      LANE(axx, i) = in->sr[3 * a];
+      LANE(ayy, i) = in->sr[3 * a + 1];
+      LANE(axy, i) = in->sr[3 * a + 2];
+      LANE(ayx, i) = LANE(axy, i);
+    }
     LANE(csa, i) = in->cs[a];
     LANE(rhoa, i) = in->rho[a];
     LANE(ha0, i) = in->hd[3 * a];
@@ -294,6 +313,7 @@ PAIR_INLINE void FN(force_sweep)(const pair_in *restrict in, const pair_rows *re
   pa.axx = axx;
   pa.ayy = ayy;
   pa.axy = axy;
+  pa.ayx = ayx;
   pa.csa = csa;
   pa.rhoa = rhoa;
   pa.ha0 = ha0;
@@ -307,6 +327,7 @@ PAIR_INLINE void FN(force_sweep)(const pair_in *restrict in, const pair_rows *re
   /* with one wave speed the products of the constants and c_a + c_b hoist */
   const vd mzc = c.mz * (pa.csa + pa.csa), mhgc = c.mhg * (pa.csa + pa.csa);
   const double *restrict pos = in->pos, *restrict vel = in->vel, *restrict sr = in->sr;
+  const double *restrict st = in->st;
   const double *restrict rho = in->rho, *restrict cs = in->cs, *restrict hd = in->hd;
   const double *restrict artR = in->artR;
   const uint32_t *restrict gj = rw->j;
@@ -314,22 +335,25 @@ PAIR_INLINE void FN(force_sweep)(const pair_in *restrict in, const pair_rows *re
   const size_t fs = LW > 1 ? (size_t)LW : rw->fs;
   force_entry_t nx = FN(force_none)(&c);
   if (glen > 0)
-    nx = FN(force_fetch)(pos, vel, sr, rho, cs, hd, artR, gj, gf, gw, &pa, &c, visc, hgon, csu,
-                         periodic, art);
+    nx = FN(force_fetch)(pos, vel, sr, st, rho, cs, hd, artR, gj, gf, gw, &pa, &c, visc, hgon, csu,
+                         periodic, art, cons);
   for (size_t q = 0; q < glen; q++) {
     const force_entry_t e = nx;
     if (q + 1 < glen)
-      nx = FN(force_fetch)(pos, vel, sr, rho, cs, hd, artR, gj + (q + 1) * LW, gf + (q + 1) * fs,
-                           gw ? gw + (q + 1) * fs : NULL, &pa, &c, visc, hgon, csu, periodic, art);
+      nx = FN(force_fetch)(pos, vel, sr, st, rho, cs, hd, artR, gj + (q + 1) * LW,
+                           gf + (q + 1) * fs, gw ? gw + (q + 1) * fs : NULL, &pa, &c, visc, hgon,
+                           csu, periodic, art, cons);
     vd txx = pa.axx + e.sxx;
     vd tyy = pa.ayy + e.syy;
     vd txy = pa.axy + e.sxy;
+    vd tyx = cons ? pa.ayx + e.syx : txy;
     if (art) {
       const vd fn = FN(law_art_fn)(e.w, nm->art_inv_wdx, nm->art_n);
-      FN(law_art_stress)(&txx, &tyy, &txy, pa.ra0, pa.ra1, pa.ra2, e.rb0, e.rb1, e.rb2, fn);
+      FN(law_art_stress)
+      (&txx, &tyy, &txy, &tyx, cons, pa.ra0, pa.ra1, pa.ra2, e.rb0, e.rb1, e.rb2, fn);
     }
     const vd gx = e.mf * e.rx, gy = e.mf * e.ry; /* m_b grad_a W_ab */
-    FN(law_momentum)(&ax, &ay, txx, tyy, txy, gx, gy);
+    FN(law_momentum)(&ax, &ay, txx, txy, tyx, tyy, gx, gy);
     if (vh) {
       const vd irab = e.qd * e.dv * e.dh;
       vd pi = c.zero;
@@ -356,12 +380,17 @@ PAIR_ENTRY static void FN(forces)(const pair_in *in, const pair_rows *rw, const 
   const pair_numerics *nm = &in->num;
   const int visc = nm->zeta > 0.0 || nm->eta > 0.0, hgon = nm->hourglass > 0.0;
   const int csu = nm->cs_uniform, periodic = in->per.on, art = nm->art_eps > 0.0;
-  if (!periodic && !art && visc && hgon && csu)
-    FN(force_sweep)(in, rw, out, 1, 1, 1, 0, 0);
+  const int cons = nm->consistent;
+  if (!periodic && !art && visc && hgon && csu && cons)
+    FN(force_sweep)(in, rw, out, 1, 1, 1, 0, 0, 1);
+  else if (!periodic && !art && visc && hgon && cons)
+    FN(force_sweep)(in, rw, out, 1, 1, 0, 0, 0, 1);
+  else if (!periodic && !art && visc && hgon && csu)
+    FN(force_sweep)(in, rw, out, 1, 1, 1, 0, 0, 0);
   else if (!periodic && !art && visc && hgon)
-    FN(force_sweep)(in, rw, out, 1, 1, 0, 0, 0);
+    FN(force_sweep)(in, rw, out, 1, 1, 0, 0, 0, 0);
   else
-    FN(force_sweep)(in, rw, out, visc, hgon, csu, periodic, art);
+    FN(force_sweep)(in, rw, out, visc, hgon, csu, periodic, art, cons);
 }
 
 #undef LW

@@ -93,25 +93,44 @@ static pair_rows one_row(const nbr_list *nb, size_t a)
 
 /* Density, gradient and correction of particle a from its row sums: L =
  * (1/rho) sum ..., corrected L M^-1 (Bonet & Lok 1999) where M is well
- * conditioned. */
+ * conditioned.  With out->mi, also Mh^-1 = M^-1 / rho (Mh the row sum
+ * itself), or I / rho where the plain gradient is kept: L = sum_b m_b (v_b
+ * - v_a) (x) Mh^-T grad_a W_ab either way, the form whose dual is the
+ * consistent momentum equation (lib/pair_laws.h).  The consistent
+ * formulation keeps its density (m / V) and judges M normalised by the
+ * summation sum_b m_b W_ab where it has one (summation density), as the
+ * paper formulation does: the same particles are corrected. */
 static void grad_finish(const pair_numerics *nm, const pair_grad_out *out, size_t a,
                         const pair_sums *o)
 {
-  if (nm->summation)
+  if (nm->summation && !nm->consistent)
     out->rho[a] = o->rs;
   double lxx = o->lxx, lxy = o->lxy, lyx = o->lyx, lyy = o->lyy;
   const double ir = 1.0 / out->rho[a];
+  const double im = nm->summation && nm->consistent ? 1.0 / o->rs : ir; /* M's normalisation */
   lxx *= ir;
   lxy *= ir;
   lyx *= ir;
   lyy *= ir;
+  double mi[4] = {ir, 0.0, 0.0, ir};
   if (nm->correct) {
-    const double mxx = o->mxx * ir, mxy = o->mxy * ir, myx = o->myx * ir, myy = o->myy * ir;
+    const double mxx = o->mxx * im, mxy = o->mxy * im, myx = o->myx * im, myy = o->myy * im;
     const double det = mxx * myy - mxy * myx;
     /* A particle with too few neighbours (det small) keeps the plain
      * gradient: inverting a near-singular M amplifies noise. */
     if (det > 0.25) {
-      const double ixx = myy / det, ixy = -mxy / det, iyx = -myx / det, iyy = mxx / det;
+      double ixx = myy / det, ixy = -mxy / det, iyx = -myx / det, iyy = mxx / det;
+      mi[0] = ixx * im;
+      mi[1] = ixy * im;
+      mi[2] = iyx * im;
+      mi[3] = iyy * im;
+      if (nm->consistent) { /* L = (ir Lraw) (M^-1 im / ir) = Lraw Mh^-1 */
+        const double q = im / ir;
+        ixx *= q;
+        ixy *= q;
+        iyx *= q;
+        iyy *= q;
+      }
       const double nxx = lxx * ixx + lxy * iyx, nxy = lxx * ixy + lxy * iyy;
       const double nyx = lyx * ixx + lyy * iyx, nyy = lyx * ixy + lyy * iyy;
       lxx = nxx;
@@ -129,6 +148,13 @@ static void grad_finish(const pair_numerics *nm, const pair_grad_out *out, size_
   hd[1] = 0.5 * (lxy + lyx);
   hd[2] = 0.5 * lyy;
   out->drho[a] = o->dr;
+  if (out->mi) {
+    double *m = out->mi + 4 * a;
+    m[0] = mi[0];
+    m[1] = mi[1];
+    m[2] = mi[2];
+    m[3] = mi[3];
+  }
 }
 
 uint64_t pair_grad_groups(const pair_in *in, nbr_list *nb, int level, size_t g0, size_t g1,

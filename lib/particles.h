@@ -22,6 +22,7 @@ typedef struct particles {
   double *sig;  /* 4n, Pa (xx yy zz xy) */
   double *cs;   /* n, P-wave speed, m/s */
   double *sr;   /* 3n, sigma / rho^2 (xx yy xy) of the step, for the forces */
+  double *st;   /* 4n, sigma Mh^-T / rho (xx xy yx yy): the consistent form's stress term */
   /* per-step results */
   double *acc;     /* 2n, total acceleration, m/s^2 */
   double *acc_int; /* 2n, internal (stress + viscosity) acceleration */
@@ -29,6 +30,9 @@ typedef struct particles {
   double *hd;      /* 3n, (Lxx / 2, (Lxy + Lyx) / 2, Lyy / 2): what the hourglass
                       damping needs of L (x . L x), formed with L in the gradient pass */
   double *drho;    /* n, continuity rate, kg/m^3/s */
+  double *mi;      /* 4n, Mh^-1 (xx xy yx yy) of the gradient pass, Mh = sum_b m_b (x_b - x_a)
+                      (x) grad_a W_ab (I / rho where uncorrected), m^2/kg */
+  double *vol;     /* n, volume V0 det F (consistent formulation), m^3 per m */
   double *artR;    /* 3n, artificial stress R (xx yy xy), Gray et al. 2001; NULL when off */
   /* cold: bookkeeping */
   double *disp;        /* 2n, displacement since the last reset, m */

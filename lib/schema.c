@@ -85,6 +85,11 @@ static const schema_key base_keys[] = {
     {"numerics.density", T(ENUM), DEF("\"summation\""), .values = "summation|continuity",
      .help = "summation: rho = sum m W (paper eq. (26)); continuity: drho/dt from the "
              "velocity divergence (free surfaces keep their density)."},
+    {"numerics.formulation", T(ENUM), DEF("\"consistent\""), .values = "consistent|paper",
+     .help = "consistent: the momentum equation is the energy dual of the corrected velocity "
+             "gradient (Bonet & Lok 1999), particle volumes V0 det F (summation density then "
+             "m / V, right at free surfaces too), hourglass damping only on approaching "
+             "pairs; paper: eq. (25) and (26) as printed, today's results bit for bit."},
     {"numerics.viscosity", T(OBJECT), DEF("{}"),
      .help = "Monaghan artificial viscosity, paper eq. (28)-(32)."},
     {"numerics.viscosity.zeta", T(NUMBER), DEF("1.0"), GE(0),

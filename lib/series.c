@@ -36,8 +36,8 @@ static const struct {
                                     "displacement of the particle nearest a point, one component"},
     [MONITOR_REACTION] = {"N/m", "force of the rest of the material on a body, one component, "
                                  "per m of thickness"},
-    [MONITOR_VOLUME_CHANGE] = {"m^3/m", "volume lost by a body, V0 - V with V = sum m / rho, "
-                                        "per m of thickness"},
+    [MONITOR_VOLUME_CHANGE] = {"m^3/m", "volume lost by a body, V0 - V with V = sum V0 det F "
+                                        "(paper formulation: sum m / rho), per m of thickness"},
     [MONITOR_FAILED_COUNT] = {"1", "particles that have reached the failure criterion"},
     [MONITOR_MAX_DISPLACEMENT] = {"m", "largest displacement magnitude in a body"},
 };

@@ -217,6 +217,7 @@ sphsoil_status sphsoil_sim_create(const sphsoil_case *c, sphsoil_sim **out, char
     p->pos[2 * a + 1] = g.pos[2 * a + 1];
     p->mass[a] = mp->rho0 * g.volume[a];
     p->rho[a] = mp->rho0;
+    p->vol[a] = g.volume[a];
     p->cs[a] = mp->wave_speed;
     p->mat[a] = b->material;
     p->body[a] = g.body[a];

@@ -47,10 +47,11 @@ static sphsoil_sim *random_block(const char *numerics, double duration, double v
  * dissipation never decreases.  For the paper's scheme (its viscosity
  * defaults and its velocity gradient, hourglass damping off), for the
  * hourglass damping alone, for both as shipped, and for the common
- * theta = 0.01.  The paper's weak viscosity (theta = 10) with the corrected
- * gradient and no hourglass damping is not monotone (KE + SE rose in 13 of
- * 245 steps when measured): the corrected gradient is not the energy dual of
- * the momentum equation and gains energy by itself (README, Known limits). */
+ * theta = 0.01, and for the paper's weak viscosity (theta = 10) alone with
+ * the corrected gradient: in the paper formulation that one is not
+ * monotone (KE + SE rose in 13 of 245 steps when measured), as eq. (25) is
+ * not the energy dual of the corrected gradient; the consistent
+ * formulation's momentum equation is (docs/design.md section 2.10). */
 START_TEST(viscosity_only_dissipates)
 {
   feenableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW);
@@ -59,8 +60,9 @@ START_TEST(viscosity_only_dissipates)
       "{\"viscosity\": {\"zeta\": 0, \"eta\": 0}, \"hourglass\": 1}",
       "{}",
       "{\"viscosity\": {\"zeta\": 1.0, \"eta\": 1.0, \"theta\": 0.01}}",
+      "{\"hourglass\": 0}",
   };
-  for (int k = 0; k < 4; k++) {
+  for (int k = 0; k < 5; k++) {
     sphsoil_sim *s = random_block(num[k], 0.02, 0.05);
     ck_assert_int_eq(sphsoil_sim_run(s), SPHSOIL_OK);
     size_t n;
@@ -128,6 +130,14 @@ START_TEST(energy_conserved_without_viscosity)
 }
 END_TEST
 
+/* The paper's plain gradient, eq. (22), in its own formulation (summation
+ * density as the 1 / rho of eq. (22)): with the consistent formulation's
+ * m / V (= rho0 on the lattice) the plain gradient is 0.67 % too large in
+ * the interior instead of 0.33 %, and the midpoint rule's dt/2 L^2 term of a
+ * rotation then leaves a volumetric strain beyond this test's 1e-3 (I1
+ * -0.13 % after a quarter turn, measured). */
+#define PLAIN "false, \"formulation\": \"paper\""
+
 static const char rotation_case[] =
     "{\"schema_version\": 1, \"name\": \"rotation\", \"lattice\": {\"dx\": 0.01, \"offset\": "
     "[0.005, 0.005]},"
@@ -148,7 +158,7 @@ START_TEST(rigid_rotation_is_objective)
   const double s0[4] = {-2.31e4, -1.17e4, -0.93e4, 3.7e3};
   for (int corrected = 0; corrected < 2; corrected++) {
     char json[4096];
-    snprintf(json, sizeof json, rotation_case, corrected ? "true" : "false", 2.0 * M_PI);
+    snprintf(json, sizeof json, rotation_case, corrected ? "true" : PLAIN, 2.0 * M_PI);
     sphsoil_case *c = tu_case_json(json);
     sphsoil_sim *s = tu_sim(c);
     sphsoil_case_destroy(c);
@@ -219,7 +229,7 @@ static double gradient_error(int corrected, int jitter, double margin)
     type = "points";
   }
   char json[16384];
-  snprintf(json, sizeof json, gradient_case, corrected ? "true" : "false", type, shape);
+  snprintf(json, sizeof json, gradient_case, corrected ? "true" : PLAIN, type, shape);
   sphsoil_case *c = tu_case_json(json);
   sphsoil_sim *s = tu_sim(c);
   sphsoil_case_destroy(c);
