@@ -73,10 +73,12 @@ char *case_summary_text(const cfg_case *cfg, size_t nparticles, double est_steps
                  m->model->name, m->young, m->poisson, m->density, mtext);
     case_bprintf(&b, ", P-wave speed %.6g m/s\n", cfg_wave_speed(m));
   }
-  case_bprintf(&b, "  h = %.6g m (%.6g dx, dx = %.6g m), kernel %s, density %s\n",
+  char e3[32];
+  case_bprintf(&b, "  h = %.6g m (%.6g dx, dx = %.6g m), kernel %s, density %s, formulation %s\n",
                cfg_smoothing_length(cfg), cfg->h_over_dx, cfg->dx,
                enum_name("kernel", cfg->kernel, e1, sizeof e1),
-               enum_name("numerics.density", cfg->density, e2, sizeof e2));
+               enum_name("numerics.density", cfg->density, e2, sizeof e2),
+               enum_name("numerics.formulation", cfg->formulation, e3, sizeof e3));
   if (cfg->dt > 0.0)
     case_bprintf(&b, "  dt = %.6g s (fixed; stable limit %.6g s)\n", cfg->dt, cfg_stable_dt(cfg));
   else

@@ -83,8 +83,9 @@ static const schema_key base_keys[] = {
     /* ---- numerics ---- */
     {"numerics", T(OBJECT), DEF("{}"), .help = "Numerical method."},
     {"numerics.density", T(ENUM), DEF("\"summation\""), .values = "summation|continuity",
-     .help = "summation: rho = sum m W (paper eq. (26)); continuity: drho/dt from the "
-             "velocity divergence (free surfaces keep their density)."},
+     .help = "summation: rho = m / (V0 det F) (consistent formulation; right at free "
+             "surfaces), rho = sum m W (paper formulation, eq. (26)); continuity: drho/dt from "
+             "the velocity divergence (free surfaces keep their density)."},
     {"numerics.formulation", T(ENUM), DEF("\"consistent\""), .values = "consistent|paper",
      .help = "consistent: the momentum equation is the energy dual of the corrected velocity "
              "gradient (Bonet & Lok 1999), particle volumes V0 det F (summation density then "
