@@ -109,8 +109,10 @@ START_TEST(sph_case1)
   ck_assert_double_eq_tol(ad[n - 1], 0.05, 1e-9);
   for (size_t i = imax + 1; i < n; i++) /* and dilates monotonically after */
     ck_assert_msg(vc[i] <= vc[i - 1] + 1e-6, "volume change rose again at %g m", ad[i]);
-  /* the peak is the plane-strain limit raised by the rough platens */
-  ck_assert_msg(st[ipk] > 34641.0 && st[ipk] < 1.15 * 34641.0, "peak %g Pa", st[ipk]);
+  /* the peak is the plane-strain limit, within 3 % (the consistent
+   * formulation: +0.61 % measured; the paper formulation's summation
+   * density at the free sides gave +7.9 %, docs/design.md section 2.4) */
+  ck_assert_msg(fabs(st[ipk] / 34641.0 - 1.0) < 0.03, "peak %g Pa", st[ipk]);
 
   const size_t np = sphsoil_sim_particle_count(s);
   double *x = tu_field(s, "position"), *u = tu_field(s, "displacement");

@@ -6,10 +6,11 @@ homogeneous unconfined plane-strain limit (docs/design.md section 4).
 
 The case is cases/compression_case1.json (dx = 0.05 m, 297 particles)
 shortened to 1 s of platen travel (10 mm, 1 % axial strain; the peak comes
-at 3.5-5 mm), so that a member takes about a second on one core.  Its rough
-platens raise the peak above the homogeneous limit: tests/test_compression.c
-accepts 1.0 to 1.15 times the closed form for this case, and so does this
-study.  Each angle is also driven through the material-point driver (the
+at 3.5-5 mm), so that a member takes about a second on one core.  With the
+consistent formulation (docs/design.md section 2.10) the peak lies within
+3 % of the homogeneous limit (-0.5 % to +1.1 % over these angles, measured):
+tests/test_compression.c accepts 0.97 to 1.03 times the closed form for this
+case, and so does this study.  Each angle is also driven through the material-point driver (the
 same law without particles), which must give the closed form within 0.5 %.
 
     /usr/bin/python3 python/examples/friction_study.py                 # local pool
@@ -33,7 +34,7 @@ CASE = os.path.join(ROOT, "cases", "compression_case1.json")
 PHI = "materials[0].friction_angle"
 ANGLES = [20.0, 25.0, 30.0, 35.0, 40.0]
 DURATION = 1.0  # s of platen travel at 0.01 m/s
-TOLERANCE = (1.0, 1.15)  # peak / closed form, as tests/test_compression.c
+TOLERANCE = (0.97, 1.03)  # peak / closed form, as tests/test_compression.c
 
 
 def closed_form(c, phi_deg):
