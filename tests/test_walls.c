@@ -266,6 +266,9 @@ START_TEST(wall_rules)
   expect_error("bodies[1].delta", "#20", "bodies[1].delta", "not used by wall 'no_slip'");
   expect_error("monitors[1].name", "base_reaction_x", "monitors[1].name",
                "reaction series of wall body 'base'");
+  /* walls are refused with the consistent formulation (not yet coupled) */
+  expect_error("numerics.formulation", "consistent", "bodies[1].wall",
+               "needs numerics.formulation \"paper\"");
   /* a wall's normal: not [0, 0], and only on a wall */
   sphsoil_case *cn = tu_case_file("cases/gravity_column_wall.json");
   const double zero[2] = {0, 0}, up[2] = {0, 2};
