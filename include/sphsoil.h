@@ -282,6 +282,72 @@ SPHSOIL_API sphsoil_status sphsoil_sim_stage_info(const sphsoil_sim *sim, size_t
 SPHSOIL_API const char *sphsoil_sim_stop_reason(const sphsoil_sim *sim);
 
 /* ------------------------------------------------------------------------
+ * Checkpoints and exact restart (docs/restart.md)
+ *
+ * A checkpoint holds the whole state the next step needs and the case; a
+ * simulation created from it takes every later step bit for bit as the
+ * run that wrote it (on any thread count), and can go on writing the same
+ * result file.  Checkpoints are written atomically (a temporary file,
+ * fsync, rename, fsync of the directory): a crash at any moment leaves the
+ * previous one or the new one.  The case keys output.checkpoint_interval
+ * (simulated s) and output.checkpoint_wall_interval (wall s) ask for them
+ * next to the result file (sphsoil_checkpoint_default_path) when the
+ * output is opened; a finished run removes its checkpoint when it closes
+ * its output.
+ * ------------------------------------------------------------------------ */
+
+/** The checkpoint path that goes with a result file: ".h5" replaced by
+ *  ".ckpt" (or ".ckpt" appended).  SPHSOIL_ERR_RANGE when size is too small. */
+SPHSOIL_API sphsoil_status sphsoil_checkpoint_default_path(const char *result_path, char *buf,
+                                                           size_t size);
+
+/**
+ * Write checkpoints to path (NULL: the default path of the open result
+ * file) during advance, every interval s of simulated time and/or every
+ * wall_interval s of wall time (0: not by that measure; both 0: none).  A
+ * checkpoint is taken at the end of the first step, at or after the
+ * interval, that ends with a locality reordering (every 100 steps), which
+ * makes the restart exact by construction.  Replaces the case's settings.
+ * A checkpoint that cannot be written stops the run: advance returns
+ * SPHSOIL_ERR_IO, the stop reason says "error: ..." naming the file, and
+ * the previous checkpoint is intact.
+ */
+SPHSOIL_API sphsoil_status sphsoil_sim_set_checkpoint(sphsoil_sim *sim, const char *path,
+                                                      double interval, double wall_interval);
+/** Write a checkpoint now (path NULL: the one set).  SPHSOIL_ERR_IO, with
+ *  the message naming the file, when it cannot be written (the run can go
+ *  on). */
+SPHSOIL_API sphsoil_status sphsoil_sim_write_checkpoint(sphsoil_sim *sim, const char *path);
+
+/**
+ * Create a simulation from a checkpoint.  c: the case it was made from
+ * (SPHSOIL_ERR_CASE when its effective JSON differs), or NULL to use the
+ * case stored in the checkpoint.  A checkpoint cut short or damaged is
+ * refused with SPHSOIL_ERR_IO and a message saying so.  The simulation
+ * goes on checkpointing to path at the intervals it had.  Then call
+ * sphsoil_sim_resume_output (not sphsoil_sim_open_output) to go on writing
+ * results.
+ */
+SPHSOIL_API sphsoil_status sphsoil_sim_create_from_checkpoint(const char *path,
+                                                              const sphsoil_case *c,
+                                                              sphsoil_sim **out, char *errbuf,
+                                                              size_t errbuf_size);
+/**
+ * Go on writing results after sphsoil_sim_create_from_checkpoint: the
+ * result file `from` that the interrupted run wrote (NULL: none) gives the
+ * frames up to the checkpoint, the checkpoint the series; they and the
+ * frames to come go to path (NULL or equal to from: the same file, which
+ * is replaced atomically once the copy is complete, so a crash during it
+ * leaves the old one).  The frames and series of the finished file are
+ * then bitwise those of an uninterrupted run.
+ */
+SPHSOIL_API sphsoil_status sphsoil_sim_resume_output(sphsoil_sim *sim, const char *from,
+                                                     const char *path);
+/** 1 when sim was created from a checkpoint, with its simulated time and
+ *  step (either pointer may be NULL); 0 otherwise. */
+SPHSOIL_API int sphsoil_sim_resumed_from(const sphsoil_sim *sim, double *time, long *step);
+
+/* ------------------------------------------------------------------------
  * Results (HDF5 files written by sphsoil_sim_open_output)
  * ------------------------------------------------------------------------ */
 

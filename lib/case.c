@@ -48,7 +48,8 @@ sphsoil_status case_run_validation(sphsoil_case *c)
     cfg = case_compile(&v, eff, &count);
   if (!v.nomem && c->nerrors == 0) {
     char *text = cJSON_Print(eff);
-    if (!text || !(cfg->effective_json = case_strdup(text)))
+    if (!text || !(cfg->effective_json = case_strdup(text)) ||
+        (c->base_dir && !(cfg->base_dir = case_strdup(c->base_dir))))
       v.nomem = 1;
     cJSON_free(text);
   }

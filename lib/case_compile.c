@@ -208,6 +208,8 @@ static void compile_lattice(const cJSON *root, cfg_case *cfg)
   cfg->initial_stress = (cfg_initial_stress)enum_of(is, "type", "initial_stress.type", 0);
   vec(is, "gravity", cfg->initial_stress_gravity, 2);
   cfg->frames_float32 = boolean(get(root, "output"), "float32", 0);
+  cfg->checkpoint_interval = num(get(root, "output"), "checkpoint_interval", 0.0);
+  cfg->checkpoint_wall_interval = num(get(root, "output"), "checkpoint_wall_interval", 0.0);
 }
 
 static void check_domain(case_vctx *v, const cfg_case *cfg)

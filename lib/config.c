@@ -64,7 +64,7 @@ cfg_case *cfg_copy(const cfg_case *c)
     return NULL;
   *d = *c;
   /* Owned pointers are cleared first so that cfg_free can undo a partial copy. */
-  d->description = d->effective_json = NULL;
+  d->description = d->effective_json = d->base_dir = NULL;
   d->materials = NULL;
   d->bodies = NULL;
   d->stages = NULL;
@@ -72,7 +72,7 @@ cfg_case *cfg_copy(const cfg_case *c)
   d->nmaterials = d->nbodies = d->nstages = d->nmonitors = 0;
 
   if (dup_string(&d->description, c->description) ||
-      dup_string(&d->effective_json, c->effective_json))
+      dup_string(&d->effective_json, c->effective_json) || dup_string(&d->base_dir, c->base_dir))
     goto fail;
   if (dup_array(&tmp, c->materials, c->nmaterials, sizeof *c->materials))
     goto fail;
@@ -133,6 +133,7 @@ void cfg_free(cfg_case *c)
     return;
   free(c->description);
   free(c->effective_json);
+  free(c->base_dir);
   if (c->materials)
     for (i = 0; i < c->nmaterials; i++)
       cfg_material_clear(&c->materials[i]);

@@ -165,8 +165,11 @@ typedef struct cfg_case {
   cfg_stage *stages;
   cfg_monitor *monitors;
 
-  int frames_float32;   /* store frames as float32 */
-  char *effective_json; /* the case with defaults filled in */
+  int frames_float32;              /* store frames as float32 */
+  double checkpoint_interval;      /* s of simulated time between checkpoints (0: none) */
+  double checkpoint_wall_interval; /* s of wall time between checkpoints (0: none) */
+  char *effective_json;            /* the case with defaults filled in */
+  char *base_dir; /* directory of the case's relative file names; NULL: the current one */
 } cfg_case;
 
 /* Deep copy (NULL on out-of-memory); free with cfg_free. */

@@ -36,6 +36,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <fcntl.h>
 #include <unistd.h>
 
 #include <hdf5.h>
@@ -688,4 +689,144 @@ int h5out_close(h5out *h, const char *stop_reason, char *err, size_t errlen)
     rc = xdmf_write(path, err, errlen);
   free(path);
   return rc;
+}
+
+/* ---- checkpoints and resume (lib/checkpoint.c, docs/restart.md) ---- */
+
+size_t h5out_frame_count(const h5out *h)
+{
+  return h ? h->nframes : 0;
+}
+
+const char *h5out_path(const h5out *h)
+{
+  return h ? h->path : "";
+}
+
+int h5out_sync(h5out *h, char *err, size_t errlen)
+{
+  void *handle = NULL;
+  h5util_quiet q;
+  int rc;
+  if (h5out_flush(h, err, errlen) < 0)
+    return -1;
+  h5util_quiet_begin(&q);
+  rc = H5Fget_vfd_handle(h->file, H5P_DEFAULT, &handle) < 0 || !handle ? -1 : 0;
+  H5Eclear2(H5E_DEFAULT);
+  h5util_quiet_end(&q);
+  /* the sec2 driver's handle is the file descriptor */
+  if (rc == 0 && fsync(*(int *)handle) != 0) {
+    h5util_set_err(err, errlen, "cannot write result file %s: %s", h->path, strerror(errno));
+    return -1;
+  }
+  return 0;
+}
+
+int h5out_copy_frames(h5out *h, const char *from, size_t nframes, long max_step, char *err,
+                      size_t errlen)
+{
+  h5util_quiet q;
+  char detail[512], gname[32];
+  int unlocked = 0, rc = 0;
+  hid_t src, sframes = H5I_INVALID_HID;
+  if (nframes == 0)
+    return 0;
+  h5util_quiet_begin(&q);
+  src = h5util_open_read(from, &unlocked, detail, sizeof detail);
+  if (src < 0) {
+    h5util_set_err(err, errlen, "cannot read the result file %s to continue it: %s", from, detail);
+    h5util_quiet_end(&q);
+    return -1;
+  }
+  sframes = H5Gopen2(src, "/frames", H5P_DEFAULT);
+  if (sframes < 0) {
+    h5util_set_err(err, errlen, "%s: no group /frames: it is not a result file", from);
+    rc = -1;
+  }
+  for (size_t i = 0; i < nframes && rc == 0; i++) {
+    long long step = 0;
+    hid_t g;
+    snprintf(gname, sizeof gname, "%06zu", i);
+    if (!h5util_exists(sframes, gname)) {
+      h5util_set_err(err, errlen,
+                     "%s has %zu frames, the checkpoint was taken after frame %zu: the file is "
+                     "not the one the checkpoint belongs to",
+                     from, i, nframes);
+      rc = -1;
+      break;
+    }
+    g = H5Gopen2(sframes, gname, H5P_DEFAULT);
+    if (g < 0 || h5util_read_llong_attr(g, "step", &step) < 0 || step > max_step) {
+      if (g >= 0)
+        H5Gclose(g);
+      h5util_set_err(err, errlen,
+                     "%s: frame %s is damaged or later than the checkpoint (step %ld): the file "
+                     "is not the one the checkpoint belongs to",
+                     from, gname, max_step);
+      rc = -1;
+      break;
+    }
+    H5Gclose(g);
+    if (H5Ocopy(sframes, gname, h->frames, gname, H5P_DEFAULT, H5P_DEFAULT) < 0) {
+      char obj[64];
+      snprintf(obj, sizeof obj, "/frames/%s", gname);
+      h5util_set_h5err(err, errlen, "cannot copy frame to", h->path, obj);
+      rc = -1;
+      break;
+    }
+    h->nframes++;
+  }
+  if (sframes >= 0)
+    H5Gclose(sframes);
+  H5Fclose(src);
+  H5Eclear2(H5E_DEFAULT);
+  h5util_quiet_end(&q);
+  return rc;
+}
+
+/* fsync the directory holding path, so that a rename in it is durable. */
+int h5out_sync_dir(const char *path)
+{
+  const char *slash = strrchr(path, '/');
+  char dir[4096];
+  if (!slash)
+    snprintf(dir, sizeof dir, ".");
+  else if (slash == path)
+    snprintf(dir, sizeof dir, "/");
+  else
+    snprintf(dir, sizeof dir, "%.*s", (int)(slash - path), path);
+  const int fd = open(dir, O_RDONLY);
+  if (fd < 0)
+    return -1;
+  const int rc = fsync(fd);
+  close(fd);
+  return rc;
+}
+
+int h5out_rename(h5out *h, const char *path, char *err, size_t errlen)
+{
+  char *p = dup_str(path);
+  if (!p) {
+    h5util_set_err(err, errlen, "%s: out of memory", path);
+    return -1;
+  }
+  if (h5out_sync(h, err, errlen) < 0) {
+    free(p);
+    return -1;
+  }
+  if (rename(h->path, path) != 0) {
+    h5util_set_err(err, errlen, "cannot rename %s to %s: %s", h->path, path, strerror(errno));
+    free(p);
+    return -1;
+  }
+  h5out_sync_dir(path);
+  free(h->path);
+  h->path = p;
+  {
+    char *xmf = xdmf_path(path);
+    if (xmf)
+      remove(xmf);
+    free(xmf);
+  }
+  return 0;
 }

@@ -57,4 +57,23 @@ int h5out_set_root_attr(h5out *h, const char *name, const char *value, char *err
  * even on failure.  0 or -1. */
 int h5out_close(h5out *h, const char *stop_reason, char *err, size_t errlen);
 
+/* ---- checkpoints and resume (lib/checkpoint.c) ---- */
+
+/* Frames written so far; the file's path. */
+size_t h5out_frame_count(const h5out *h);
+const char *h5out_path(const h5out *h);
+/* h5out_flush, then fsync the file: what was written survives a crash of
+ * the machine, not only of the process.  0 or -1. */
+int h5out_sync(h5out *h, char *err, size_t errlen);
+/* Copy frames 000000 .. nframes-1 of the result file `from` into h (just
+ * opened, no frame written yet), checking that none is later than step
+ * max_step.  0, or -1 naming the file and the frame. */
+int h5out_copy_frames(h5out *h, const char *from, size_t nframes, long max_step, char *err,
+                      size_t errlen);
+/* Sync h and give its file the name path (rename(2), then fsync of the
+ * directory), removing the sidecar of that name.  0 or -1. */
+int h5out_rename(h5out *h, const char *path, char *err, size_t errlen);
+/* fsync the directory of path.  0 or -1. */
+int h5out_sync_dir(const char *path);
+
 #endif

@@ -71,3 +71,12 @@ int particles_permute(particles *p, const uint32_t *perm)
   free(tmp);
   return 0;
 }
+
+/* The per-particle state as a table, from FIELDS (so that a field added
+ * there is in it), then artR; the checkpoint (lib/checkpoint.c) writes and
+ * reads every entry. */
+#define ENTRY(name, type, k) {#name, sizeof(type), (k), offsetof(particles, name)},
+const particles_field particles_fields[] = {
+    FIELDS(ENTRY){"artR", sizeof(double), 3, offsetof(particles, artR)}};
+#undef ENTRY
+const size_t particles_nfields = sizeof particles_fields / sizeof particles_fields[0];

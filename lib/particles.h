@@ -42,6 +42,23 @@ typedef struct particles {
   uint32_t *id;        /* n, case-order index */
 } particles;
 
+/* One array of the particle state: its name, element size, elements per
+ * particle and place in the struct (a pointer member).  particles_fields
+ * lists every array of struct particles, FIELDS of particles.c in order
+ * and then artR (NULL when the case has no artificial stress). */
+typedef struct particles_field {
+  const char *name;
+  size_t elem_size, per_particle, offset;
+} particles_field;
+extern const particles_field particles_fields[];
+extern const size_t particles_nfields;
+
+/* The array of field f in p (NULL when it is not allocated). */
+static inline void *particles_array(const particles *p, const particles_field *f)
+{
+  return *(void *const *)((const char *)p + f->offset);
+}
+
 int particles_alloc(particles *p, size_t n, int art_stress);
 void particles_free(particles *p);
 /* Reorder every array by perm (perm[new] = old). */

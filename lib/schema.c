@@ -272,6 +272,12 @@ static const schema_key base_keys[] = {
     /* ---- output ---- */
     {"output", T(OBJECT), DEF("{}"), .help = "Result file."},
     {"output.float32", T(BOOL), DEF("false"), .help = "Store frame fields as float32."},
+    {"output.checkpoint_interval", T(NUMBER), OPT, GT(0), .units = "s",
+     .help = "Simulated time between checkpoints (next to the result file, RESULT.ckpt), "
+             "from which `sphsoil resume` continues the run exactly; absent: none unless the "
+             "caller asks (docs/restart.md)."},
+    {"output.checkpoint_wall_interval", T(NUMBER), OPT, GT(0), .units = "s",
+     .help = "Wall time between checkpoints (as checkpoint_interval; either or both)."},
 };
 /* clang-format on */
 

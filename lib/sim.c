@@ -11,10 +11,12 @@
 #include <time.h>
 
 #include "case.h"
+#include "checkpoint.h"
 #include "fields.h"
 #include "geometry.h"
 #include "series.h"
 #include "sim.h"
+#include "xdmf.h"
 
 #define TIME_EPS 1e-9 /* relative to dt: times closer than this coincide */
 
@@ -171,6 +173,7 @@ sphsoil_status sphsoil_sim_create(const sphsoil_case *c, sphsoil_sim **out, char
   s->check_step = -1;
   s->reorder_every = 100;
   s->progress_interval = 1.0;
+  s->ckpt_from_step = -1;
   s->cfg = cfg_copy(cc);
   if (!s->cfg)
     FAIL(SPHSOIL_ERR_NOMEM, "out of memory copying the case");
@@ -334,6 +337,8 @@ static int write_frame_untimed(sphsoil_sim *s)
   char err[512];
   if (h5out_write_frame(s->out, &f, err, sizeof err) || h5out_flush(s->out, err, sizeof err)) {
     sim_set_error(s, "%s", err);
+    /* the run cannot go on without its output (a full disk, say) */
+    snprintf(s->stop_reason, sizeof s->stop_reason, "error: %s", err);
     return -1;
   }
   s->last_frame_step = s->step;
@@ -368,15 +373,15 @@ static int record_series_untimed(sphsoil_sim *s)
   return 0;
 }
 
-sphsoil_status sphsoil_sim_open_output(sphsoil_sim *s, const char *path)
+/* Create the result file at path with the series so far; resumed: no
+ * frame yet (the caller copies the earlier ones), else the first frame. */
+static sphsoil_status open_output_at(sphsoil_sim *s, const char *path, int resumed)
 {
-  if (!s || !path)
-    return SPHSOIL_ERR_ARG;
   if (s->out) {
     sim_set_error(s, "output is already open (%s)", s->out_path);
     return SPHSOIL_ERR_STATE;
   }
-  char err[512];
+  char err[1024];
   const series_store *ss = &s->series;
   const char **units = malloc(2 * (ss->ncols + 1) * sizeof *units), **descr = units + ss->ncols + 1;
   if (!units) {
@@ -405,12 +410,264 @@ sphsoil_status sphsoil_sim_open_output(sphsoil_sim *s, const char *path)
       sim_set_error(s, "%s", err);
       return SPHSOIL_ERR_HDF5;
     }
+  if (resumed)
+    return SPHSOIL_OK;
   if (write_frame(s))
     return SPHSOIL_ERR_HDF5;
   s->next_frame_t = s->stage_t0 + s->cfg->stages[s->stage].output_interval;
   if (s->t > s->stage_t0)
     s->next_frame_t = s->t + s->cfg->stages[s->stage].output_interval;
   return SPHSOIL_OK;
+}
+
+sphsoil_status sphsoil_sim_open_output(sphsoil_sim *s, const char *path)
+{
+  if (!s || !path)
+    return SPHSOIL_ERR_ARG;
+  sphsoil_status st = open_output_at(s, path, 0);
+  if (st == SPHSOIL_OK && !s->ckpt_path &&
+      (s->cfg->checkpoint_interval > 0.0 || s->cfg->checkpoint_wall_interval > 0.0))
+    st = sphsoil_sim_set_checkpoint(s, NULL, s->cfg->checkpoint_interval,
+                                    s->cfg->checkpoint_wall_interval);
+  return st;
+}
+
+/* ---- checkpoints (lib/checkpoint.c, docs/restart.md) ------------------- */
+
+sphsoil_status sphsoil_checkpoint_default_path(const char *result_path, char *buf, size_t size)
+{
+  if (!result_path || !buf || !size)
+    return SPHSOIL_ERR_ARG;
+  size_t l = strlen(result_path);
+  if (l >= 3 && strcmp(result_path + l - 3, ".h5") == 0)
+    l -= 3;
+  if ((size_t)snprintf(buf, size, "%.*s.ckpt", (int)l, result_path) >= size)
+    return SPHSOIL_ERR_RANGE;
+  return SPHSOIL_OK;
+}
+
+sphsoil_status sphsoil_sim_set_checkpoint(sphsoil_sim *s, const char *path, double interval,
+                                          double wall_interval)
+{
+  if (!s)
+    return SPHSOIL_ERR_ARG;
+  if (!(interval >= 0.0) || !(wall_interval >= 0.0) || !isfinite(interval) ||
+      !isfinite(wall_interval)) {
+    sim_set_error(s, "checkpoint intervals must be finite and >= 0, got %g s and %g s", interval,
+                  wall_interval);
+    return SPHSOIL_ERR_ARG;
+  }
+  char def[4096];
+  if (!path) {
+    if (!s->out_path) {
+      sim_set_error(s, "no checkpoint path given and no result file open to put it next to");
+      return SPHSOIL_ERR_STATE;
+    }
+    if (sphsoil_checkpoint_default_path(s->out_path, def, sizeof def) != SPHSOIL_OK) {
+      sim_set_error(s, "result path too long");
+      return SPHSOIL_ERR_RANGE;
+    }
+    path = def;
+  }
+  char *p = malloc(strlen(path) + 1);
+  if (!p) {
+    sim_set_error(s, "out of memory");
+    return SPHSOIL_ERR_NOMEM;
+  }
+  strcpy(p, path);
+  free(s->ckpt_path);
+  s->ckpt_path = p;
+  s->ckpt_every = interval;
+  s->ckpt_every_wall = wall_interval;
+  s->ckpt_next_t = s->t + interval;
+  s->ckpt_last_wall = 0.0;
+  return SPHSOIL_OK;
+}
+
+/* Write a checkpoint now: the result file synced first, so that it holds
+ * every frame the checkpoint counts.  Returns 0, or -1 with the error and
+ * the stop reason set. */
+static int sim_checkpoint(sphsoil_sim *s, const char *path)
+{
+  const double w0 = wall_now();
+  char err[900];
+  int rc = s->out ? h5out_sync(s->out, err, sizeof err) : 0;
+  if (rc == 0)
+    rc = ckpt_write(s, path, 0, err, sizeof err);
+  if (rc) {
+    sim_set_error(s, "%s", err);
+    snprintf(s->stop_reason, sizeof s->stop_reason, "error: %s", err);
+    return -1;
+  }
+  const double w1 = wall_now();
+  s->ckpt_count++;
+  s->ckpt_seconds += w1 - w0;
+  s->ckpt_last_wall = w1;
+  return 0;
+}
+
+sphsoil_status sphsoil_sim_write_checkpoint(sphsoil_sim *s, const char *path)
+{
+  if (!s)
+    return SPHSOIL_ERR_ARG;
+  if (!path)
+    path = s->ckpt_path;
+  if (!path) {
+    sim_set_error(s, "no checkpoint path (sphsoil_sim_set_checkpoint)");
+    return SPHSOIL_ERR_STATE;
+  }
+  /* The list is dropped as the reordering before a periodic checkpoint
+   * drops it, so that this run and one resumed from here build the same. */
+  s->nbr.valid = 0;
+  const int rc = sim_checkpoint(s, path);
+  if (rc == 0)
+    return SPHSOIL_OK;
+  s->stop_reason[0] = '\0'; /* asked for by the caller: the run itself goes on */
+  return SPHSOIL_ERR_IO;
+}
+
+/* Due at this step: the end of a step after a locality reordering (the
+ * neighbour list is then rebuilt in any case, checkpoint.c), once the
+ * simulated or the wall interval has passed. */
+static int ckpt_due(sphsoil_sim *s)
+{
+  if (!s->ckpt_path || s->finished)
+    return 0;
+  if (s->reorder_every > 0 && s->step % s->reorder_every != 0)
+    return 0;
+  if (s->ckpt_every > 0.0 && s->t >= s->ckpt_next_t)
+    return 1;
+  if (s->ckpt_every_wall > 0.0) {
+    const double now = wall_now();
+    if (s->ckpt_last_wall == 0.0)
+      s->ckpt_last_wall = now;
+    return now - s->ckpt_last_wall >= s->ckpt_every_wall;
+  }
+  return 0;
+}
+
+sphsoil_status sphsoil_sim_create_from_checkpoint(const char *path, const sphsoil_case *c,
+                                                  sphsoil_sim **out, char *errbuf,
+                                                  size_t errbuf_size)
+{
+  char err[1024];
+  ckpt_file *f = NULL;
+  sphsoil_case *own = NULL;
+  sphsoil_sim *s = NULL;
+  sphsoil_status st = SPHSOIL_OK;
+  if (!out || !path)
+    return SPHSOIL_ERR_ARG;
+  *out = NULL;
+  err[0] = '\0';
+  if (ckpt_read(path, &f, err, sizeof err)) {
+    st = SPHSOIL_ERR_IO;
+    goto done;
+  }
+  if (!c) {
+    const char *bd = ckpt_base_dir(f);
+    st = sphsoil_case_from_json(ckpt_case_json(f), strlen(ckpt_case_json(f)), bd[0] ? bd : NULL,
+                                &own);
+    if (st != SPHSOIL_OK) {
+      snprintf(err, sizeof err, "the case stored in checkpoint %s is not valid: %s", path,
+               own ? sphsoil_case_errmsg(own) : "out of memory");
+      goto done;
+    }
+    c = own;
+  } else if (!case_config(c) || strcmp(case_config(c)->effective_json, ckpt_case_json(f)) != 0) {
+    snprintf(err, sizeof err,
+             "the case differs from the one checkpoint %s was made from (compare "
+             "sphsoil_case_effective_json with the case stored in it)",
+             path);
+    st = SPHSOIL_ERR_CASE;
+    goto done;
+  }
+  st = sphsoil_sim_create(c, &s, err, sizeof err);
+  if (st != SPHSOIL_OK)
+    goto done;
+  if (ckpt_apply(s, f, err, sizeof err)) {
+    st = SPHSOIL_ERR_IO;
+    goto done;
+  }
+  /* go on checkpointing to the same file at the same intervals */
+  s->ckpt_path = malloc(strlen(path) + 1);
+  if (!s->ckpt_path) {
+    snprintf(err, sizeof err, "out of memory");
+    st = SPHSOIL_ERR_NOMEM;
+    goto done;
+  }
+  strcpy(s->ckpt_path, path);
+  if (!(s->ckpt_every > 0.0) && !(s->ckpt_every_wall > 0.0)) {
+    free(s->ckpt_path);
+    s->ckpt_path = NULL;
+  }
+done:
+  if (st != SPHSOIL_OK) {
+    if (errbuf && errbuf_size)
+      snprintf(errbuf, errbuf_size, "%s", err);
+    sphsoil_sim_destroy(s);
+    s = NULL;
+  }
+  ckpt_free(f);
+  sphsoil_case_destroy(own);
+  *out = s;
+  return st;
+}
+
+sphsoil_status sphsoil_sim_resume_output(sphsoil_sim *s, const char *from, const char *path)
+{
+  if (!s)
+    return SPHSOIL_ERR_ARG;
+  if (s->ckpt_from_step < 0) {
+    sim_set_error(s, "the simulation was not made from a checkpoint: use sphsoil_sim_open_output");
+    return SPHSOIL_ERR_STATE;
+  }
+  if (!path)
+    path = from;
+  if (!path)
+    return SPHSOIL_ERR_ARG;
+  char *tmp = malloc(strlen(path) + 12);
+  if (!tmp)
+    return SPHSOIL_ERR_NOMEM;
+  sprintf(tmp, "%s.resume.tmp", path);
+  sphsoil_status st = open_output_at(s, tmp, 1);
+  char err[1024];
+  if (st == SPHSOIL_OK && from &&
+      h5out_copy_frames(s->out, from, s->ckpt_from_frames, s->step, err, sizeof err)) {
+    sim_set_error(s, "%s", err);
+    st = SPHSOIL_ERR_IO;
+  }
+  if (st == SPHSOIL_OK && h5out_rename(s->out, path, err, sizeof err)) {
+    sim_set_error(s, "%s", err);
+    st = SPHSOIL_ERR_IO;
+  }
+  if (st != SPHSOIL_OK && s->out) {
+    h5out_close(s->out, "error", err, sizeof err);
+    s->out = NULL;
+    remove(tmp);
+    char *xmf = xdmf_path(tmp); /* the sidecar h5out_close wrote for it */
+    if (xmf)
+      remove(xmf);
+    free(xmf);
+  }
+  free(tmp);
+  if (st == SPHSOIL_OK) {
+    free(s->out_path);
+    s->out_path = malloc(strlen(path) + 1);
+    if (s->out_path)
+      strcpy(s->out_path, path);
+  }
+  return st;
+}
+
+int sphsoil_sim_resumed_from(const sphsoil_sim *s, double *time, long *step)
+{
+  if (!s || s->ckpt_from_step < 0)
+    return 0;
+  if (time)
+    *time = s->ckpt_from_t;
+  if (step)
+    *step = s->ckpt_from_step;
+  return 1;
 }
 
 /* The stage log as JSON (caller frees), for the result file. */
@@ -487,6 +744,9 @@ sphsoil_status sphsoil_sim_close_output(sphsoil_sim *s)
     rc = -1;
   }
   s->out = NULL;
+  /* a finished run has nothing to resume: its checkpoint would only be stale */
+  if (rc == 0 && s->finished && s->ckpt_path)
+    remove(s->ckpt_path);
   return rc ? SPHSOIL_ERR_HDF5 : SPHSOIL_OK;
 }
 
@@ -543,7 +803,8 @@ sphsoil_status sphsoil_sim_advance(sphsoil_sim *s, double t_target, long max_ste
 {
   if (!s)
     return SPHSOIL_ERR_ARG;
-  if (s->stop_reason[0] && strncmp(s->stop_reason, "unstable", 8) == 0) {
+  if (s->stop_reason[0] &&
+      (strncmp(s->stop_reason, "unstable", 8) == 0 || strncmp(s->stop_reason, "error", 5) == 0)) {
     sim_set_error(s, "the run has stopped: %s", s->stop_reason);
     return SPHSOIL_ERR_STATE;
   }
@@ -625,6 +886,17 @@ sphsoil_status sphsoil_sim_advance(sphsoil_sim *s, double t_target, long max_ste
       sim_set_error(s, "out of memory reordering particles");
       st = SPHSOIL_ERR_NOMEM;
       break;
+    }
+    if (ckpt_due(s)) {
+      /* the next one is due from here on: set before writing, so the
+       * checkpoint holds it */
+      if (s->ckpt_every > 0.0)
+        while (s->ckpt_next_t <= s->t)
+          s->ckpt_next_t += s->ckpt_every;
+      if (sim_checkpoint(s, s->ckpt_path)) {
+        st = SPHSOIL_ERR_IO;
+        break;
+      }
     }
     if (s->progress_fn) {
       const double now = wall_now();
@@ -742,6 +1014,7 @@ void sphsoil_sim_destroy(sphsoil_sim *s)
   free(s->monitor_point);
   free(s->monitor_v0);
   free(s->out_path);
+  free(s->ckpt_path);
   free(s->stages);
   cfg_free(s->cfg);
   free(s);

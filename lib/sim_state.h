@@ -147,6 +147,18 @@ struct sphsoil_sim {
   size_t *monitor_point; /* per monitor: case-order particle index or SIZE_MAX */
   double *monitor_v0;    /* per monitor: initial value (volume) */
 
+  /* checkpoints (lib/checkpoint.c; docs/restart.md) */
+  char *ckpt_path;         /* where they go; NULL: none */
+  double ckpt_every;       /* s of simulated time between them (0: not by simulated time) */
+  double ckpt_every_wall;  /* s of wall time between them (0: not by wall time) */
+  double ckpt_next_t;      /* simulated time from which the next one is due */
+  double ckpt_last_wall;   /* wall clock of the last one, or of the first advance */
+  long ckpt_count;         /* checkpoints this handle wrote */
+  double ckpt_seconds;     /* wall time spent writing them */
+  long ckpt_from_step;     /* step of the checkpoint the handle was made from; -1: none */
+  double ckpt_from_t;      /* its simulated time */
+  size_t ckpt_from_frames; /* frames its result file held then */
+
   /* control */
   volatile sig_atomic_t stop_requested; /* set by sphsoil_sim_request_stop, from any thread */
   sphsoil_progress_fn progress_fn;

@@ -1,5 +1,5 @@
 /*
- * main.c -- the sphsoil program: run, check, serve, plot, reference.
+ * main.c -- the sphsoil program: run, resume, check, serve, plot, reference.
  *
  * Exit codes (also in `sphsoil --help` and the README):
  *   0 success, 1 usage error, 2 invalid case, 3 the run became unstable,
@@ -30,9 +30,13 @@ static const char usage_text[] =
     "usage: sphsoil <command> [options]\n"
     "\n"
     "commands:\n"
-    "  run CASE.json [-o OUT.h5] [--threads N] [--quiet]\n"
+    "  run CASE.json [-o OUT.h5] [--threads N] [--quiet] [--checkpoint-every T]\n"
+    "      [--checkpoint-wall W]\n"
     "        run a case; writes OUT.h5 (default: <case name>.h5) and OUT.xmf,\n"
-    "        shows progress and prints a summary\n"
+    "        shows progress and prints a summary; checkpoints to OUT.ckpt every\n"
+    "        T s of simulated time or W s of wall time\n"
+    "  resume OUT.h5 [-o NEW.h5] [options of run]\n"
+    "        continue an interrupted run exactly from its checkpoint OUT.ckpt\n"
     "  check CASE.json     validate a case and print what would run\n"
     "  serve [options]     the HTTP job service (sphsoil serve --help)\n"
     "  plot OUT.h5 -o FILE.png [options]   draw a result (sphsoil plot --help)\n"
@@ -199,60 +203,22 @@ static void print_summary(const sphsoil_sim *sim, const char *out, double wall, 
   free(v);
 }
 
-static int cmd_run(int argc, char **argv)
+/* A positive number of seconds for option opt, or -1 (message printed). */
+static double parse_seconds(const char *cmd, const char *opt, const char *arg)
 {
-  const char *case_path = NULL, *out = NULL;
-  int threads = default_threads(), quiet = 0;
-  for (int i = 0; i < argc; i++) {
-    if (!strcmp(argv[i], "-o") && i + 1 < argc) {
-      out = argv[++i];
-    } else if (!strcmp(argv[i], "--threads") && i + 1 < argc) {
-      char *end;
-      long t = strtol(argv[++i], &end, 10);
-      if (*end || t < 1 || t > 1024) {
-        fprintf(stderr, "sphsoil run: --threads must be an integer >= 1, got '%s'\n", argv[i]);
-        return EXIT_USAGE;
-      }
-      threads = (int)t;
-    } else if (!strcmp(argv[i], "--quiet") || !strcmp(argv[i], "-q")) {
-      quiet = 1;
-    } else if (argv[i][0] == '-' || case_path) {
-      fprintf(stderr, "sphsoil run: unexpected argument '%s'\n%s", argv[i], usage_text);
-      return EXIT_USAGE;
-    } else {
-      case_path = argv[i];
-    }
+  char *end;
+  const double v = strtod(arg, &end);
+  if (*end || !(v > 0.0) || !isfinite(v)) {
+    fprintf(stderr, "sphsoil %s: %s must be a number of seconds > 0, got '%s'\n", cmd, opt, arg);
+    return -1.0;
   }
-  if (!case_path) {
-    fputs("usage: sphsoil run CASE.json [-o OUT.h5] [--threads N] [--quiet]\n", stderr);
-    return EXIT_USAGE;
-  }
-  sphsoil_case *c = NULL;
-  int rc = load_case(case_path, &c);
-  if (rc)
-    return rc;
-  char *def_out = out ? NULL : default_output(c, case_path);
-  const char *out_path = out ? out : def_out;
-  if (!quiet)
-    fprintf(stderr, "%s: %zu particles, %.4g s simulated, ~%.3g steps, %d thread%s -> %s\n",
-            case_path, sphsoil_case_particle_count(c), sphsoil_case_end_time(c),
-            sphsoil_case_estimated_steps(c), threads, threads == 1 ? "" : "s", out_path);
-  char err[1024];
-  sphsoil_sim *sim = NULL;
-  sphsoil_status st = sphsoil_sim_create(c, &sim, err, sizeof err);
-  sphsoil_case_destroy(c);
-  if (st != SPHSOIL_OK) {
-    fprintf(stderr, "sphsoil: %s\n", err);
-    free(def_out);
-    return st == SPHSOIL_ERR_CASE ? EXIT_CASE : EXIT_INTERNAL;
-  }
-  sphsoil_sim_set_threads(sim, threads);
-  if (sphsoil_sim_open_output(sim, out_path) != SPHSOIL_OK) {
-    fprintf(stderr, "sphsoil: %s\n", sphsoil_sim_errmsg(sim));
-    sphsoil_sim_destroy(sim);
-    free(def_out);
-    return EXIT_IO;
-  }
+  return v;
+}
+
+/* Run an opened simulation to the end, close its output, print the
+ * summary; the exit code. */
+static int run_to_end(sphsoil_sim *sim, const char *out_path, int quiet)
+{
   progress_state ps = {isatty(STDERR_FILENO), quiet, 0.0};
   sphsoil_sim_set_progress_callback(sim, on_progress, &ps, ps.tty ? 0.2 : 2.0);
   g_running_sim = sim;
@@ -262,7 +228,7 @@ static int cmd_run(int argc, char **argv)
   sigaction(SIGINT, &sa, NULL);
   sigaction(SIGTERM, &sa, NULL);
   const double w0 = wall_now();
-  st = sphsoil_sim_run(sim);
+  sphsoil_status st = sphsoil_sim_run(sim);
   const double wall = wall_now() - w0;
   g_running_sim = NULL;
   if (ps.tty && !quiet)
@@ -274,7 +240,6 @@ static int cmd_run(int argc, char **argv)
     fprintf(stderr, "sphsoil: %s\n", sphsoil_sim_errmsg(sim));
   print_summary(sim, out_path, wall, st);
   sphsoil_sim_destroy(sim);
-  free(def_out);
   if (cst != SPHSOIL_OK)
     return EXIT_IO;
   switch (st) {
@@ -287,6 +252,166 @@ static int cmd_run(int argc, char **argv)
   }
 }
 
+/* The options run and resume share: -o, --threads, --quiet and the
+ * checkpoint intervals.  Returns 0, EXIT_USAGE, or -1 for "not one of
+ * them" (argv[*i] is then the caller's). */
+typedef struct run_opts {
+  const char *out;
+  int threads, quiet;
+  double ckpt_every, ckpt_wall;
+} run_opts;
+
+static int run_option(const char *cmd, int argc, char **argv, int *i, run_opts *o)
+{
+  const char *a = argv[*i];
+  if (!strcmp(a, "-o") && *i + 1 < argc) {
+    o->out = argv[++*i];
+  } else if (!strcmp(a, "--threads") && *i + 1 < argc) {
+    char *end;
+    long t = strtol(argv[++*i], &end, 10);
+    if (*end || t < 1 || t > 1024) {
+      fprintf(stderr, "sphsoil %s: --threads must be an integer >= 1, got '%s'\n", cmd, argv[*i]);
+      return EXIT_USAGE;
+    }
+    o->threads = (int)t;
+  } else if (!strcmp(a, "--quiet") || !strcmp(a, "-q")) {
+    o->quiet = 1;
+  } else if (!strcmp(a, "--checkpoint-every") && *i + 1 < argc) {
+    if ((o->ckpt_every = parse_seconds(cmd, a, argv[++*i])) < 0)
+      return EXIT_USAGE;
+  } else if (!strcmp(a, "--checkpoint-wall") && *i + 1 < argc) {
+    if ((o->ckpt_wall = parse_seconds(cmd, a, argv[++*i])) < 0)
+      return EXIT_USAGE;
+  } else {
+    return -1;
+  }
+  return 0;
+}
+
+static int cmd_run(int argc, char **argv)
+{
+  const char *case_path = NULL;
+  run_opts o = {NULL, default_threads(), 0, 0.0, 0.0};
+  for (int i = 0; i < argc; i++) {
+    const int r = run_option("run", argc, argv, &i, &o);
+    if (r > 0)
+      return r;
+    if (r == 0)
+      continue;
+    if (argv[i][0] == '-' || case_path) {
+      fprintf(stderr, "sphsoil run: unexpected argument '%s'\n%s", argv[i], usage_text);
+      return EXIT_USAGE;
+    }
+    case_path = argv[i];
+  }
+  if (!case_path) {
+    fputs("usage: sphsoil run CASE.json [-o OUT.h5] [--threads N] [--quiet] "
+          "[--checkpoint-every T] [--checkpoint-wall W]\n",
+          stderr);
+    return EXIT_USAGE;
+  }
+  sphsoil_case *c = NULL;
+  int rc = load_case(case_path, &c);
+  if (rc)
+    return rc;
+  char *def_out = o.out ? NULL : default_output(c, case_path);
+  const char *out_path = o.out ? o.out : def_out;
+  if (!o.quiet)
+    fprintf(stderr, "%s: %zu particles, %.4g s simulated, ~%.3g steps, %d thread%s -> %s\n",
+            case_path, sphsoil_case_particle_count(c), sphsoil_case_end_time(c),
+            sphsoil_case_estimated_steps(c), o.threads, o.threads == 1 ? "" : "s", out_path);
+  char err[1024];
+  sphsoil_sim *sim = NULL;
+  sphsoil_status st = sphsoil_sim_create(c, &sim, err, sizeof err);
+  sphsoil_case_destroy(c);
+  if (st != SPHSOIL_OK) {
+    fprintf(stderr, "sphsoil: %s\n", err);
+    free(def_out);
+    return st == SPHSOIL_ERR_CASE ? EXIT_CASE : EXIT_INTERNAL;
+  }
+  sphsoil_sim_set_threads(sim, o.threads);
+  if (sphsoil_sim_open_output(sim, out_path) != SPHSOIL_OK ||
+      ((o.ckpt_every > 0 || o.ckpt_wall > 0) &&
+       sphsoil_sim_set_checkpoint(sim, NULL, o.ckpt_every, o.ckpt_wall) != SPHSOIL_OK)) {
+    fprintf(stderr, "sphsoil: %s\n", sphsoil_sim_errmsg(sim));
+    sphsoil_sim_destroy(sim);
+    free(def_out);
+    return EXIT_IO;
+  }
+  rc = run_to_end(sim, out_path, o.quiet);
+  free(def_out);
+  return rc;
+}
+
+/* sphsoil resume OUT.h5: continue the run that wrote OUT.h5 from its last
+ * checkpoint (OUT.ckpt), with the case stored there, into OUT.h5 (or -o). */
+static int cmd_resume(int argc, char **argv)
+{
+  const char *result = NULL;
+  run_opts o = {NULL, default_threads(), 0, 0.0, 0.0};
+  for (int i = 0; i < argc; i++) {
+    const int r = run_option("resume", argc, argv, &i, &o);
+    if (r > 0)
+      return r;
+    if (r == 0)
+      continue;
+    if (argv[i][0] == '-' || result) {
+      fprintf(stderr, "sphsoil resume: unexpected argument '%s'\n%s", argv[i], usage_text);
+      return EXIT_USAGE;
+    }
+    result = argv[i];
+  }
+  if (!result) {
+    fputs("usage: sphsoil resume OUT.h5 [-o NEW.h5] [--threads N] [--quiet] "
+          "[--checkpoint-every T] [--checkpoint-wall W]\n",
+          stderr);
+    return EXIT_USAGE;
+  }
+  char ckpt[4096], err[1024];
+  if (sphsoil_checkpoint_default_path(result, ckpt, sizeof ckpt) != SPHSOIL_OK) {
+    fprintf(stderr, "sphsoil resume: path too long: %s\n", result);
+    return EXIT_USAGE;
+  }
+  if (access(ckpt, F_OK) != 0) {
+    sphsoil_result *r = NULL;
+    if (sphsoil_result_open(result, &r, err, sizeof err) == SPHSOIL_OK &&
+        strcmp(sphsoil_result_stop_reason(r), "finished") == 0) {
+      fprintf(stderr, "sphsoil resume: %s is finished: nothing to resume\n", result);
+      sphsoil_result_close(r);
+      return 0;
+    }
+    sphsoil_result_close(r);
+    fprintf(stderr,
+            "sphsoil resume: no checkpoint %s: the run wrote none (run it with "
+            "--checkpoint-every), so it can only be run again\n",
+            ckpt);
+    return EXIT_IO;
+  }
+  sphsoil_sim *sim = NULL;
+  sphsoil_status st = sphsoil_sim_create_from_checkpoint(ckpt, NULL, &sim, err, sizeof err);
+  if (st != SPHSOIL_OK) {
+    fprintf(stderr, "sphsoil resume: %s\n", err);
+    return st == SPHSOIL_ERR_CASE ? EXIT_CASE : st == SPHSOIL_ERR_NOMEM ? EXIT_INTERNAL : EXIT_IO;
+  }
+  sphsoil_sim_set_threads(sim, o.threads);
+  const char *out_path = o.out ? o.out : result;
+  if (sphsoil_sim_resume_output(sim, result, out_path) != SPHSOIL_OK) {
+    fprintf(stderr, "sphsoil resume: %s\n", sphsoil_sim_errmsg(sim));
+    sphsoil_sim_destroy(sim);
+    return EXIT_IO;
+  }
+  if (o.ckpt_every > 0 || o.ckpt_wall > 0) {
+    char np[4096];
+    sphsoil_checkpoint_default_path(out_path, np, sizeof np);
+    sphsoil_sim_set_checkpoint(sim, np, o.ckpt_every, o.ckpt_wall);
+  }
+  if (!o.quiet)
+    fprintf(stderr, "%s: resumed from %s at t = %.6g s (step %ld), %d thread%s -> %s\n", result,
+            ckpt, sphsoil_sim_time(sim), sphsoil_sim_step(sim), o.threads,
+            o.threads == 1 ? "" : "s", out_path);
+  return run_to_end(sim, out_path, o.quiet);
+}
+
 int main(int argc, char **argv)
 {
   if (argc < 2) {
@@ -296,6 +421,8 @@ int main(int argc, char **argv)
   const char *cmd = argv[1];
   if (!strcmp(cmd, "run"))
     return cmd_run(argc - 2, argv + 2);
+  if (!strcmp(cmd, "resume"))
+    return cmd_resume(argc - 2, argv + 2);
   if (!strcmp(cmd, "check"))
     return cmd_check(argc - 2, argv + 2);
   if (!strcmp(cmd, "serve"))
