@@ -5,6 +5,8 @@
 #   make asan       the test suites under AddressSanitizer + UBSan (build-asan/)
 #   make bench      the benchmark program (not part of check)
 #   make validate   long validation runs (not part of check)
+#   make validate-restart   runs killed and resumed against uninterrupted
+#                   ones (docs/restart.md; long, not part of check)
 #   make test-web   the web page in headless Chromium (not part of check;
 #                   skips when chromium is not installed)
 #   make install PREFIX=/usr/local
@@ -71,7 +73,8 @@ STATIC := $(BUILD)/libsphsoil.a
 SHARED := $(BUILD)/libsphsoil.so
 PROGRAM := $(BUILD)/sphsoil
 
-.PHONY: case-reference all check check-python check-scalar asan bench validate install clean format \
+.PHONY: case-reference all check check-python check-scalar asan bench validate validate-restart \
+	install clean format \
 	format-check tests test-paraview test-web
 
 all: $(STATIC) $(SHARED) $(PROGRAM) $(BUILD)/sphsoil.pc
@@ -185,6 +188,14 @@ check-scalar: $(PROGRAM)
 
 validate: all
 	./scripts/validate.sh
+
+# The restart demonstration (docs/restart.md): compression case 2 and the
+# embankment at dx 0.2 m, each killed at 20 random moments (some inside a
+# checkpoint write) and resumed, on 1 and 2 threads, against uninterrupted
+# runs (h5diff, exact).  Long: not part of check.
+RESTART_CASES ?= cases/compression_case2.json cases/embankment_dx02.json
+validate-restart: $(PROGRAM)
+	python3 scripts/validate_restart.py --bin $(PROGRAM) $(RESTART_CASES)
 
 # The XDMF sidecars in ParaView, headless (scripts/test_paraview.sh); exit 0
 # with "SKIP" when pvpython is not installed.

@@ -64,7 +64,8 @@ typedef enum sphsoil_status {
   SPHSOIL_ERR_RANGE = 9,     /**< index or buffer size out of range */
   SPHSOIL_ERR_NOTFOUND = 10, /**< no field, series or frame of that name */
   SPHSOIL_ERR_MATERIAL = 11, /**< the constitutive update failed */
-  SPHSOIL_ERR_INTERNAL = 12  /**< a bug: please report it */
+  SPHSOIL_ERR_INTERNAL = 12, /**< a bug: please report it */
+  SPHSOIL_ERR_CUT_SHORT = 13 /**< a result file whose writer died before closing it */
 } sphsoil_status;
 
 /** Static text for a status code ("ok", "out of memory", ...). */
@@ -353,8 +354,20 @@ SPHSOIL_API int sphsoil_sim_resumed_from(const sphsoil_sim *sim, double *time, l
 
 typedef struct sphsoil_result sphsoil_result;
 
+/**
+ * Open a result file.  A file whose writer ended without closing it (the
+ * run was killed, crashed or ran out of disk space: stop_reason still
+ * "running" and no process writing it) gives SPHSOIL_ERR_CUT_SHORT with
+ * the message saying so, and still a handle in *out that reads what was
+ * written up to then (the caller closes it); a file shorter than its own
+ * metadata gives SPHSOIL_ERR_CUT_SHORT and no handle.  A file being
+ * written (by this process or another that holds HDF5's file lock) opens
+ * with SPHSOIL_OK and stop_reason "running".
+ */
 SPHSOIL_API sphsoil_status sphsoil_result_open(const char *path, sphsoil_result **out, char *errbuf,
                                                size_t errbuf_size);
+/** 1 when r was opened with SPHSOIL_ERR_CUT_SHORT. */
+SPHSOIL_API int sphsoil_result_cut_short(const sphsoil_result *r);
 SPHSOIL_API void sphsoil_result_close(sphsoil_result *r);
 SPHSOIL_API const char *sphsoil_result_errmsg(const sphsoil_result *r);
 /** The effective case JSON stored in the file. */

@@ -49,6 +49,7 @@ struct sphsoil_result {
   char **series_descr; /* and its "description" */
   size_t series_len;   /* the shortest series (they are equal unless cut short) */
   int unlocked;        /* opened without the file lock (being written) */
+  int cut_short;       /* stop_reason "running" and no writer: the run died */
 };
 
 static void set_msg(const sphsoil_result *r, const char *fmt, ...)
@@ -306,12 +307,30 @@ sphsoil_status sphsoil_result_open(const char *path, sphsoil_result **out, char 
   r->file = h5util_open_read(path, &r->unlocked, detail, sizeof detail);
   if (r->file < 0) {
     h5util_quiet_end(&q);
+    if (strstr(detail, "truncated file")) {
+      /* shorter than its own metadata says: cut off by a crash, a full
+       * disk or an incomplete copy */
+      set_msg(r, "result %s is cut short (%s): the run that wrote it died or the disk was full",
+              path, detail);
+      put_err(errbuf, errbuf_size, r->msg);
+      sphsoil_result_close(r);
+      return SPHSOIL_ERR_CUT_SHORT;
+    }
     set_msg(r, "cannot open result %s%s%s", path, detail[0] ? ": " : "", detail);
     put_err(errbuf, errbuf_size, r->msg);
     sphsoil_result_close(r);
     return SPHSOIL_ERR_HDF5;
   }
   st = load(r);
+  if (st == SPHSOIL_OK && strcmp(r->stop_reason, "running") == 0 && !r->unlocked) {
+    /* "running" until the writer closes the file.  A writer in another
+     * process holds HDF5's file lock (unlocked = 1); one in this process
+     * shares the file, opened for writing.  With neither, the writer
+     * ended without closing it. */
+    unsigned intent = 0;
+    if (H5Fget_intent(r->file, &intent) < 0 || !(intent & H5F_ACC_RDWR))
+      r->cut_short = 1;
+  }
   H5Eclear2(H5E_DEFAULT);
   h5util_quiet_end(&q);
   if (st != SPHSOIL_OK) {
@@ -320,6 +339,15 @@ sphsoil_status sphsoil_result_open(const char *path, sphsoil_result **out, char 
     return st;
   }
   *out = r;
+  if (r->cut_short) {
+    set_msg(r,
+            "result %s is cut short: the run that wrote it ended without closing it (killed, "
+            "crashed or out of disk space); its %zu frames and %zu series rows up to then are "
+            "readable, a checkpoint may continue it (sphsoil resume)",
+            path, r->nframes, r->series_len);
+    put_err(errbuf, errbuf_size, r->msg);
+    return SPHSOIL_ERR_CUT_SHORT;
+  }
   return SPHSOIL_OK;
 }
 
@@ -341,6 +369,11 @@ const char *sphsoil_result_version(const sphsoil_result *r)
 const char *sphsoil_result_stop_reason(const sphsoil_result *r)
 {
   return r ? r->stop_reason : "";
+}
+
+int sphsoil_result_cut_short(const sphsoil_result *r)
+{
+  return r ? r->cut_short : 0;
 }
 
 size_t sphsoil_result_particle_count(const sphsoil_result *r)

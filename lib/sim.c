@@ -412,6 +412,13 @@ static sphsoil_status open_output_at(sphsoil_sim *s, const char *path, int resum
     }
   if (resumed)
     return SPHSOIL_OK;
+  {
+    /* A checkpoint of an earlier run of this name belongs to the frames
+     * the truncated file no longer has. */
+    char ck[4096];
+    if (sphsoil_checkpoint_default_path(path, ck, sizeof ck) == SPHSOIL_OK)
+      remove(ck);
+  }
   if (write_frame(s))
     return SPHSOIL_ERR_HDF5;
   s->next_frame_t = s->stage_t0 + s->cfg->stages[s->stage].output_interval;

@@ -19,6 +19,7 @@ const char *sphsoil_status_string(sphsoil_status status)
   case SPHSOIL_ERR_NOTFOUND: return "not found";
   case SPHSOIL_ERR_MATERIAL: return "constitutive update failed";
   case SPHSOIL_ERR_INTERNAL: return "internal error";
+  case SPHSOIL_ERR_CUT_SHORT: return "result file cut short";
   }
   return "unknown status";
 }

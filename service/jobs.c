@@ -1269,6 +1269,10 @@ jobs_rc jobs_open_result_handle(jobs *J, const char *id, sphsoil_result **res, c
       } else {
         const sphsoil_status s = sphsoil_result_open(path, res, err, errlen);
         rc = s == SPHSOIL_OK ? JOBS_OK : s == SPHSOIL_ERR_NOMEM ? JOBS_NOMEM : JOBS_IO;
+        if (s != SPHSOIL_OK) { /* a file cut short: refused, the message says so */
+          sphsoil_result_close(*res);
+          *res = NULL;
+        }
       }
       pthread_mutex_unlock(&jb->file_mu);
     }

@@ -386,6 +386,11 @@ static int plot_files(const plot_args *a)
   for (size_t i = 0; i < a->nfiles; i++) {
     char errbuf[1024];
     sphsoil_status st = sphsoil_result_open(a->files[i], &res[i], errbuf, sizeof errbuf);
+    if (st == SPHSOIL_ERR_CUT_SHORT && res[i]) {
+      /* drawn, but never without saying what it is */
+      fprintf(stderr, "sphsoil plot: warning: %s\n", errbuf);
+      st = SPHSOIL_OK;
+    }
     if (st != SPHSOIL_OK) {
       fprintf(stderr, "sphsoil plot: %s\n", errbuf);
       rc = st == SPHSOIL_ERR_NOMEM ? EXIT_INTERNAL : EXIT_IO;

@@ -89,8 +89,10 @@ int svc_series_from_sim(const sphsoil_sim *sim, svc_series *s)
 int svc_series_from_result(const char *path, svc_series *s, char *err, size_t errlen)
 {
   sphsoil_result *r = NULL;
-  if (sphsoil_result_open(path, &r, err, errlen) != SPHSOIL_OK)
+  if (sphsoil_result_open(path, &r, err, errlen) != SPHSOIL_OK) {
+    sphsoil_result_close(r); /* a file cut short: refused, saying so */
     return -1;
+  }
   const size_t nc = sphsoil_result_series_count(r), len = sphsoil_result_series_length(r);
   int rc = 0;
   if (svc_series_alloc(s, nc, len)) {

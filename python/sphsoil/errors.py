@@ -21,6 +21,7 @@ class Status(enum.IntEnum):
     ERR_NOTFOUND = 10
     ERR_MATERIAL = 11
     ERR_INTERNAL = 12
+    ERR_CUT_SHORT = 13
 
     @classmethod
     def of(cls, code):

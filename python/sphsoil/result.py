@@ -21,12 +21,19 @@ class Result(Handle):
 
     _what, _destroy = "result", "sphsoil_result_close"
 
-    def __init__(self, path):
+    def __init__(self, path, allow_cut_short=False):
+        """A file whose run died before closing it (``cut_short``) raises
+        SphsoilError (status ERR_CUT_SHORT, the library's message) unless
+        ``allow_cut_short``: then what it holds up to then is read, and
+        ``cut_short`` is True."""
         self.path = os.fspath(path)
         err = ctypes.create_string_buffer(1024)
         h = ctypes.c_void_p()
         st = lib.sphsoil_result_open(enc(self.path), ctypes.byref(h), err, len(err))
-        if st != Status.OK:
+        self.cut_short = st == Status.ERR_CUT_SHORT
+        if st != Status.OK and not (self.cut_short and allow_cut_short and h.value):
+            if h.value:
+                lib.sphsoil_result_close(h)
             raise SphsoilError(st, err.value.decode("utf-8", "replace"))
         self._h = h.value
         self.particle_count = int(lib.sphsoil_result_particle_count(self._h))
