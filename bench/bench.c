@@ -28,8 +28,10 @@
  *   thread; --lanes: SIMD level of the pair passes, 0 scalar, 1 AVX2, 2
  *   AVX-512 (defaults: the library's).
  *        sphsoil-bench --case FILE [--out OUT.h5] [--threads T] [--max-steps S]
- *                      [--omp-min H,L] [--lanes L]
- *   runs a case file and prints its phase times and output share.
+ *                      [--omp-min H,L] [--lanes L] [--checkpoint-wall W]
+ *   runs a case file and prints its phase times and output share;
+ *   --checkpoint-wall W (with --out): checkpoints every W s of wall time
+ *   (60, the service's default), and their share of the run.
  */
 #define _POSIX_C_SOURCE 200809L
 #include <math.h>
@@ -175,6 +177,8 @@ static int run_row(long n_target, int threads, long steps, long warmup, double s
 /* --case FILE [--out OUT.h5] [--threads T] [--max-steps S]: run a case file
  * (to its end, or S steps) and print the phase times, the output share
  * among them. */
+static double ckpt_wall; /* --checkpoint-wall */
+
 static int run_case_file(const char *path, const char *out, int threads, long max_steps)
 {
   sphsoil_case *c = NULL;
@@ -195,7 +199,9 @@ static int run_case_file(const char *path, const char *out, int threads, long ma
   const double create_s = timers_now() - t_create;
   /* the run includes opening the file (it writes the first frame) */
   const double t0 = timers_now(), c0 = cpu_now();
-  if (out && sphsoil_sim_open_output(s, out) != SPHSOIL_OK) {
+  if (out &&
+      (sphsoil_sim_open_output(s, out) != SPHSOIL_OK ||
+       (ckpt_wall > 0 && sphsoil_sim_set_checkpoint(s, NULL, 0.0, ckpt_wall) != SPHSOIL_OK))) {
     fprintf(stderr, "bench: %s\n", sphsoil_sim_errmsg(s));
     return 1;
   }
@@ -224,6 +230,12 @@ static int run_case_file(const char *path, const char *out, int threads, long ma
   printf("  %-10s %9.3f s  %5.1f %%\n", "other", wall - sum, 100.0 * (wall - sum) / wall);
   printf("  output share (write_frame + record_series): %.2f %% of the run\n",
          100.0 * tm->sec[PH_OUTPUT] / wall);
+  if (ckpt_wall > 0)
+    printf("  checkpoints every %g s of wall time: %ld written, %.3f s in all (%.3f s each), "
+           "%.2f %% of the run\n",
+           ckpt_wall, s->ckpt_count, s->ckpt_seconds,
+           s->ckpt_count ? s->ckpt_seconds / (double)s->ckpt_count : 0.0,
+           100.0 * s->ckpt_seconds / wall);
   sphsoil_sim_destroy(s);
   return 0;
 }
@@ -270,6 +282,8 @@ int main(int argc, char **argv)
         sscanf(argv[i + 1], "%ld,%ld", &omp_heavy, &omp_light);
       else if (!strcmp(argv[i], "--lanes"))
         lanes = atol(argv[i + 1]);
+      else if (!strcmp(argv[i], "--checkpoint-wall"))
+        ckpt_wall = atof(argv[i + 1]);
     }
     return run_case_file(argv[2], out, th, ms);
   }

@@ -67,7 +67,11 @@ typedef struct job {
   double estimated_steps, end_time;
   double progress, sim_time; /* last known: final, or 0 while queued */
   long step;
-  int runs; /* times a worker started it */
+  int runs;            /* times a worker started it */
+  int resumes;         /* times it continued from a checkpoint */
+  double resumed_t;    /* simulated time of the last of them, s */
+  long resumed_step;   /* its step */
+  char resumed_at[32]; /* RFC 3339 */
   int cancel_requested;
   int creating; /* files not yet on disk: invisible */
   int deleted;  /* folder removed: never write it again */
@@ -101,6 +105,7 @@ struct jobs {
 #define SERIES_FILE "series.json"
 #define RESULT_FILE "result.h5"
 #define XDMF_FILE "result.xmf"
+#define CKPT_FILE "result.ckpt" /* sphsoil_checkpoint_default_path of RESULT_FILE */
 #define CASE_FILE "case.json"
 #define JOB_FILE "job.json"
 /* case.json is read back with this limit (it was accepted under --max-body,
@@ -230,13 +235,23 @@ static char *job_path(const jobs *J, const job *jb, const char *file)
 
 static void remove_results(const jobs *J, const job *jb)
 {
-  static const char *const files[] = {RESULT_FILE, XDMF_FILE, SERIES_FILE};
+  static const char *const files[] = {RESULT_FILE, XDMF_FILE,        SERIES_FILE,
+                                      CKPT_FILE,   CKPT_FILE ".tmp", RESULT_FILE ".resume.tmp"};
   for (size_t i = 0; i < sizeof files / sizeof files[0]; i++) {
     char *p = job_path(J, jb, files[i]);
     if (p)
       unlink(p);
     free(p);
   }
+}
+
+/* 1 when the job's folder holds a checkpoint to resume from. */
+static int has_checkpoint(const jobs *J, const job *jb)
+{
+  char *p = job_path(J, jb, CKPT_FILE);
+  const int yes = p && access(p, F_OK) == 0;
+  free(p);
+  return yes;
 }
 
 /* ---- JSON of a job ---------------------------------------------------------- */
@@ -296,6 +311,15 @@ static cJSON *job_json(const jobs *J, const job *jb, int for_disk)
   add_opt_str(o, "error", jb->error);
   add_opt_str(o, "stop_reason", jb->stop_reason);
   cJSON_AddNumberToObject(o, "runs", jb->runs);
+  cJSON_AddNumberToObject(o, "resumes", jb->resumes);
+  if (jb->resumes > 0) {
+    cJSON *r = cJSON_AddObjectToObject(o, "resumed_from");
+    if (r) {
+      cJSON_AddNumberToObject(r, "time", jb->resumed_t);
+      cJSON_AddNumberToObject(r, "step", (double)jb->resumed_step);
+      add_time(r, "at", jb->resumed_at);
+    }
+  }
   if (for_disk)
     return o;
   if (wall >= 0)
@@ -427,6 +451,13 @@ static job *load_job(const jobs *J, const char *id, char *why, size_t whylen)
   jb->sim_time = get_num(o, "time", 0);
   jb->step = (long)get_num(o, "step", 0);
   jb->runs = (int)get_num(o, "runs", 0);
+  jb->resumes = (int)get_num(o, "resumes", 0);
+  {
+    const cJSON *r = cJSON_GetObjectItemCaseSensitive(o, "resumed_from");
+    jb->resumed_t = get_num(r, "time", 0);
+    jb->resumed_step = (long)get_num(r, "step", 0);
+    copy_stamp(jb->resumed_at, sizeof jb->resumed_at, get_str(r, "at"));
+  }
   cJSON_Delete(o);
   return jb;
 }
@@ -533,8 +564,9 @@ static int load_all(jobs *J, char *err, size_t errlen)
     job *jb = J->v[i];
     if (jb->status != ST_QUEUED && jb->status != ST_RUNNING)
       continue;
-    /* run again from the start: what a stopped or crashed run left is
-     * not a result */
+    /* queued again: it resumes from its checkpoint when it has one
+     * (start_sim), else what a stopped or crashed run left is not a
+     * result and it runs from the start */
     const int was_running = jb->status == ST_RUNNING;
     jb->status = ST_QUEUED;
     jb->started[0] = '\0';
@@ -542,7 +574,8 @@ static int load_all(jobs *J, char *err, size_t errlen)
     jb->step = 0;
     set_str(&jb->stop_reason, NULL);
     set_str(&jb->error, NULL);
-    remove_results(J, jb);
+    if (!has_checkpoint(J, jb))
+      remove_results(J, jb);
     if (was_running)
       job_persist(J, jb);
     J->requeued++;
@@ -693,24 +726,67 @@ typedef struct run_outcome {
 
 /* The job's sim, writing result: NULL with out->err set when it cannot be
  * made (out->have_result says whether a file was left). */
+/* Continue the job from its checkpoint into its result file: the sim, or
+ * NULL (logged) when there is none or it cannot be used. */
+static sphsoil_sim *resume_sim(jobs *J, job *jb, const sphsoil_case *c, const char *result)
+{
+  char *ckpt = job_path(J, jb, CKPT_FILE);
+  char err[1024];
+  sphsoil_sim *sim = NULL;
+  if (!ckpt || access(ckpt, F_OK) != 0) {
+    free(ckpt);
+    return NULL;
+  }
+  if (sphsoil_sim_create_from_checkpoint(ckpt, c, &sim, err, sizeof err) != SPHSOIL_OK) {
+    svc_log("job %s: cannot resume, runs from the start: %s", jb->id, err);
+  } else if (sphsoil_sim_set_threads(sim, J->cfg->threads) != SPHSOIL_OK ||
+             sphsoil_sim_resume_output(sim, result, result) != SPHSOIL_OK) {
+    svc_log("job %s: cannot resume, runs from the start: %s", jb->id, sphsoil_sim_errmsg(sim));
+    sphsoil_sim_destroy(sim);
+    sim = NULL;
+  } else {
+    double t = 0;
+    long step = 0;
+    sphsoil_sim_resumed_from(sim, &t, &step);
+    pthread_mutex_lock(&J->mu);
+    jb->resumes++;
+    jb->resumed_t = t;
+    jb->resumed_step = step;
+    svc_format_time(svc_wall_now(), jb->resumed_at, sizeof jb->resumed_at);
+    pthread_mutex_unlock(&J->mu);
+    svc_log("job %s resumed from its checkpoint at t = %.6g s (step %ld)", jb->id, t, step);
+    job_persist(J, jb);
+  }
+  free(ckpt);
+  return sim;
+}
+
 static sphsoil_sim *start_sim(jobs *J, job *jb, const char *result, run_outcome *out)
 {
   sphsoil_case *c = result ? load_case(J, jb, out->err, sizeof out->err) : NULL;
   sphsoil_sim *sim = NULL;
+  int resumed = 0;
   if (c) {
-    if (sphsoil_sim_create(c, &sim, out->err, sizeof out->err) != SPHSOIL_OK)
+    sim = resume_sim(J, jb, c, result);
+    resumed = sim != NULL;
+    if (!sim && sphsoil_sim_create(c, &sim, out->err, sizeof out->err) != SPHSOIL_OK)
       sim = NULL;
     sphsoil_case_destroy(c);
   } else if (!result) {
     snprintf(out->err, sizeof out->err, "out of memory");
   }
-  if (sim && (sphsoil_sim_set_threads(sim, J->cfg->threads) != SPHSOIL_OK ||
-              sphsoil_sim_open_output(sim, result) != SPHSOIL_OK)) {
+  if (sim && !resumed &&
+      (sphsoil_sim_set_threads(sim, J->cfg->threads) != SPHSOIL_OK ||
+       sphsoil_sim_open_output(sim, result) != SPHSOIL_OK)) {
     snprintf(out->err, sizeof out->err, "%s", sphsoil_sim_errmsg(sim));
     sphsoil_sim_destroy(sim);
     sim = NULL;
     out->have_result = access(result, F_OK) == 0;
   }
+  /* checkpoints next to result.h5 (CKPT_FILE), by wall time */
+  if (sim && J->cfg->checkpoint_wall > 0.0 &&
+      sphsoil_sim_set_checkpoint(sim, NULL, 0.0, J->cfg->checkpoint_wall) != SPHSOIL_OK)
+    svc_log("job %s: no checkpoints: %s", jb->id, sphsoil_sim_errmsg(sim));
   return sim;
 }
 
@@ -783,9 +859,15 @@ static void end_job(jobs *J, job *jb, const run_outcome *out)
 {
   const job_status final = out->final;
   if (final == ST_QUEUED) {
-    remove_results(J, jb);
+    /* stopped for a shutdown: the next service resumes it from its
+     * checkpoint, if it wrote one */
+    if (!has_checkpoint(J, jb))
+      remove_results(J, jb);
   } else if (out->have_result) {
-    char serr[512];
+    char serr[512], *ck = job_path(J, jb, CKPT_FILE);
+    if (ck)
+      unlink(ck); /* ended: nothing to resume (a finished run removed it already) */
+    free(ck);
     pthread_mutex_lock(&jb->file_mu);
     if (write_series_file(J, jb, serr, sizeof serr))
       svc_log("job %s: no %s: %s", jb->id, SERIES_FILE, serr);

@@ -40,6 +40,9 @@ static const char help_text[] =
     "  --data DIR                job folders live in DIR/jobs (./sphsoil-data)\n"
     "  --workers N               jobs that run at the same time (1)\n"
     "  --threads N               OpenMP threads per job (1)\n"
+    "  --checkpoint-every S      checkpoint running jobs every S s of wall time (60;\n"
+    "                            0: never); after a stop or a crash a job resumes\n"
+    "                            exactly from its last checkpoint\n"
     "  --max-body BYTES          largest POST body, suffix K, M or G allowed (8M)\n"
     "  --max-particles N         particles per job (2e6)\n"
     "  --max-particle-steps N    particles x estimated time steps per job (1e12)\n"
@@ -190,6 +193,12 @@ static int take_option(svc_config *cfg, const char *name, const char *val, const
     if (parse_long(val, 1, 1024, &l))
       return usage_error("--threads: '%s' is not an integer in 1..1024", val);
     cfg->threads = (int)l;
+  } else if (!strcmp(name, "--checkpoint-every")) {
+    char *end;
+    const double v = strtod(val, &end);
+    if (*end || !(v >= 0.0) || !isfinite(v))
+      return usage_error("--checkpoint-every: '%s' is not a number of seconds >= 0", val);
+    cfg->checkpoint_wall = v;
   } else if (!strcmp(name, "--max-body")) {
     if (parse_size(val, &cfg->max_body))
       return usage_error("--max-body: '%s' is not a size (bytes, or with K, M, G)", val);
@@ -337,6 +346,7 @@ int serve_main(int argc, char **argv)
                     .data_dir = "./sphsoil-data",
                     .workers = 1,
                     .threads = 1,
+                    .checkpoint_wall = 60.0,
                     .max_body = (size_t)8 << 20,
                     .max_particles = 2e6,
                     .max_particle_steps = 1e12,

@@ -30,6 +30,7 @@ typedef struct svc_config {
   const char *data_dir;      /* job folders live in data_dir/jobs */
   int workers;               /* jobs run at the same time */
   int threads;               /* OpenMP threads per job */
+  double checkpoint_wall;    /* s of wall time between a running job's checkpoints (0: none) */
   size_t max_body;           /* bytes of a POST body */
   double max_particles;      /* per job */
   double max_particle_steps; /* particles x estimated steps, per job */

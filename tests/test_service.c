@@ -1302,6 +1302,66 @@ static int run_program(const char *const *args, const char *out_path)
   return st;
 }
 
+/* A job killed with the service five times, each time while running, and
+ * resumed by the next service from its last checkpoint, ends with the
+ * result of `sphsoil run` of its case, bit for bit (docs/restart.md). */
+START_TEST(killed_job_resumes_exactly)
+{
+  svc s;
+  make_root(&s);
+  const char *const opts[] = {"--checkpoint-every", "0.3", NULL};
+  start_service(&s, opts, NULL);
+  char *text = case_text(3.0); /* ~17000 steps */
+  char *id = submit(&s, text);
+  cJSON_Delete(wait_status(&s, id, "running", 30));
+  const double t0 = now_s();
+  unsigned long long rng = 7;
+  int kills = 0;
+  for (int k = 0; k < 5; k++) {
+    sleep_ms(400 + (int)(600 * tu_rand(&rng)));
+    cJSON *j = job_get(&s, id);
+    const int running = !strcmp(jstr(j, "status"), "running");
+    cJSON_Delete(j);
+    if (!running)
+      break;
+    const int st = stop_service(&s, SIGKILL);
+    CHECK(WIFSIGNALED(st) && WTERMSIG(st) == SIGKILL, "status %d", st);
+    kills++;
+    start_service(&s, opts, NULL);
+  }
+  cJSON *j = wait_status(&s, id, "succeeded", 300);
+  const double wall = now_s() - t0;
+  const cJSON *from = cJSON_GetObjectItemCaseSensitive(j, "resumed_from");
+  CHECK(kills >= 3, "only %d kills while the job ran", kills);
+  CHECK(jnum(j, "runs") == kills + 1, "runs %g after %d kills", jnum(j, "runs"), kills);
+  CHECK(jnum(j, "resumes") >= 1 && from && jnum(from, "time") > 0.0 && is_rfc3339(jstr(from, "at")),
+        "resumes %g, resumed_from %s", jnum(j, "resumes"), from ? "given" : "missing");
+  fprintf(stderr,
+          "killed_job_resumes_exactly: %d kills, %g resumes (the last from t = %g s), %.2f s "
+          "from the first start to the end\n",
+          kills, jnum(j, "resumes"), jnum(from, "time"), wall);
+  cJSON_Delete(j);
+  char *got = download(&s, id, "resumed.h5");
+  stop_clean(&s);
+  /* the same case with `sphsoil run` */
+  char cpath[300], out[300], log[300];
+  snprintf(cpath, sizeof cpath, "%s/case.json", s.root);
+  snprintf(out, sizeof out, "%s/run.h5", s.root);
+  snprintf(log, sizeof log, "%s/run.log", s.root);
+  write_file(cpath, text, strlen(text));
+  const char *const args[] = {"run", cpath, "-o", out, "--threads", "1", "--quiet", NULL};
+  const double r0 = now_s();
+  const int st = run_program(args, log);
+  CHECK(WIFEXITED(st) && WEXITSTATUS(st) == 0, "sphsoil run: status %d", st);
+  fprintf(stderr, "killed_job_resumes_exactly: sphsoil run %.2f s\n", now_s() - r0);
+  compare_results(out, got);
+  free(got);
+  free(id);
+  free(text);
+  remove_root(&s);
+}
+END_TEST
+
 START_TEST(one_service_per_data_folder)
 {
   svc s;
@@ -1968,6 +2028,7 @@ static Suite *service_suite(void)
   tcase_add_test(tc, unstable_job_fails);
   tcase_add_test(tc, sigterm_requeues);
   tcase_add_test(tc, sigkill_restart);
+  tcase_add_test(tc, killed_job_resumes_exactly);
   tcase_add_test(tc, one_service_per_data_folder);
   tcase_add_test(tc, concurrent_clients);
   suite_add_tcase(s, tc);
