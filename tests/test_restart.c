@@ -202,6 +202,28 @@ START_TEST(layout_covers_state)
 }
 END_TEST
 
+/* A result file cut off (a copy of the first half): refused, saying so. */
+START_TEST(truncated_file_is_cut_short)
+{
+  char *half = tu_tmpname(".h5"), err[1024];
+  FILE *in = fopen(ref, "rb"), *out = fopen(half, "wb");
+  ck_assert(in && out);
+  const long len = (long)file_size(ref);
+  char *buf = malloc((size_t)len);
+  ck_assert(buf && fread(buf, 1, (size_t)len, in) == (size_t)len);
+  ck_assert(fwrite(buf, 1, (size_t)len / 2, out) == (size_t)len / 2);
+  fclose(in);
+  fclose(out);
+  free(buf);
+  sphsoil_result *r = NULL;
+  ck_assert_int_eq(sphsoil_result_open(half, &r, err, sizeof err), SPHSOIL_ERR_CUT_SHORT);
+  ck_assert_ptr_null(r);
+  ck_assert_msg(strstr(err, "cut short") && strstr(err, half), "%s", err);
+  remove(half);
+  free(half);
+}
+END_TEST
+
 START_TEST(killed_and_resumed_is_exact)
 {
   char *h5 = tu_tmpname(".h5"), *ckpt = tu_tmpname(".ckpt");
@@ -313,6 +335,7 @@ int main(void)
   TCase *tc = tcase_create("restart");
   tcase_set_timeout(tc, 900);
   tcase_add_test(tc, layout_covers_state);
+  tcase_add_test(tc, truncated_file_is_cut_short);
   tcase_add_test(tc, killed_and_resumed_is_exact);
   tcase_add_test(tc, full_disk_frame_and_checkpoint);
   suite_add_tcase(s, tc);

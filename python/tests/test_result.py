@@ -60,3 +60,32 @@ def test_reader_errors(result_file, tmp_path):
     bogus.write_text("not HDF5")
     with pytest.raises(sphsoil.SphsoilError):
         sphsoil.Result(bogus)
+
+
+def test_cut_short_file_is_reported(tmp_path):
+    """A run killed before it closed its file: Result says so (the library's
+    status ERR_CUT_SHORT) and reads it only when told to."""
+    import os
+    import signal
+    import subprocess
+    import time
+
+    from conftest import CASES, SPHSOIL_BIN
+
+    path = str(tmp_path / "killed.h5")
+    p = subprocess.Popen([SPHSOIL_BIN, "run", os.path.join(CASES, "compression_case1.json"),
+                          "-o", path, "--threads", "1", "--quiet"],
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    t0 = time.monotonic()
+    while p.poll() is None and time.monotonic() - t0 < 60 and (
+            not os.path.exists(path) or os.path.getsize(path) < 1200000):
+        time.sleep(0.01)
+    assert p.poll() is None, "the run ended before it could be killed"
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+    with pytest.raises(sphsoil.SphsoilError) as e:
+        sphsoil.Result(path)
+    assert e.value.status == sphsoil.Status.ERR_CUT_SHORT and "cut short" in str(e.value)
+    with sphsoil.Result(path, allow_cut_short=True) as r:
+        assert r.cut_short and r.stop_reason == "running" and r.frame_count >= 2
+        assert r.field("stress", 1).shape == (297, 4)
