@@ -367,10 +367,18 @@ static int record_series_untimed(sphsoil_sim *s)
     const series_store *ss = &s->series;
     if (h5out_append_series(s->out, ss->data + (ss->nrows - 1) * ss->ncols, err, sizeof err)) {
       sim_set_error(s, "%s", err);
+      snprintf(s->stop_reason, sizeof s->stop_reason, "error: %s", err);
       return -1;
     }
   }
   return 0;
+}
+
+/* The status of a failed record_series, write_frame or stage_end: the
+ * output's (the stop reason says "error: ..."), else out of memory. */
+static sphsoil_status output_failure(const sphsoil_sim *s)
+{
+  return strncmp(s->stop_reason, "error", 5) == 0 ? SPHSOIL_ERR_HDF5 : SPHSOIL_ERR_NOMEM;
 }
 
 /* Create the result file at path with the series so far; resumed: no
@@ -871,7 +879,7 @@ sphsoil_status sphsoil_sim_advance(sphsoil_sim *s, double t_target, long max_ste
       end = by_energy = 1;
     if (s->t >= s->next_series_t - tol) {
       if (record_series(s)) {
-        st = SPHSOIL_ERR_NOMEM;
+        st = output_failure(s);
         break;
       }
       while (s->next_series_t <= s->t + tol)
@@ -886,7 +894,7 @@ sphsoil_status sphsoil_sim_advance(sphsoil_sim *s, double t_target, long max_ste
         s->next_frame_t += sg->output_interval;
     }
     if (end && stage_end(s, by_energy)) {
-      st = SPHSOIL_ERR_NOMEM;
+      st = output_failure(s);
       break;
     }
     if (s->reorder_every > 0 && s->step % s->reorder_every == 0 && sim_reorder(s)) {
@@ -900,6 +908,9 @@ sphsoil_status sphsoil_sim_advance(sphsoil_sim *s, double t_target, long max_ste
       if (s->ckpt_every > 0.0)
         while (s->ckpt_next_t <= s->t)
           s->ckpt_next_t += s->ckpt_every;
+      /* the reordering has dropped the list (unless it could not bin the
+       * particles): the next step rebuilds it here as in a resumed run */
+      s->nbr.valid = 0;
       if (sim_checkpoint(s, s->ckpt_path)) {
         st = SPHSOIL_ERR_IO;
         break;

@@ -72,7 +72,7 @@ START_TEST(status_codes)
   ck_assert_str_eq(sphsoil_status_string(SPHSOIL_OK), "ok");
   ck_assert_int_eq(sphsoil_version_number(), SPHSOIL_VERSION_NUMBER);
   ck_assert_str_eq(sphsoil_version_string(), SPHSOIL_VERSION_STRING);
-  for (int st = 0; st <= SPHSOIL_ERR_INTERNAL; st++)
+  for (int st = 0; st <= SPHSOIL_ERR_CUT_SHORT; st++)
     ck_assert_str_ne(sphsoil_status_string((sphsoil_status)st), "unknown status");
   sphsoil_sim *out = (sphsoil_sim *)&out;
   char err[256];
