@@ -224,6 +224,42 @@ START_TEST(truncated_file_is_cut_short)
 }
 END_TEST
 
+/* The case key asks for checkpoints next to the result file; a run
+ * stopped by its caller is continued by `sphsoil resume` to the same end
+ * (when SPHSOIL_BIN names the program, as under make check). */
+START_TEST(case_key_and_sphsoil_resume)
+{
+  char *h5 = tu_tmpname(".h5"), ckpt[4200], err[1024];
+  ck_assert(sphsoil_checkpoint_default_path(h5, ckpt, sizeof ckpt) == SPHSOIL_OK);
+  ck_assert_str_eq(ckpt + strlen(ckpt) - 5, ".ckpt");
+  ck_assert(strncmp(ckpt, h5, strlen(h5) - 3) == 0);
+  sphsoil_case *c = tu_case_file(CASE1);
+  ck_assert(sphsoil_case_set_number(c, "output.checkpoint_interval", 0.1) == SPHSOIL_OK);
+  ck_assert(sphsoil_case_validate(c) == SPHSOIL_OK);
+  sphsoil_sim *s = tu_sim(c);
+  sphsoil_case_destroy(c);
+  ck_assert(sphsoil_sim_open_output(s, h5) == SPHSOIL_OK);
+  ck_assert(sphsoil_sim_advance(s, 0.35, 0) == SPHSOIL_OK);
+  sphsoil_sim_destroy(s); /* closes the file, "stopped"; the checkpoint stays */
+  ck_assert_msg(file_size(ckpt) > 0, "no checkpoint %s", ckpt);
+  ck_assert_msg(sphsoil_sim_create_from_checkpoint(ckpt, NULL, &s, err, sizeof err) == SPHSOIL_OK,
+                "%s", err);
+  double t;
+  ck_assert(sphsoil_sim_resumed_from(s, &t, NULL) && t >= 0.3 && t < 0.35);
+  sphsoil_sim_destroy(s);
+  const char *bin = getenv("SPHSOIL_BIN");
+  if (bin) {
+    char cmd[9000];
+    snprintf(cmd, sizeof cmd, "'%s' resume '%s' --threads 1 --quiet >/dev/null 2>&1", bin, h5);
+    ck_assert_int_eq(system(cmd), 0);
+    assert_same_results(ref, h5);
+    ck_assert_msg(file_size(ckpt) < 0, "the finished run left its checkpoint");
+  }
+  remove_outputs(h5, ckpt);
+  free(h5);
+}
+END_TEST
+
 START_TEST(killed_and_resumed_is_exact)
 {
   char *h5 = tu_tmpname(".h5"), *ckpt = tu_tmpname(".ckpt");
@@ -336,6 +372,7 @@ int main(void)
   tcase_set_timeout(tc, 900);
   tcase_add_test(tc, layout_covers_state);
   tcase_add_test(tc, truncated_file_is_cut_short);
+  tcase_add_test(tc, case_key_and_sphsoil_resume);
   tcase_add_test(tc, killed_and_resumed_is_exact);
   tcase_add_test(tc, full_disk_frame_and_checkpoint);
   suite_add_tcase(s, tc);

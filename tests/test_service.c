@@ -1311,14 +1311,14 @@ START_TEST(killed_job_resumes_exactly)
   make_root(&s);
   const char *const opts[] = {"--checkpoint-every", "0.3", NULL};
   start_service(&s, opts, NULL);
-  char *text = case_text(3.0); /* ~17000 steps */
+  char *text = case_text(6.0); /* ~35000 steps: it outlasts five kills on a fast machine */
   char *id = submit(&s, text);
   cJSON_Delete(wait_status(&s, id, "running", 30));
   const double t0 = now_s();
   unsigned long long rng = 7;
   int kills = 0;
   for (int k = 0; k < 5; k++) {
-    sleep_ms(400 + (int)(600 * tu_rand(&rng)));
+    sleep_ms(300 + (int)(400 * tu_rand(&rng)));
     cJSON *j = job_get(&s, id);
     const int running = !strcmp(jstr(j, "status"), "running");
     cJSON_Delete(j);
