@@ -349,6 +349,32 @@ SPHSOIL_API sphsoil_status sphsoil_point_step(sphsoil_point *p, const double dep
                                               const double target_sigma[4], double sigma_out[4]);
 
 /* ------------------------------------------------------------------------
+ * Earthquake engineering: Newmark's rigid-block sliding displacement
+ * ------------------------------------------------------------------------ */
+
+/**
+ * Newmark (1965) sliding displacement of a rigid block with yield
+ * acceleration yield_acceleration (k_y, m/s^2, >= 0) under the driving
+ * acceleration record (t[i], a[i]), i < n (s, m/s^2; n >= 1, times
+ * non-decreasing, equal consecutive times a jump).  One-directional
+ * sliding: a[i] is the acceleration that drives the block in its sliding
+ * direction (a body-force record toward the slope's toe as it is; a base
+ * acceleration toward the toe with its sign changed); the block slides
+ * while its relative velocity is positive or a > k_y, decelerating by
+ * k_y - a, and never slides back.  The record is linear between its points
+ * and 0 outside its span; the integration is exact for it.
+ * displacement (may be NULL) gets the displacement at each t[i] (m);
+ * final_displacement (may be NULL) the permanent displacement once the
+ * block has stopped after the record.  Bad input gives SPHSOIL_ERR_ARG and
+ * a message naming the point and the rule in errbuf (may be NULL).  No
+ * handle, no state: thread-safe.  docs/design.md section 2.19.
+ */
+SPHSOIL_API sphsoil_status sphsoil_newmark(const double *t, const double *a, size_t n,
+                                           double yield_acceleration, double *displacement,
+                                           double *final_displacement, char *errbuf,
+                                           size_t errbuf_size);
+
+/* ------------------------------------------------------------------------
  * The field table: every name sphsoil_sim_get_field knows, with its units
  * and meaning.  Static data: thread-safe, no handle needed.
  * ------------------------------------------------------------------------ */
