@@ -375,6 +375,86 @@ SPHSOIL_API sphsoil_status sphsoil_newmark(const double *t, const double *a, siz
                                            size_t errbuf_size);
 
 /* ------------------------------------------------------------------------
+ * Failure searches: the factor of safety by strength reduction and the
+ * yield acceleration (docs/design.md section 2.20)
+ *
+ * A search runs a case again and again ("trials") with one parameter p
+ * changed, and bisects for the p at which the body first fails:
+ *  - SPHSOIL_SEARCH_STRENGTH: p = F, the factor of safety; every material
+ *    with a c-phi strength gets c / F, c_r / F, sigma_t / F,
+ *    tan(phi) / F and tan(psi) / F (so psi_F <= phi_F);
+ *  - SPHSOIL_SEARCH_ACCELERATION: p = k_y (m/s^2), the yield acceleration;
+ *    every stage gets a constant horizontal body acceleration
+ *    direction * k (the case may have none of its own).
+ * A trial fails when a stage with until.kinetic_energy_ratio reaches its
+ * duration before its kinetic energy falls below that fraction of its
+ * peak (the body has not come to rest within the stated time); the case
+ * must have such a stage.  The trials are p = lo (must settle), p = hi
+ * (must fail), then midpoints until the bracket [stable, failed] is at
+ * most the tolerance wide.  A trial that blows up is an error.
+ * Iterate: sphsoil_fos_step runs one trial; sphsoil_fos_run all of them.
+ * With an output path the result file of the lowest failing trial is kept
+ * there (its frames show the mechanism: plastic_strain, displacement),
+ * with the root attributes "factor_of_safety" or "yield_acceleration"
+ * (float64, the bracket's midpoint) and "search" (JSON: criterion,
+ * reduction, range, tolerance, every trial) added when the search ends.
+ * The search copies what it needs of the case: the caller may destroy it.
+ * ------------------------------------------------------------------------ */
+
+typedef struct sphsoil_fos sphsoil_fos;
+
+typedef enum sphsoil_search_kind {
+  SPHSOIL_SEARCH_STRENGTH = 0,    /**< factor of safety F by strength reduction */
+  SPHSOIL_SEARCH_ACCELERATION = 1 /**< yield acceleration k_y, m/s^2 */
+} sphsoil_search_kind;
+
+/**
+ * A search over a valid case.  Defaults: strength range [0.5, 4],
+ * tolerance 0.01; acceleration range [0, 9.80665] m/s^2, tolerance
+ * 0.05 m/s^2, direction -1 (toward -x); 1 thread; no output.  A case
+ * without a settling stage, without a strength to reduce, or (acceleration)
+ * with an acceleration of its own gives SPHSOIL_ERR_CASE and a message
+ * naming the JSON path in errbuf.
+ */
+SPHSOIL_API sphsoil_status sphsoil_fos_create(const sphsoil_case *c, sphsoil_search_kind kind,
+                                              sphsoil_fos **out, char *errbuf, size_t errbuf_size);
+SPHSOIL_API void sphsoil_fos_destroy(sphsoil_fos *f);
+SPHSOIL_API const char *sphsoil_fos_errmsg(const sphsoil_fos *f);
+/** Search range [lo, hi] (strength: 0 < lo < hi; acceleration: 0 <= lo <
+ *  hi).  Before the first trial only (else SPHSOIL_ERR_STATE). */
+SPHSOIL_API sphsoil_status sphsoil_fos_set_range(sphsoil_fos *f, double lo, double hi);
+/** The search ends when failed - stable <= tolerance (> 0). */
+SPHSOIL_API sphsoil_status sphsoil_fos_set_tolerance(sphsoil_fos *f, double tolerance);
+/** Acceleration search: +1 pushes toward +x, -1 toward -x. */
+SPHSOIL_API sphsoil_status sphsoil_fos_set_direction(sphsoil_fos *f, int direction);
+SPHSOIL_API sphsoil_status sphsoil_fos_set_threads(sphsoil_fos *f, int n);
+/** Keep the lowest failing trial's result at path (NULL: none); the
+ *  trials are written to "<path>.trial.h5" meanwhile. */
+SPHSOIL_API sphsoil_status sphsoil_fos_set_output(sphsoil_fos *f, const char *path);
+/** Run the next trial (SPHSOIL_OK and nothing to do once done). */
+SPHSOIL_API sphsoil_status sphsoil_fos_step(sphsoil_fos *f);
+/** Run trials until the search ends. */
+SPHSOIL_API sphsoil_status sphsoil_fos_run(sphsoil_fos *f);
+/** 1 when the search has ended (bracketed, or out of the range). */
+SPHSOIL_API int sphsoil_fos_done(const sphsoil_fos *f);
+/** Stop the running trial (SPHSOIL_STOPPED); any thread or a signal handler. */
+SPHSOIL_API void sphsoil_fos_request_stop(sphsoil_fos *f);
+SPHSOIL_API size_t sphsoil_fos_trial_count(const sphsoil_fos *f);
+/** Trial i: its parameter, whether it failed, its wall time and how its
+ *  settling stages ended (owned by f).  Any pointer may be NULL. */
+SPHSOIL_API sphsoil_status sphsoil_fos_trial(const sphsoil_fos *f, size_t i, double *value,
+                                             int *failed, double *wall_seconds,
+                                             const char **stages);
+/**
+ * The result: *value the midpoint of the bracket, *stable the largest
+ * settled and *failed the smallest failed parameter (NaN when none).
+ * SPHSOIL_ERR_STATE before the end; SPHSOIL_ERR_RANGE when the lower end
+ * already fails or the upper end settles (the message says which).
+ */
+SPHSOIL_API sphsoil_status sphsoil_fos_result(sphsoil_fos *f, double *value, double *stable,
+                                              double *failed);
+
+/* ------------------------------------------------------------------------
  * The field table: every name sphsoil_sim_get_field knows, with its units
  * and meaning.  Static data: thread-safe, no handle needed.
  * ------------------------------------------------------------------------ */

@@ -168,3 +168,8 @@ const cfg_case *case_config(const sphsoil_case *c)
 {
   return c && c->valid ? c->cfg : NULL;
 }
+
+const char *case_base_dir(const sphsoil_case *c)
+{
+  return c ? c->base_dir : NULL;
+}

@@ -17,6 +17,10 @@
 /* The compiled configuration of a valid case (NULL when invalid). */
 const cfg_case *case_config(const sphsoil_case *c);
 
+/* The directory that relative file names of c resolve against (NULL: the
+ * current directory). */
+const char *case_base_dir(const sphsoil_case *c);
+
 /* Parse one material object (case syntax) into m, for the material point
  * driver.  Returns 0 (m then owns its model's parameter block: release it
  * with cfg_material_clear), or -1 with every error ("path: rule" lines) in

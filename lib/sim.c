@@ -508,6 +508,7 @@ static int stage_end(sphsoil_sim *s, int by_energy)
   lg->t_end = s->t;
   lg->step_end = s->step;
   lg->ke_end = s->prog_ke;
+  lg->settled = by_energy;
   if (by_energy)
     snprintf(lg->reason, sizeof lg->reason,
              "kinetic energy %.3g J/m below %.3g x its peak %.3g J/m after %.6g s", s->prog_ke,

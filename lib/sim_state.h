@@ -79,6 +79,7 @@ typedef struct stage_log {
   double t_start, t_end; /* s; t_end NaN while not ended */
   long step_start, step_end;
   double ke_end;    /* kinetic energy at the end, J/m */
+  int settled;      /* 1 when it ended by its kinetic-energy criterion */
   char reason[160]; /* why it ended */
 } stage_log;
 struct loads_vel;

@@ -36,11 +36,15 @@ static const char usage_text[] =
     "  check CASE.json     validate a case and print what would run\n"
     "  serve [options]     the HTTP job service (sphsoil serve --help)\n"
     "  plot OUT.h5 -o FILE.png [options]   draw a result (sphsoil plot --help)\n"
+    "  fos CASE.json [-o OUT.h5] [--threads N] [--range LO HI] [--tolerance T]\n"
+    "        factor of safety by strength reduction (bisection over runs)\n"
+    "  ky CASE.json [...] [--direction +x|-x]   yield acceleration, the same way\n"
     "  reference           print the case reference (Markdown)\n"
     "  version             print the version\n"
     "\n"
     "exit codes: 0 ok, 1 usage, 2 invalid case, 3 unstable run, 4 I/O or HDF5 error,\n"
-    "            5 stopped by a signal, 6 out of memory or internal error\n";
+    "            5 stopped by a signal, 6 out of memory or internal error,\n"
+    "            7 (fos, ky) the value lies outside the searched range\n";
 
 static sphsoil_sim *volatile g_running_sim;
 
@@ -302,6 +306,10 @@ int main(int argc, char **argv)
     return serve_main(argc - 2, argv + 2);
   if (!strcmp(cmd, "plot"))
     return plot_main(argc - 2, argv + 2);
+  if (!strcmp(cmd, "fos"))
+    return fos_main(argc - 2, argv + 2, 0);
+  if (!strcmp(cmd, "ky"))
+    return fos_main(argc - 2, argv + 2, 1);
   if (!strcmp(cmd, "reference")) {
     fputs(sphsoil_case_reference_markdown(), stdout);
     return 0;

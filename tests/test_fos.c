@@ -1,0 +1,270 @@
+/*
+ * test_fos.c -- the failure searches (lib/fos.c, sphsoil_fos_*): the
+ * factor of safety by strength reduction against the critical height of a
+ * vertical cut, and Bishop's simplified method (lib/bishop.c) against
+ * Taylor's slip circle and the infinite slope.  docs/design.md
+ * section 2.20.
+ */
+#define _GNU_SOURCE /* feenableexcept */
+#include <check.h>
+#include <cjson/cJSON.h>
+#include <fenv.h>
+#include <hdf5.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "bishop.h"
+#include "fos.h"
+#include "sphsoil.h"
+#include "testutil.h"
+
+/* cases/vertical_cut.json at dx = 0.1 m (10 particles over the height):
+ * c = 6800 Pa, phi = 0, rho = 2000 kg/m^3, H = 1 m. */
+static const char cut_json[] =
+    "{\"schema_version\": 1, \"name\": \"cut_coarse\", \"description\": \"coarse vertical cut\","
+    " \"lattice\": {\"dx\": 0.1, \"offset\": [0.05, 0.05], \"h_over_dx\": 1.5},"
+    " \"numerics\": {\"density\": \"continuity\", \"hourglass\": 3},"
+    " \"materials\": [{\"name\": \"clay\", \"model\": \"mohr_coulomb\", \"density\": 2000,"
+    "   \"young\": 5.0e6, \"poisson\": 0.3, \"cohesion\": 6800, \"friction_angle\": 0,"
+    "   \"dilatancy_angle\": 0}],"
+    " \"bodies\": ["
+    "  {\"name\": \"soil\", \"material\": \"clay\", \"kind\": \"soil\","
+    "   \"shape\": {\"type\": \"rectangle\", \"min\": [0, 0], \"max\": [2.5, 1.0]}},"
+    "  {\"name\": \"base\", \"material\": \"clay\", \"kind\": \"fixed\","
+    "   \"shape\": {\"type\": \"rectangle\", \"min\": [-1.0, -0.3], \"max\": [2.8, 0]}},"
+    "  {\"name\": \"wall\", \"material\": \"clay\", \"kind\": \"fixed\","
+    "   \"shape\": {\"type\": \"rectangle\", \"min\": [2.5, 0], \"max\": [2.8, 1.0]}}],"
+    " \"stages\": [{\"name\": \"gravity\", \"duration\": 3.0, \"gravity\": [0, -9.81],"
+    "   \"ramp\": 0.3, \"damping\": {\"type\": \"viscous\", \"coefficient\": 50},"
+    "   \"until\": {\"kinetic_energy_ratio\": 1e-4, \"min_duration\": 0.5},"
+    "   \"output\": {\"frame_interval\": 0.5}}]}";
+
+START_TEST(strength_reduction_of_the_document)
+{
+  cJSON *doc = cJSON_Parse(
+      "{\"materials\": [{\"name\": \"a\", \"model\": \"elastic\", \"young\": 1e7},"
+      " {\"name\": \"b\", \"model\": \"mohr_coulomb\", \"cohesion\": 6800, \"residual_cohesion\":"
+      " 2000, \"tensile_strength\": 1200, \"friction_angle\": 30, \"dilatancy_angle\": 10,"
+      " \"young\": 1e7}]}");
+  ck_assert_ptr_nonnull(doc);
+  const double F = 1.37;
+  ck_assert_int_eq(fos_reduce_strength(doc, F), 1);
+  cJSON *m = cJSON_GetArrayItem(cJSON_GetObjectItem(doc, "materials"), 1);
+  const double d2r = M_PI / 180.0;
+  ck_assert_double_eq_tol(cJSON_GetObjectItem(m, "cohesion")->valuedouble, 6800 / F, 1e-9);
+  ck_assert_double_eq_tol(cJSON_GetObjectItem(m, "residual_cohesion")->valuedouble, 2000 / F, 1e-9);
+  ck_assert_double_eq_tol(cJSON_GetObjectItem(m, "tensile_strength")->valuedouble, 1200 / F, 1e-9);
+  ck_assert_double_eq_tol(tan(cJSON_GetObjectItem(m, "friction_angle")->valuedouble * d2r),
+                          tan(30 * d2r) / F, 1e-12);
+  ck_assert_double_eq_tol(tan(cJSON_GetObjectItem(m, "dilatancy_angle")->valuedouble * d2r),
+                          tan(10 * d2r) / F, 1e-12);
+  ck_assert_double_eq(cJSON_GetObjectItem(m, "young")->valuedouble, 1e7);
+  cJSON *e = cJSON_GetArrayItem(cJSON_GetObjectItem(doc, "materials"), 0);
+  ck_assert_ptr_null(cJSON_GetObjectItem(e, "cohesion"));
+  cJSON_Delete(doc);
+}
+END_TEST
+
+/* The vertical cut of cut_json in Bishop's terms. */
+static const double cut_surface[4] = {0.0, 1.0, 2.5, 1.0};
+
+START_TEST(bishop_vertical_cut_is_taylors_circle)
+{
+  feenableexcept(FE_DIVBYZERO | FE_INVALID | FE_OVERFLOW);
+  /* phi = 0: Taylor's (1937) toe circle, stability number c / (gamma H) =
+   * 0.261, gamma H_c / c = 3.83 */
+  const double gamma = 2000 * 9.81, c = 6800;
+  bishop_slope s = {cut_surface, 2, 0.0, 0.0, gamma, c, 0.0, 0.0};
+  double circ[3];
+  const double F = bishop_search(&s, -2.0, 2.0, 0.1, 4.0, 30, circ);
+  const double n_crit = gamma * 1.0 / (c / F);
+  ck_assert_msg(fabs(n_crit - 3.83) <= 0.01 * 3.83, "gamma H / c = %.4f (circle %g %g %g)", n_crit,
+                circ[0], circ[1], circ[2]);
+  /* the critical circle passes through the toe */
+  ck_assert_double_eq_tol(circ[1] - sqrt(circ[2] * circ[2] - circ[0] * circ[0]), 0.0, 0.02);
+  fedisableexcept(FE_ALL_EXCEPT);
+}
+END_TEST
+
+START_TEST(bishop_cohesionless_slope_is_the_infinite_slope)
+{
+  feenableexcept(FE_DIVBYZERO | FE_INVALID | FE_OVERFLOW);
+  /* c = 0: the critical circle is a shallow slide parallel to the slope,
+   * F -> tan(phi) / tan(beta) (the infinite slope); slope 1:2, phi = 30,
+   * 4 m high on a 2 m deep foundation */
+  const double surf[8] = {-6.0, 0.0, 0.0, 0.0, 8.0, 4.0, 14.0, 4.0};
+  bishop_slope s = {surf, 4, -6.0, -2.0, 19000.0, 0.0, 30.0, 0.0};
+  const double F = bishop_search(&s, -4.0, 12.0, 0.5, 16.0, 30, NULL);
+  const double inf = tan(30.0 * M_PI / 180.0) / 0.5;
+  ck_assert_msg(fabs(F - inf) <= 0.02 * inf, "F %.5f, infinite slope %.5f", F, inf);
+  /* a horizontal pseudo-static force toward the toe lowers it; the
+   * infinite slope with k_h: F = (1 - k tan b) tan(phi) / (tan b + k) */
+  s.k_h = 0.1;
+  const double Fk = bishop_search(&s, -4.0, 12.0, 0.5, 16.0, 30, NULL);
+  const double infk = (1.0 - 0.1 * 0.5) * tan(30.0 * M_PI / 180.0) / (0.5 + 0.1);
+  ck_assert_msg(fabs(Fk - infk) <= 0.02 * infk, "F %.5f, infinite slope %.5f", Fk, infk);
+  fedisableexcept(FE_ALL_EXCEPT);
+}
+END_TEST
+
+START_TEST(vertical_cut_critical_height)
+{
+  sphsoil_case *c = tu_case_json(cut_json);
+  sphsoil_fos *f = NULL;
+  char err[512];
+  ck_assert_int_eq(sphsoil_fos_create(c, SPHSOIL_SEARCH_STRENGTH, &f, err, sizeof err), SPHSOIL_OK);
+  sphsoil_case_destroy(c); /* the search keeps its own copy */
+  char *out = tu_tmpname(".h5");
+  ck_assert_int_eq(sphsoil_fos_set_range(f, 1.0, 1.8), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_fos_set_tolerance(f, 0.05), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_fos_set_output(f, out), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_fos_set_threads(f, 1), SPHSOIL_OK);
+  double v;
+  ck_assert_int_eq(sphsoil_fos_result(f, &v, NULL, NULL), SPHSOIL_ERR_STATE);
+  ck_assert_int_eq(sphsoil_fos_step(f), SPHSOIL_OK); /* F = 1.0 */
+  ck_assert_int_eq(sphsoil_fos_set_range(f, 1.0, 2.0), SPHSOIL_ERR_STATE);
+  ck_assert_int_eq(sphsoil_fos_run(f), SPHSOIL_OK);
+  ck_assert(sphsoil_fos_done(f));
+  double lo, hi;
+  ck_assert_int_eq(sphsoil_fos_result(f, &v, &lo, &hi), SPHSOIL_OK);
+  ck_assert(hi - lo <= 0.05 && lo < hi);
+  /* gamma H / (c / F) within 5 % of 3.78 (limit-analysis bounds of about
+   * 3.77-3.79, e.g. Pastor, Thai & Francescato 2000) */
+  const double n_crit = 2000 * 9.81 * 1.0 / (6800 / v);
+  ck_assert_msg(fabs(n_crit - 3.78) <= 0.05 * 3.78, "gamma H / c = %.4f (F in [%g, %g])", n_crit,
+                lo, hi);
+  /* the trials: 1.0 settles, 1.8 fails, then midpoints */
+  ck_assert_uint_ge(sphsoil_fos_trial_count(f), 4);
+  double p0, p1;
+  int f0, f1;
+  const char *why;
+  ck_assert_int_eq(sphsoil_fos_trial(f, 0, &p0, &f0, NULL, &why), SPHSOIL_OK);
+  ck_assert(p0 == 1.0 && !f0 && strstr(why, "gravity settled"));
+  ck_assert_int_eq(sphsoil_fos_trial(f, 1, &p1, &f1, NULL, &why), SPHSOIL_OK);
+  ck_assert(p1 == 1.8 && f1 && strstr(why, "did not settle"));
+  ck_assert_int_eq(sphsoil_fos_trial(f, 99, NULL, NULL, NULL, NULL), SPHSOIL_ERR_RANGE);
+  sphsoil_fos_destroy(f);
+
+  /* the kept file is the lowest failing trial: its case has c / hi, its
+   * last frame a plastic zone (the mechanism), and it carries the search */
+  sphsoil_result *r = NULL;
+  ck_assert_int_eq(sphsoil_result_open(out, &r, err, sizeof err), SPHSOIL_OK);
+  cJSON *cj = cJSON_Parse(sphsoil_result_case_json(r));
+  double coh =
+      cJSON_GetObjectItem(cJSON_GetArrayItem(cJSON_GetObjectItem(cj, "materials"), 0), "cohesion")
+          ->valuedouble;
+  cJSON_Delete(cj);
+  ck_assert_double_eq_tol(coh, 6800 / hi, 1e-9 * coh);
+  const size_t n = sphsoil_result_particle_count(r), nf = sphsoil_result_frame_count(r);
+  double *k = malloc(n * sizeof *k);
+  ck_assert_int_eq(sphsoil_result_read_field(r, nf - 1, "plastic_strain", k, n), SPHSOIL_OK);
+  double kmax = 0;
+  for (size_t i = 0; i < n; i++)
+    kmax = fmax(kmax, k[i]);
+  ck_assert_msg(kmax > 0.01, "largest plastic strain %g", kmax);
+  free(k);
+  sphsoil_result_close(r);
+  hid_t file = H5Fopen(out, H5F_ACC_RDONLY, H5P_DEFAULT);
+  ck_assert(file >= 0);
+  double fa = 0;
+  hid_t a = H5Aopen(file, "factor_of_safety", H5P_DEFAULT);
+  ck_assert(a >= 0);
+  H5Aread(a, H5T_NATIVE_DOUBLE, &fa);
+  H5Aclose(a);
+  ck_assert_double_eq(fa, v);
+  ck_assert(H5Aexists(file, "search") > 0);
+  H5Fclose(file);
+  remove(out);
+  char trial[600];
+  snprintf(trial, sizeof trial, "%s.trial.h5", out);
+  ck_assert_int_ne(access(trial, 0), 0); /* no trial file left behind */
+  free(out);
+}
+END_TEST
+
+START_TEST(out_of_range)
+{
+  sphsoil_case *c = tu_case_json(cut_json);
+  sphsoil_fos *f = NULL;
+  ck_assert_int_eq(sphsoil_fos_create(c, SPHSOIL_SEARCH_STRENGTH, &f, NULL, 0), SPHSOIL_OK);
+  sphsoil_case_destroy(c);
+  ck_assert_int_eq(sphsoil_fos_set_range(f, 0.6, 0.9), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_fos_run(f), SPHSOIL_OK);
+  ck_assert_uint_eq(sphsoil_fos_trial_count(f), 2);
+  double v, lo, hi;
+  ck_assert_int_eq(sphsoil_fos_result(f, &v, &lo, &hi), SPHSOIL_ERR_RANGE);
+  ck_assert(isnan(v) && lo == 0.9 && isnan(hi));
+  ck_assert_msg(strstr(sphsoil_fos_errmsg(f), "upper end of the range (0.9) settles"), "%s",
+                sphsoil_fos_errmsg(f));
+  sphsoil_fos_destroy(f);
+}
+END_TEST
+
+START_TEST(bad_input)
+{
+  char err[512];
+  sphsoil_fos *f = (sphsoil_fos *)&err; /* must be reset to NULL */
+  ck_assert_int_eq(sphsoil_fos_create(NULL, SPHSOIL_SEARCH_STRENGTH, &f, err, sizeof err),
+                   SPHSOIL_ERR_ARG);
+  ck_assert_ptr_null(f);
+  /* no settling stage */
+  sphsoil_case *c = tu_case_file("cases/compression_case1.json");
+  ck_assert_int_eq(sphsoil_fos_create(c, SPHSOIL_SEARCH_STRENGTH, &f, err, sizeof err),
+                   SPHSOIL_ERR_CASE);
+  ck_assert_msg(strncmp(err, "stages: ", 8) == 0 && strstr(err, "until.kinetic_energy_ratio"), "%s",
+                err);
+  sphsoil_case_destroy(c);
+  /* nothing to reduce: the elastic gravity column */
+  c = tu_case_file("cases/gravity_column.json");
+  ck_assert_int_eq(sphsoil_fos_create(c, SPHSOIL_SEARCH_STRENGTH, &f, err, sizeof err),
+                   SPHSOIL_ERR_CASE);
+  ck_assert_msg(strncmp(err, "materials: no material has a strength", 37) == 0, "%s", err);
+  sphsoil_case_destroy(c);
+  /* the yield acceleration sets the stages' accelerations itself */
+  c = tu_case_file("cases/embankment_staged.json");
+  ck_assert_int_eq(sphsoil_fos_create(c, SPHSOIL_SEARCH_ACCELERATION, &f, err, sizeof err),
+                   SPHSOIL_ERR_CASE);
+  ck_assert_msg(strstr(err, "stages[1]: the yield-acceleration search") != NULL, "%s", err);
+  sphsoil_case_destroy(c);
+  /* setters */
+  c = tu_case_json(cut_json);
+  ck_assert_int_eq(sphsoil_fos_create(c, SPHSOIL_SEARCH_STRENGTH, &f, err, sizeof err), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_fos_set_range(f, 0.0, 2.0), SPHSOIL_ERR_ARG);
+  ck_assert_msg(strstr(sphsoil_fos_errmsg(f), "range: must be finite with lo > 0"), "%s",
+                sphsoil_fos_errmsg(f));
+  ck_assert_int_eq(sphsoil_fos_set_range(f, 1.5, 1.2), SPHSOIL_ERR_ARG);
+  ck_assert_int_eq(sphsoil_fos_set_range(f, 1.0, INFINITY), SPHSOIL_ERR_ARG);
+  ck_assert_int_eq(sphsoil_fos_set_tolerance(f, 0.0), SPHSOIL_ERR_ARG);
+  ck_assert_msg(strstr(sphsoil_fos_errmsg(f), "tolerance: must be a finite number > 0"), "%s",
+                sphsoil_fos_errmsg(f));
+  ck_assert_int_eq(sphsoil_fos_set_direction(f, 0), SPHSOIL_ERR_ARG);
+  ck_assert_int_eq(sphsoil_fos_set_threads(f, 0), SPHSOIL_ERR_ARG);
+  sphsoil_fos_destroy(f);
+  ck_assert_int_eq(sphsoil_fos_create(c, SPHSOIL_SEARCH_ACCELERATION, &f, err, sizeof err),
+                   SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_fos_set_range(f, 0.0, 2.0), SPHSOIL_OK); /* k = 0 is allowed */
+  ck_assert_int_eq(sphsoil_fos_set_range(f, -0.5, 2.0), SPHSOIL_ERR_ARG);
+  sphsoil_fos_destroy(f);
+  sphsoil_case_destroy(c);
+  sphsoil_fos_destroy(NULL);
+  ck_assert_int_eq(sphsoil_fos_step(NULL), SPHSOIL_ERR_ARG);
+}
+END_TEST
+
+int main(void)
+{
+  Suite *s = suite_create("fos");
+  TCase *tc = tcase_create("fos");
+  tcase_set_timeout(tc, 600);
+  tcase_add_test(tc, strength_reduction_of_the_document);
+  tcase_add_test(tc, bishop_vertical_cut_is_taylors_circle);
+  tcase_add_test(tc, bishop_cohesionless_slope_is_the_infinite_slope);
+  tcase_add_test(tc, vertical_cut_critical_height);
+  tcase_add_test(tc, out_of_range);
+  tcase_add_test(tc, bad_input);
+  suite_add_tcase(s, tc);
+  return tu_run_suite(s) ? EXIT_FAILURE : EXIT_SUCCESS;
+}
