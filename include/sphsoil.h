@@ -374,6 +374,23 @@ SPHSOIL_API sphsoil_status sphsoil_newmark(const double *t, const double *a, siz
                                            double *final_displacement, char *errbuf,
                                            size_t errbuf_size);
 
+/**
+ * Add the Newmark displacement of a finished run to its result file: the
+ * series "newmark_displacement" (m, beside the run's own series, same
+ * times) for a block of yield acceleration yield_acceleration (m/s^2, > 0,
+ * e.g. from SPHSOIL_SEARCH_ACCELERATION) sliding toward direction (+1: +x,
+ * -1: -x) under the x acceleration the run's soil felt (gravity_x plus the
+ * stages' body accelerations, with their ramps), and the root attribute
+ * "newmark" (JSON: yield_acceleration, direction, displacement_at_end,
+ * permanent_displacement once the block has stopped).  Run again, it
+ * replaces both.  base_dir resolves record files named by the stored case
+ * (NULL: the current directory).  A case with a base motion gives
+ * SPHSOIL_ERR_CASE.  docs/results.md.
+ */
+SPHSOIL_API sphsoil_status sphsoil_result_add_newmark(const char *path, double yield_acceleration,
+                                                      int direction, const char *base_dir,
+                                                      char *errbuf, size_t errbuf_size);
+
 /* ------------------------------------------------------------------------
  * Failure searches: the factor of safety by strength reduction and the
  * yield acceleration (docs/design.md section 2.20)

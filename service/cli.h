@@ -10,5 +10,7 @@ int serve_main(int argc, char **argv); /* service/serve.c */
 int plot_main(int argc, char **argv);  /* service/plot.c */
 /* `sphsoil fos` (yield_acceleration 0) and `sphsoil ky` (1): service/fos.c */
 int fos_main(int argc, char **argv, int yield_acceleration);
+/* `sphsoil newmark RESULT.h5 --ky K`: service/fos.c */
+int newmark_main(int argc, char **argv);
 
 #endif

@@ -175,3 +175,53 @@ int fos_main(int argc, char **argv, int yield_acceleration)
   sphsoil_fos_destroy(f);
   return exit_for(st);
 }
+
+int newmark_main(int argc, char **argv)
+{
+  const char *path = NULL;
+  double ky = 0.0;
+  int have_ky = 0, direction = -1;
+  for (int i = 0; i < argc; i++) {
+    if (!strcmp(argv[i], "--ky") && i + 1 < argc) {
+      if (!parse_double(argv[++i], &ky)) {
+        fprintf(stderr, "sphsoil newmark: --ky needs a number (m/s^2), got '%s'\n", argv[i]);
+        return EXIT_USAGE;
+      }
+      have_ky = 1;
+    } else if (!strcmp(argv[i], "--direction") && i + 1 < argc) {
+      i++;
+      direction = !strcmp(argv[i], "+x") ? 1 : !strcmp(argv[i], "-x") ? -1 : 0;
+      if (!direction) {
+        fprintf(stderr, "sphsoil newmark: --direction must be +x or -x, got '%s'\n", argv[i]);
+        return EXIT_USAGE;
+      }
+    } else if (argv[i][0] == '-' || path) {
+      fprintf(stderr, "sphsoil newmark: unexpected argument '%s'\n", argv[i]);
+      return EXIT_USAGE;
+    } else {
+      path = argv[i];
+    }
+  }
+  if (!path || !have_ky) {
+    fputs("usage: sphsoil newmark RESULT.h5 --ky K [--direction +x|-x]\n", stderr);
+    return EXIT_USAGE;
+  }
+  /* record files of the stored case resolve against the current directory */
+  char err[1024];
+  sphsoil_status st = sphsoil_result_add_newmark(path, ky, direction, NULL, err, sizeof err);
+  if (st != SPHSOIL_OK) {
+    fprintf(stderr, "sphsoil newmark: %s\n", err);
+    return st == SPHSOIL_ERR_ARG ? EXIT_USAGE : exit_for(st);
+  }
+  sphsoil_result *r = NULL;
+  if (sphsoil_result_open(path, &r, err, sizeof err) == SPHSOIL_OK) {
+    size_t n = sphsoil_result_series_length(r);
+    double *v = malloc((n ? n : 1) * sizeof *v);
+    if (v && n && sphsoil_result_read_series(r, "newmark_displacement", v, n) == SPHSOIL_OK)
+      printf("%s: newmark_displacement written (k_y = %g m/s^2 toward %s): %.6g m at the end\n",
+             path, ky, direction < 0 ? "-x" : "+x", v[n - 1]);
+    free(v);
+    sphsoil_result_close(r);
+  }
+  return 0;
+}

@@ -39,6 +39,8 @@ static const char usage_text[] =
     "  fos CASE.json [-o OUT.h5] [--threads N] [--range LO HI] [--tolerance T]\n"
     "        factor of safety by strength reduction (bisection over runs)\n"
     "  ky CASE.json [...] [--direction +x|-x]   yield acceleration, the same way\n"
+    "  newmark OUT.h5 --ky K [--direction +x|-x]\n"
+    "        add the Newmark sliding displacement series to a result\n"
     "  reference           print the case reference (Markdown)\n"
     "  version             print the version\n"
     "\n"
@@ -310,6 +312,8 @@ int main(int argc, char **argv)
     return fos_main(argc - 2, argv + 2, 0);
   if (!strcmp(cmd, "ky"))
     return fos_main(argc - 2, argv + 2, 1);
+  if (!strcmp(cmd, "newmark"))
+    return newmark_main(argc - 2, argv + 2);
   if (!strcmp(cmd, "reference")) {
     fputs(sphsoil_case_reference_markdown(), stdout);
     return 0;

@@ -13,6 +13,7 @@
 #include <check.h>
 #include <fenv.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -153,6 +154,94 @@ START_TEST(bad_input)
 }
 END_TEST
 
+/* A small elastic block shaken by one rectangular pulse of body
+ * acceleration (inline record, its edges 1e-6 s long); the Newmark series
+ * added to its result against the closed form. */
+static const char pulse_case[] =
+    "{\"schema_version\": 1, \"name\": \"pulse\", \"description\": \"pulse\","
+    " \"lattice\": {\"dx\": 0.1, \"offset\": [0.05, 0.05]},"
+    " \"materials\": [{\"name\": \"m\", \"model\": \"elastic\", \"density\": 1000,"
+    "   \"young\": 1e5, \"poisson\": 0.3}],"
+    " \"bodies\": [{\"name\": \"block\", \"material\": \"m\", \"kind\": \"soil\","
+    "   \"shape\": {\"type\": \"rectangle\", \"min\": [0, 0], \"max\": [0.4, 0.3]}}],"
+    " \"stages\": [{\"name\": \"rest\", \"duration\": 0.1},"
+    "  {\"name\": \"shake\", \"duration\": 0.8, \"acceleration\": {\"type\": \"record\","
+    "   \"start\": 0.05, \"record\": {\"points\": [[0, 0], [1e-6, -3.217], [0.173, -3.217],"
+    "   [0.173001, 0], [0.5, 0]]}}, \"output\": {\"series_interval\": 0.01}}],"
+    " \"monitors\": [{\"name\": \"block_x\", \"type\": \"displacement\","
+    "   \"body\": \"block\", \"component\": \"x\"}]}";
+
+START_TEST(newmark_series_in_a_result)
+{
+  sphsoil_case *c = tu_case_json(pulse_case);
+  sphsoil_sim *sim = tu_sim(c);
+  sphsoil_case_destroy(c);
+  char *out = tu_tmpname(".h5");
+  ck_assert_int_eq(sphsoil_sim_open_output(sim, out), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_sim_run(sim), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_sim_close_output(sim), SPHSOIL_OK);
+  sphsoil_sim_destroy(sim);
+  char err[512];
+  /* the pulse pushes toward -x: the block slides toward -x */
+  const double A = 3.217, t0 = 0.173 - 1e-6, N = 1.19;
+  ck_assert_int_eq(sphsoil_result_add_newmark(out, N, -1, NULL, err, sizeof err), SPHSOIL_OK);
+  sphsoil_result *r = NULL;
+  ck_assert_int_eq(sphsoil_result_open(out, &r, err, sizeof err), SPHSOIL_OK);
+  size_t n = sphsoil_result_series_length(r), ns = sphsoil_result_series_count(r);
+  ck_assert_str_eq(sphsoil_result_series_name(r, ns - 1), "newmark_displacement");
+  ck_assert_str_eq(sphsoil_result_series_units(r, ns - 1), "m");
+  double *d = malloc(n * sizeof *d), *t = malloc(n * sizeof *t), *bx = malloc(n * sizeof *bx);
+  ck_assert_int_eq(sphsoil_result_read_series(r, "newmark_displacement", d, n), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_result_read_series(r, "time", t, n), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_result_read_series(r, "block_x", bx, n), SPHSOIL_OK);
+  /* the block stops at 0.15 + 0.173 A / N = 0.62 s, before the end (0.9 s) */
+  const double ref = pulse_closed_form(A, t0, N);
+  ck_assert_msg(fabs(d[n - 1] - ref) <= 0.01 * ref, "newmark %.6g, closed form %.6g", d[n - 1],
+                ref);
+  for (size_t i = 0; i < n; i++) {
+    if (t[i] <= 0.15)
+      ck_assert_double_eq(d[i], 0.0); /* nothing before the pulse */
+    /* the free block itself moves with the full pulse: more than the
+     * sliding block, toward -x */
+    if (t[i] > 0.2)
+      ck_assert(bx[i] < -d[i]);
+  }
+  sphsoil_result_close(r);
+  /* a stronger block replaces the series and slides less */
+  ck_assert_int_eq(sphsoil_result_add_newmark(out, 2.5, -1, NULL, err, sizeof err), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_result_open(out, &r, err, sizeof err), SPHSOIL_OK);
+  ck_assert_uint_eq(sphsoil_result_series_count(r), ns);
+  double *d2 = malloc(n * sizeof *d2);
+  ck_assert_int_eq(sphsoil_result_read_series(r, "newmark_displacement", d2, n), SPHSOIL_OK);
+  ck_assert_double_eq_tol(d2[n - 1], pulse_closed_form(A, t0, 2.5), 0.01 * d2[n - 1]);
+  sphsoil_result_close(r);
+  /* pushed the other way: nothing */
+  ck_assert_int_eq(sphsoil_result_add_newmark(out, N, 1, NULL, err, sizeof err), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_result_open(out, &r, err, sizeof err), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_result_read_series(r, "newmark_displacement", d2, n), SPHSOIL_OK);
+  ck_assert_double_eq(d2[n - 1], 0.0);
+  sphsoil_result_close(r);
+  /* bad input */
+  ck_assert_int_eq(sphsoil_result_add_newmark(out, 0.0, -1, NULL, err, sizeof err),
+                   SPHSOIL_ERR_ARG);
+  ck_assert_msg(strstr(err, "yield acceleration: must be a finite number > 0"), "%s", err);
+  ck_assert_int_eq(sphsoil_result_add_newmark(out, N, 0, NULL, err, sizeof err), SPHSOIL_ERR_ARG);
+  ck_assert_msg(strstr(err, "direction: must be +1"), "%s", err);
+  ck_assert_int_ne(sphsoil_result_add_newmark("/nonexistent/x.h5", N, -1, NULL, err, sizeof err),
+                   SPHSOIL_OK);
+  remove(out);
+  char *x = malloc(strlen(out) + 8);
+  sprintf(x, "%.*s.xmf", (int)(strlen(out) - 3), out);
+  remove(x);
+  free(x);
+  free(out);
+  free(d);
+  free(d2);
+  free(t);
+  free(bx);
+}
+END_TEST
+
 int main(void)
 {
   Suite *s = suite_create("newmark");
@@ -161,6 +250,7 @@ int main(void)
   tcase_add_test(tc, no_sliding_below_yield);
   tcase_add_test(tc, sinusoid_against_fine_steps);
   tcase_add_test(tc, bad_input);
+  tcase_add_test(tc, newmark_series_in_a_result);
   suite_add_tcase(s, tc);
   return tu_run_suite(s) ? EXIT_FAILURE : EXIT_SUCCESS;
 }
