@@ -42,6 +42,29 @@ static const char cut_json[] =
     "   \"until\": {\"kinetic_energy_ratio\": 1e-4, \"min_duration\": 0.5},"
     "   \"output\": {\"frame_interval\": 0.5}}]}";
 
+/* cases/slope_cphi.json at dx = 0.1 m: a 1 m high 1:1 slope, c = 1500 Pa,
+ * phi = 30 deg, psi = 0. */
+static const char slope_json[] =
+    "{\"schema_version\": 1, \"name\": \"slope_coarse\", \"description\": \"coarse slope\","
+    " \"lattice\": {\"dx\": 0.1, \"offset\": [0.05, 0.05], \"h_over_dx\": 1.5},"
+    " \"numerics\": {\"density\": \"continuity\", \"hourglass\": 3},"
+    " \"materials\": [{\"name\": \"soil\", \"model\": \"mohr_coulomb\", \"density\": 2000,"
+    "   \"young\": 5.0e6, \"poisson\": 0.3, \"cohesion\": 1500, \"friction_angle\": 30,"
+    "   \"dilatancy_angle\": 0}],"
+    " \"bodies\": ["
+    "  {\"name\": \"slope\", \"material\": \"soil\", \"kind\": \"soil\", \"shape\":"
+    "   {\"type\": \"polygon\", \"vertices\": [[0, 0], [3, 0], [3, 1], [1, 1]]}},"
+    "  {\"name\": \"base\", \"material\": \"soil\", \"kind\": \"fixed\","
+    "   \"shape\": {\"type\": \"rectangle\", \"min\": [-1.0, -0.3], \"max\": [3.3, 0]}},"
+    "  {\"name\": \"wall\", \"material\": \"soil\", \"kind\": \"fixed\","
+    "   \"shape\": {\"type\": \"rectangle\", \"min\": [3.0, 0], \"max\": [3.3, 1.0]}}],"
+    " \"stages\": [{\"name\": \"gravity\", \"duration\": 3.0, \"gravity\": [0, -9.81],"
+    "   \"ramp\": 0.3, \"damping\": {\"type\": \"viscous\", \"coefficient\": 50},"
+    "   \"until\": {\"kinetic_energy_ratio\": 1e-4, \"min_duration\": 0.5}}]}";
+
+/* The slope of slope_json in Bishop's terms. */
+static const double slope_surface[6] = {0.0, 0.0, 1.0, 1.0, 3.0, 1.0};
+
 START_TEST(strength_reduction_of_the_document)
 {
   cJSON *doc = cJSON_Parse(
@@ -185,6 +208,27 @@ START_TEST(vertical_cut_critical_height)
 }
 END_TEST
 
+START_TEST(frictional_slope_against_bishop)
+{
+  /* the reference of cases/slope_cphi.json: Bishop's simplified method */
+  bishop_slope b = {slope_surface, 3, 0.0, 0.0, 2000 * 9.81, 1500.0, 30.0, 0.0};
+  const double Fb = bishop_search(&b, -2.0, 2.5, 0.5, 4.0, 30, NULL);
+  ck_assert_msg(fabs(Fb - 1.418) <= 0.002, "Bishop F %.5f", Fb);
+  /* the strength-reduction factor of safety of the same slope within 5 % */
+  sphsoil_case *c = tu_case_json(slope_json);
+  sphsoil_fos *f = NULL;
+  ck_assert_int_eq(sphsoil_fos_create(c, SPHSOIL_SEARCH_STRENGTH, &f, NULL, 0), SPHSOIL_OK);
+  sphsoil_case_destroy(c);
+  ck_assert_int_eq(sphsoil_fos_set_range(f, 1.0, 2.0), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_fos_set_tolerance(f, 0.04), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_fos_run(f), SPHSOIL_OK);
+  double F, lo, hi;
+  ck_assert_int_eq(sphsoil_fos_result(f, &F, &lo, &hi), SPHSOIL_OK);
+  ck_assert_msg(fabs(F - Fb) <= 0.05 * Fb, "SPH F %.4f in [%g, %g], Bishop %.4f", F, lo, hi, Fb);
+  sphsoil_fos_destroy(f);
+}
+END_TEST
+
 START_TEST(out_of_range)
 {
   sphsoil_case *c = tu_case_json(cut_json);
@@ -263,6 +307,7 @@ int main(void)
   tcase_add_test(tc, bishop_vertical_cut_is_taylors_circle);
   tcase_add_test(tc, bishop_cohesionless_slope_is_the_infinite_slope);
   tcase_add_test(tc, vertical_cut_critical_height);
+  tcase_add_test(tc, frictional_slope_against_bishop);
   tcase_add_test(tc, out_of_range);
   tcase_add_test(tc, bad_input);
   suite_add_tcase(s, tc);
