@@ -413,8 +413,9 @@ SPHSOIL_API sphsoil_status sphsoil_result_add_newmark(const char *path, double y
  * With an output path the result file of the lowest failing trial is kept
  * there (its frames show the mechanism: plastic_strain, displacement),
  * with the root attributes "factor_of_safety" or "yield_acceleration"
- * (float64, the bracket's midpoint) and "search" (JSON: criterion,
- * reduction, range, tolerance, every trial) added when the search ends.
+ * (float64, the bracket's midpoint; only when bracketed) and "search"
+ * (JSON: criterion, reduction, range, tolerance, outcome, every trial)
+ * added when the search ends.
  * The search copies what it needs of the case: the caller may destroy it.
  * ------------------------------------------------------------------------ */
 

@@ -382,7 +382,11 @@ static char *search_json(const sphsoil_fos *f)
     len += (size_t)snprintf(b + len, cap - len, "\"failed\": %.17g, ", f->p_failed);
   else
     len += (size_t)snprintf(b + len, cap - len, "\"failed\": null, ");
-  len += (size_t)snprintf(b + len, cap - len, "\"trials\": [");
+  len += (size_t)snprintf(b + len, cap - len, "\"outcome\": \"%s\", \"trials\": [",
+                          f->outcome == 1   ? "bracketed"
+                          : f->outcome == 2 ? "fails at the lower end"
+                          : f->outcome == 3 ? "settles at the upper end"
+                                            : "searching");
   for (size_t i = 0; i < f->ntrials; i++) {
     const fos_trial *t = &f->trials[i];
     len += (size_t)snprintf(b + len, cap - len,
@@ -407,7 +411,7 @@ static sphsoil_status write_search_attrs(sphsoil_fos *f)
   hid_t file = H5Fopen(f->out_path, H5F_ACC_RDWR, H5P_DEFAULT);
   if (file < 0) {
     st = SPHSOIL_ERR_HDF5;
-  } else {
+  } else if (f->outcome == 1) {
     double val = 0.5 * (f->p_stable + f->p_failed);
     const char *name =
         f->kind == SPHSOIL_SEARCH_STRENGTH ? "factor_of_safety" : "yield_acceleration";
@@ -420,6 +424,8 @@ static sphsoil_status write_search_attrs(sphsoil_fos *f)
       H5Aclose(a);
     if (space >= 0)
       H5Sclose(space);
+  }
+  if (file >= 0) {
     if (h5util_write_string_attr(file, "search", js) != 0)
       st = SPHSOIL_ERR_HDF5;
     if (H5Fclose(file) < 0)
@@ -534,7 +540,9 @@ sphsoil_status sphsoil_fos_step(sphsoil_fos *f)
   if (f->outcome != 0)
     return SPHSOIL_OK;
   if (f->ntrials >= FOS_MAX_TRIALS)
-    return fos_fail(f, SPHSOIL_ERR_INTERNAL, "more than %d trials", FOS_MAX_TRIALS);
+    return fos_fail(f, SPHSOIL_ERR_ARG,
+                    "tolerance: %g needs more than %d trials for the range [%g, %g]", f->tol,
+                    FOS_MAX_TRIALS, f->lo, f->hi);
   const double p = next_parameter(f);
   fos_trial *t = &f->trials[f->ntrials];
   sphsoil_status st = run_trial(f, p, t);
@@ -554,7 +562,7 @@ sphsoil_status sphsoil_fos_step(sphsoil_fos *f)
     f->outcome = 3;
   else if (f->ntrials >= 2 && f->p_failed - f->p_stable <= f->tol)
     f->outcome = 1;
-  if (f->outcome == 1 && f->out_path)
+  if (f->outcome != 0 && f->out_path && f->have_failed)
     return write_search_attrs(f);
   return SPHSOIL_OK;
 }
