@@ -529,6 +529,62 @@ static void expect_stop_reason(const char *path, const char *want)
   sphsoil_result_close(r);
 }
 
+/* `sphsoil fos`, `ky` and `newmark`: usage, invalid cases, a value outside
+ * the range (exit 7), a Newmark series added to a result. */
+START_TEST(failure_search_programs)
+{
+  static char out[65536];
+  char *json = tu_tmpname(".json"), *h5 = tu_tmpname(".h5"), args[8192];
+  ck_assert_int_eq(run_cli("fos", out, sizeof out), 1);
+  ck_assert_ptr_nonnull(strstr(out, "usage: sphsoil fos CASE.json"));
+  ck_assert_int_eq(run_cli("fos cases/compression_case1.json", out, sizeof out), 2);
+  ck_assert_msg(strstr(out, "stages: a failure search needs a stage") != NULL, "%s", out);
+  ck_assert_int_eq(run_cli("fos cases/vertical_cut.json --range 1", out, sizeof out), 1);
+  ck_assert_int_eq(run_cli("fos cases/vertical_cut.json --range 2 1", out, sizeof out), 1);
+  ck_assert_msg(strstr(out, "range: must be finite") != NULL, "%s", out);
+  ck_assert_int_eq(run_cli("ky cases/vertical_cut.json --direction up", out, sizeof out), 1);
+  ck_assert_int_eq(run_cli("newmark", out, sizeof out), 1);
+  ck_assert_int_eq(run_cli("newmark /nonexistent-dir/x.h5 --ky 1", out, sizeof out), 4);
+  /* a coarse, quickly settling cut: stable at both ends of [0.5, 0.8] */
+  FILE *f = fopen(json, "w");
+  ck_assert_ptr_nonnull(f);
+  fputs("{\"schema_version\": 1, \"name\": \"cut\", \"description\": \"coarse cut\","
+        " \"lattice\": {\"dx\": 0.1, \"offset\": [0.05, 0.05]},"
+        " \"numerics\": {\"hourglass\": 3},"
+        " \"materials\": [{\"name\": \"clay\", \"model\": \"mohr_coulomb\", \"density\":"
+        " 2000, \"young\": 5e6, \"poisson\": 0.3, \"cohesion\": 6800, \"friction_angle\": 0}],"
+        " \"bodies\": [{\"name\": \"soil\", \"material\": \"clay\", \"kind\": \"soil\","
+        " \"shape\": {\"type\": \"rectangle\", \"min\": [0, 0], \"max\": [1.5, 0.6]}},"
+        " {\"name\": \"base\", \"material\": \"clay\", \"kind\": \"fixed\","
+        " \"shape\": {\"type\": \"rectangle\", \"min\": [-0.5, -0.3], \"max\": [1.5, 0]}}],"
+        " \"stages\": [{\"name\": \"gravity\", \"duration\": 1.5, \"gravity\": [0, -9.81],"
+        " \"ramp\": 0.2, \"damping\": {\"type\": \"viscous\", \"coefficient\": 50},"
+        " \"until\": {\"kinetic_energy_ratio\": 1e-3, \"min_duration\": 0.3}}]}",
+        f);
+  fclose(f);
+  snprintf(args, sizeof args, "fos %s --range 0.5 0.8 --threads 1", json);
+  ck_assert_int_eq(run_cli(args, out, sizeof out), 7);
+  ck_assert_msg(strstr(out, "trial  1  F = 0.5") && strstr(out, "trial  2  F = 0.8") &&
+                    strstr(out, "(0.8) settles: the value is above it"),
+                "%s", out);
+  /* newmark on an ordinary run (no body acceleration: nothing slides) */
+  snprintf(args, sizeof args, "run %s -o %s --threads 1 --quiet", json, h5);
+  ck_assert_int_eq(run_cli(args, out, sizeof out), 0);
+  snprintf(args, sizeof args, "newmark %s --ky 0.5", h5);
+  ck_assert_int_eq(run_cli(args, out, sizeof out), 0);
+  ck_assert_msg(strstr(out, "newmark_displacement written") && strstr(out, ": 0 m at the end"),
+                "%s", out);
+  remove(json);
+  remove(h5);
+  char *x = malloc(strlen(h5) + 8);
+  sprintf(x, "%.*s.xmf", (int)(strlen(h5) - 3), h5);
+  remove(x);
+  free(x);
+  free(json);
+  free(h5);
+}
+END_TEST
+
 START_TEST(program_exit_codes)
 {
   static char out[65536];
@@ -610,6 +666,7 @@ int main(void)
   tcase_add_test(tc, softening_regularisation);
   tcase_add_test(tc, roller_constraint);
   tcase_add_test(tc, program_exit_codes);
+  tcase_add_test(tc, failure_search_programs);
   suite_add_tcase(s, tc);
   return tu_run_suite(s) ? EXIT_FAILURE : EXIT_SUCCESS;
 }
