@@ -32,9 +32,9 @@ GALLERY_EMB_MID_FRAME ?= 20
 # at true scale.
 GALLERY_X30_FRAME ?= 5
 
-.PHONY: gallery gallery-compression gallery-embankment gallery-clean gallery-web
+.PHONY: gallery gallery-compression gallery-embankment gallery-seismic gallery-clean gallery-web
 
-gallery: gallery-compression gallery-embankment
+gallery: gallery-compression gallery-embankment gallery-seismic
 
 # A run that fails leaves no file behind, so the next make tries again.
 $(GALLERY_RUNS)/%.h5: cases/%.json | $(PROGRAM)
@@ -85,6 +85,24 @@ gallery-embankment: $(GALLERY_RUNS)/embankment.run | $(PROGRAM)
 	else \
 	  echo "gallery: cases/embankment.json did not run ($$(cat $<)); embankment pictures skipped"; \
 	fi
+
+# The factor of safety of the vertical cut (about 2 minutes: 7 trials) with
+# the mechanism of its lowest failing trial, and the slope under the
+# synthetic record with the Newmark displacement for its yield acceleration
+# (design.md sections 2.19, 2.20; k_y from `sphsoil ky cases/slope_cphi.json`).
+GALLERY_SLOPE_KY ?= 1.984
+$(GALLERY_RUNS)/vertical_cut_fos.h5: cases/vertical_cut.json | $(PROGRAM)
+	@mkdir -p $(dir $@)
+	$(PROGRAM) fos $< -o $@ --range 1 1.8 --tolerance 0.02 --threads $(GALLERY_THREADS) || \
+	  { rm -f $@ $(@:.h5=.xmf); exit 1; }
+
+gallery-seismic: $(GALLERY_RUNS)/vertical_cut_fos.h5 $(GALLERY_RUNS)/slope_record.h5 | $(PROGRAM)
+	@mkdir -p $(GALLERY_DIR)
+	$(GALLERY_PLOT) $(GALLERY_RUNS)/vertical_cut_fos.h5 --field plastic_strain --size 900x420 \
+	  -o $(GALLERY_DIR)/vertical_cut_mechanism.png
+	cd cases && ../$(PROGRAM) newmark ../$(GALLERY_RUNS)/slope_record.h5 --ky $(GALLERY_SLOPE_KY)
+	$(GALLERY_PLOT) $(GALLERY_RUNS)/slope_record.h5 --series time:crest_x,newmark_displacement \
+	  -o $(GALLERY_DIR)/slope_record_newmark.png
 
 gallery-clean:
 	rm -rf $(GALLERY_RUNS)
