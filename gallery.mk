@@ -100,7 +100,7 @@ gallery-seismic: $(GALLERY_RUNS)/vertical_cut_fos.h5 $(GALLERY_RUNS)/slope_recor
 	@mkdir -p $(GALLERY_DIR)
 	$(GALLERY_PLOT) $(GALLERY_RUNS)/vertical_cut_fos.h5 --field plastic_strain --size 900x420 \
 	  -o $(GALLERY_DIR)/vertical_cut_mechanism.png
-	cd cases && ../$(PROGRAM) newmark ../$(GALLERY_RUNS)/slope_record.h5 --ky $(GALLERY_SLOPE_KY)
+	$(PROGRAM) newmark $(GALLERY_RUNS)/slope_record.h5 --ky $(GALLERY_SLOPE_KY) --base-dir cases
 	$(GALLERY_PLOT) $(GALLERY_RUNS)/slope_record.h5 --series time:crest_x,newmark_displacement \
 	  -o $(GALLERY_DIR)/slope_record_newmark.png
 

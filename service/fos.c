@@ -178,7 +178,7 @@ int fos_main(int argc, char **argv, int yield_acceleration)
 
 int newmark_main(int argc, char **argv)
 {
-  const char *path = NULL;
+  const char *path = NULL, *base_dir = NULL;
   double ky = 0.0;
   int have_ky = 0, direction = -1;
   for (int i = 0; i < argc; i++) {
@@ -188,6 +188,8 @@ int newmark_main(int argc, char **argv)
         return EXIT_USAGE;
       }
       have_ky = 1;
+    } else if (!strcmp(argv[i], "--base-dir") && i + 1 < argc) {
+      base_dir = argv[++i];
     } else if (!strcmp(argv[i], "--direction") && i + 1 < argc) {
       i++;
       direction = !strcmp(argv[i], "+x") ? 1 : !strcmp(argv[i], "-x") ? -1 : 0;
@@ -203,12 +205,13 @@ int newmark_main(int argc, char **argv)
     }
   }
   if (!path || !have_ky) {
-    fputs("usage: sphsoil newmark RESULT.h5 --ky K [--direction +x|-x]\n", stderr);
+    fputs("usage: sphsoil newmark RESULT.h5 --ky K [--direction +x|-x] [--base-dir DIR]\n", stderr);
     return EXIT_USAGE;
   }
-  /* record files of the stored case resolve against the current directory */
+  /* record files named by the stored case resolve against DIR (the case
+   * file's directory when it was run; default: the current directory) */
   char err[1024];
-  sphsoil_status st = sphsoil_result_add_newmark(path, ky, direction, NULL, err, sizeof err);
+  sphsoil_status st = sphsoil_result_add_newmark(path, ky, direction, base_dir, err, sizeof err);
   if (st != SPHSOIL_OK) {
     fprintf(stderr, "sphsoil newmark: %s\n", err);
     return st == SPHSOIL_ERR_ARG ? EXIT_USAGE : exit_for(st);

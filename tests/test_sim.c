@@ -570,7 +570,7 @@ START_TEST(failure_search_programs)
   /* newmark on an ordinary run (no body acceleration: nothing slides) */
   snprintf(args, sizeof args, "run %s -o %s --threads 1 --quiet", json, h5);
   ck_assert_int_eq(run_cli(args, out, sizeof out), 0);
-  snprintf(args, sizeof args, "newmark %s --ky 0.5", h5);
+  snprintf(args, sizeof args, "newmark %s --ky 0.5 --base-dir cases", h5);
   ck_assert_int_eq(run_cli(args, out, sizeof out), 0);
   ck_assert_msg(strstr(out, "newmark_displacement written") && strstr(out, ": 0 m at the end"),
                 "%s", out);
