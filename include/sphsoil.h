@@ -428,6 +428,130 @@ SPHSOIL_API sphsoil_status sphsoil_point_step(sphsoil_point *p, const double dep
                                               const double target_sigma[4], double sigma_out[4]);
 
 /* ------------------------------------------------------------------------
+ * Earthquake engineering: Newmark's rigid-block sliding displacement
+ * ------------------------------------------------------------------------ */
+
+/**
+ * Newmark (1965) sliding displacement of a rigid block with yield
+ * acceleration yield_acceleration (k_y, m/s^2, >= 0) under the driving
+ * acceleration record (t[i], a[i]), i < n (s, m/s^2; n >= 1, times
+ * non-decreasing, equal consecutive times a jump).  One-directional
+ * sliding: a[i] is the acceleration that drives the block in its sliding
+ * direction (a body-force record toward the slope's toe as it is; a base
+ * acceleration toward the toe with its sign changed); the block slides
+ * while its relative velocity is positive or a > k_y, decelerating by
+ * k_y - a, and never slides back.  The record is linear between its points
+ * and 0 outside its span; the integration is exact for it.
+ * displacement (may be NULL) gets the displacement at each t[i] (m);
+ * final_displacement (may be NULL) the permanent displacement once the
+ * block has stopped after the record.  Bad input gives SPHSOIL_ERR_ARG and
+ * a message naming the point and the rule in errbuf (may be NULL).  No
+ * handle, no state: thread-safe.  docs/design.md section 2.19.
+ */
+SPHSOIL_API sphsoil_status sphsoil_newmark(const double *t, const double *a, size_t n,
+                                           double yield_acceleration, double *displacement,
+                                           double *final_displacement, char *errbuf,
+                                           size_t errbuf_size);
+
+/**
+ * Add the Newmark displacement of a finished run to its result file: the
+ * series "newmark_displacement" (m, beside the run's own series, same
+ * times) for a block of yield acceleration yield_acceleration (m/s^2, > 0,
+ * e.g. from SPHSOIL_SEARCH_ACCELERATION) sliding toward direction (+1: +x,
+ * -1: -x) under the x acceleration the run's soil felt (gravity_x plus the
+ * stages' body accelerations, with their ramps), and the root attribute
+ * "newmark" (JSON: yield_acceleration, direction, displacement_at_end,
+ * permanent_displacement once the block has stopped).  Run again, it
+ * replaces both.  base_dir resolves record files named by the stored case
+ * (NULL: the current directory).  A case with a base motion gives
+ * SPHSOIL_ERR_CASE.  docs/results.md.
+ */
+SPHSOIL_API sphsoil_status sphsoil_result_add_newmark(const char *path, double yield_acceleration,
+                                                      int direction, const char *base_dir,
+                                                      char *errbuf, size_t errbuf_size);
+
+/* ------------------------------------------------------------------------
+ * Failure searches: the factor of safety by strength reduction and the
+ * yield acceleration (docs/design.md section 2.20)
+ *
+ * A search runs a case again and again ("trials") with one parameter p
+ * changed, and bisects for the p at which the body first fails:
+ *  - SPHSOIL_SEARCH_STRENGTH: p = F, the factor of safety; every material
+ *    with a c-phi strength gets c / F, c_r / F, sigma_t / F,
+ *    tan(phi) / F and tan(psi) / F (so psi_F <= phi_F);
+ *  - SPHSOIL_SEARCH_ACCELERATION: p = k_y (m/s^2), the yield acceleration;
+ *    every stage gets a constant horizontal body acceleration
+ *    direction * k (the case may have none of its own).
+ * A trial fails when a stage with until.kinetic_energy_ratio reaches its
+ * duration before its kinetic energy falls below that fraction of its
+ * peak (the body has not come to rest within the stated time); the case
+ * must have such a stage.  The trials are p = lo (must settle), p = hi
+ * (must fail), then midpoints until the bracket [stable, failed] is at
+ * most the tolerance wide.  A trial that blows up is an error.
+ * Iterate: sphsoil_fos_step runs one trial; sphsoil_fos_run all of them.
+ * With an output path the result file of the lowest failing trial is kept
+ * there (its frames show the mechanism: plastic_strain, displacement),
+ * with the root attributes "factor_of_safety" or "yield_acceleration"
+ * (float64, the bracket's midpoint; only when bracketed) and "search"
+ * (JSON: criterion, reduction, range, tolerance, outcome, every trial)
+ * added when the search ends.
+ * The search copies what it needs of the case: the caller may destroy it.
+ * ------------------------------------------------------------------------ */
+
+typedef struct sphsoil_fos sphsoil_fos;
+
+typedef enum sphsoil_search_kind {
+  SPHSOIL_SEARCH_STRENGTH = 0,    /**< factor of safety F by strength reduction */
+  SPHSOIL_SEARCH_ACCELERATION = 1 /**< yield acceleration k_y, m/s^2 */
+} sphsoil_search_kind;
+
+/**
+ * A search over a valid case.  Defaults: strength range [0.5, 4],
+ * tolerance 0.01; acceleration range [0, 9.80665] m/s^2, tolerance
+ * 0.05 m/s^2, direction -1 (toward -x); 1 thread; no output.  A case
+ * without a settling stage, without a strength to reduce, or (acceleration)
+ * with an acceleration of its own gives SPHSOIL_ERR_CASE and a message
+ * naming the JSON path in errbuf.
+ */
+SPHSOIL_API sphsoil_status sphsoil_fos_create(const sphsoil_case *c, sphsoil_search_kind kind,
+                                              sphsoil_fos **out, char *errbuf, size_t errbuf_size);
+SPHSOIL_API void sphsoil_fos_destroy(sphsoil_fos *f);
+SPHSOIL_API const char *sphsoil_fos_errmsg(const sphsoil_fos *f);
+/** Search range [lo, hi] (strength: 0 < lo < hi; acceleration: 0 <= lo <
+ *  hi).  Before the first trial only (else SPHSOIL_ERR_STATE). */
+SPHSOIL_API sphsoil_status sphsoil_fos_set_range(sphsoil_fos *f, double lo, double hi);
+/** The search ends when failed - stable <= tolerance (> 0). */
+SPHSOIL_API sphsoil_status sphsoil_fos_set_tolerance(sphsoil_fos *f, double tolerance);
+/** Acceleration search: +1 pushes toward +x, -1 toward -x. */
+SPHSOIL_API sphsoil_status sphsoil_fos_set_direction(sphsoil_fos *f, int direction);
+SPHSOIL_API sphsoil_status sphsoil_fos_set_threads(sphsoil_fos *f, int n);
+/** Keep the lowest failing trial's result at path (NULL: none); the
+ *  trials are written to "<path>.trial.h5" meanwhile. */
+SPHSOIL_API sphsoil_status sphsoil_fos_set_output(sphsoil_fos *f, const char *path);
+/** Run the next trial (SPHSOIL_OK and nothing to do once done). */
+SPHSOIL_API sphsoil_status sphsoil_fos_step(sphsoil_fos *f);
+/** Run trials until the search ends. */
+SPHSOIL_API sphsoil_status sphsoil_fos_run(sphsoil_fos *f);
+/** 1 when the search has ended (bracketed, or out of the range). */
+SPHSOIL_API int sphsoil_fos_done(const sphsoil_fos *f);
+/** Stop the running trial (SPHSOIL_STOPPED); any thread or a signal handler. */
+SPHSOIL_API void sphsoil_fos_request_stop(sphsoil_fos *f);
+SPHSOIL_API size_t sphsoil_fos_trial_count(const sphsoil_fos *f);
+/** Trial i: its parameter, whether it failed, its wall time and how its
+ *  settling stages ended (owned by f).  Any pointer may be NULL. */
+SPHSOIL_API sphsoil_status sphsoil_fos_trial(const sphsoil_fos *f, size_t i, double *value,
+                                             int *failed, double *wall_seconds,
+                                             const char **stages);
+/**
+ * The result: *value the midpoint of the bracket, *stable the largest
+ * settled and *failed the smallest failed parameter (NaN when none).
+ * SPHSOIL_ERR_STATE before the end; SPHSOIL_ERR_RANGE when the lower end
+ * already fails or the upper end settles (the message says which).
+ */
+SPHSOIL_API sphsoil_status sphsoil_fos_result(sphsoil_fos *f, double *value, double *stable,
+                                              double *failed);
+
+/* ------------------------------------------------------------------------
  * The field table: every name sphsoil_sim_get_field knows, with its units
  * and meaning.  Static data: thread-safe, no handle needed.
  * ------------------------------------------------------------------------ */
