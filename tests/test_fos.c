@@ -22,11 +22,13 @@
 #include "testutil.h"
 
 /* cases/vertical_cut.json at dx = 0.1 m (10 particles over the height):
- * c = 6800 Pa, phi = 0, rho = 2000 kg/m^3, H = 1 m. */
+ * c = 6800 Pa, phi = 0, rho = 2000 kg/m^3, H = 1 m; the paper formulation,
+ * as the case (under the consistent one this cut reads gamma H / c = 4.00,
+ * +5.9 %: not yet explained). */
 static const char cut_json[] =
     "{\"schema_version\": 1, \"name\": \"cut_coarse\", \"description\": \"coarse vertical cut\","
     " \"lattice\": {\"dx\": 0.1, \"offset\": [0.05, 0.05], \"h_over_dx\": 1.5},"
-    " \"numerics\": {\"density\": \"continuity\", \"hourglass\": 3},"
+    " \"numerics\": {\"formulation\": \"paper\", \"density\": \"continuity\", \"hourglass\": 3},"
     " \"materials\": [{\"name\": \"clay\", \"model\": \"mohr_coulomb\", \"density\": 2000,"
     "   \"young\": 5.0e6, \"poisson\": 0.3, \"cohesion\": 6800, \"friction_angle\": 0,"
     "   \"dilatancy_angle\": 0}],"
