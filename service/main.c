@@ -264,11 +264,25 @@ static int run_to_end(sphsoil_sim *sim, const char *out_path, int quiet)
  * ran compression case 2 ten to forty times slower than 1 (docs/performance.md,
  * "Loaded machines").  The wait policy is read once, when libgomp is loaded,
  * before main: so, unless the user chose one, the program runs itself again
- * with OMP_WAIT_POLICY=passive.  SPHSOIL_KEEP_OMP_ENV=1 keeps the
- * environment as it is. */
+ * with OMP_WAIT_POLICY=passive when the machine is busy (a load average of
+ * half the cores or more).  SPHSOIL_KEEP_OMP_ENV=1 keeps the environment
+ * as it is. */
 static void passive_waits(char **argv)
 {
   if (getenv("OMP_WAIT_POLICY") || getenv("GOMP_SPINCOUNT") || getenv("SPHSOIL_KEEP_OMP_ENV"))
+    return;
+  /* on a quiet machine the spin is faster (992 particles on 2 threads:
+   * 5.1e6 particle-steps/s spinning, 2.3e6 passive): sleep only when the
+   * last minute's load average says other work wants the cores */
+  FILE *f = fopen("/proc/loadavg", "r");
+  double load = -1.0;
+  if (f) {
+    if (fscanf(f, "%lf", &load) != 1)
+      load = -1.0;
+    fclose(f);
+  }
+  const long cores = sysconf(_SC_NPROCESSORS_ONLN);
+  if (load >= 0.0 && cores > 0 && load < 0.5 * (double)cores)
     return;
   if (setenv("OMP_WAIT_POLICY", "passive", 1) != 0)
     return;
