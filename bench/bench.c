@@ -385,17 +385,8 @@ int main(int argc, char **argv)
   int nrows = 0;
   /* the rows (child processes) wait as the sphsoil program's runs do:
    * passively when the load average is half the cores or more */
-  if (!getenv("OMP_WAIT_POLICY") && !getenv("GOMP_SPINCOUNT")) {
-    double load = -1.0;
-    FILE *lf = fopen("/proc/loadavg", "r");
-    if (lf) {
-      if (fscanf(lf, "%lf", &load) != 1)
-        load = -1.0;
-      fclose(lf);
-    }
-    if (!(load >= 0.0 && load < 0.5 * (double)sysconf(_SC_NPROCESSORS_ONLN)))
-      setenv("OMP_WAIT_POLICY", "passive", 1);
-  }
+  if (!getenv("OMP_WAIT_POLICY") && !getenv("GOMP_SPINCOUNT") && sphsoil_machine_busy())
+    setenv("OMP_WAIT_POLICY", "passive", 1);
   print_machine();
   printf("openmp waits: OMP_WAIT_POLICY=%s%s\n",
          getenv("OMP_WAIT_POLICY") ? getenv("OMP_WAIT_POLICY") : "(unset)",

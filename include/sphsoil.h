@@ -74,6 +74,11 @@ SPHSOIL_API const char *sphsoil_status_string(sphsoil_status status);
 SPHSOIL_API int sphsoil_version_number(void);
 /** Run-time SPHSOIL_VERSION_STRING of the linked library. */
 SPHSOIL_API const char *sphsoil_version_string(void);
+/** 1 when other work wants this machine's cores (the last minute's load
+ *  average is half the online cores or more, or it cannot be read), else 0:
+ *  the rule by which the sphsoil program and the bench choose passive OpenMP
+ *  waits (docs/performance.md, "Loaded machines"). */
+SPHSOIL_API int sphsoil_machine_busy(void);
 
 /* ------------------------------------------------------------------------
  * Cases

@@ -2,7 +2,11 @@
  * parallel.c -- the fixed-order sums and the measured split of the
  * particle loops; see parallel.h.
  */
+#include <stdio.h>
+#include <unistd.h>
+
 #include "parallel.h"
+#include "sphsoil.h"
 
 #include "timers.h"
 
@@ -159,4 +163,17 @@ void par_split_time(par_split *sp, size_t nt, size_t t, double t0)
 {
   if ((size_t)sp->nt == nt)
     sp->sec[t] += timers_now() - t0;
+}
+
+int sphsoil_machine_busy(void)
+{
+  double load = -1.0;
+  FILE *f = fopen("/proc/loadavg", "r");
+  if (f) {
+    if (fscanf(f, "%lf", &load) != 1)
+      load = -1.0;
+    fclose(f);
+  }
+  const long cores = sysconf(_SC_NPROCESSORS_ONLN);
+  return !(load >= 0.0 && cores > 0 && load < 0.5 * (double)cores);
 }

@@ -272,17 +272,8 @@ static void passive_waits(char **argv)
   if (getenv("OMP_WAIT_POLICY") || getenv("GOMP_SPINCOUNT") || getenv("SPHSOIL_KEEP_OMP_ENV"))
     return;
   /* on a quiet machine the spin is faster (992 particles on 2 threads:
-   * 5.1e6 particle-steps/s spinning, 2.3e6 passive): sleep only when the
-   * last minute's load average says other work wants the cores */
-  FILE *f = fopen("/proc/loadavg", "r");
-  double load = -1.0;
-  if (f) {
-    if (fscanf(f, "%lf", &load) != 1)
-      load = -1.0;
-    fclose(f);
-  }
-  const long cores = sysconf(_SC_NPROCESSORS_ONLN);
-  if (load >= 0.0 && cores > 0 && load < 0.5 * (double)cores)
+   * 5.1e6 particle-steps/s spinning, 2.3e6 passive) */
+  if (!sphsoil_machine_busy())
     return;
   if (setenv("OMP_WAIT_POLICY", "passive", 1) != 0)
     return;
