@@ -64,6 +64,8 @@ typedef struct pair_grad_out {
   double *hd;   /* 3n: (Lxx, (Lxy + Lyx), Lyy) / 2 */
   double *drho; /* n: continuity rate, kg/m^3/s */
   double *mi;   /* 4n: Mh^-1 (consistent formulation; NULL otherwise) */
+  double *vol;  /* n: the volume, reset to m / rho where the plain gradient is kept
+                   (consistent formulation with summation density; NULL otherwise) */
 } pair_grad_out;
 
 /* What pass 2 writes per particle. */

@@ -105,11 +105,31 @@ static pair_rows one_row(const nbr_list *nb, size_t a)
  * formulation keeps its density (m / V) and judges M normalised by the
  * summation sum_b m_b W_ab where it has one (summation density), as the
  * paper formulation does: the same particles are corrected. */
-static void grad_finish(const pair_numerics *nm, const pair_grad_out *out, size_t a,
+static void grad_finish(const pair_numerics *nm, const pair_grad_out *out, size_t a, double mass,
                         const pair_sums *o)
 {
   if (nm->summation && !nm->consistent)
     out->rho[a] = o->rs;
+  /* M normalised by the summation (consistent formulation with summation
+   * density) or by the density; a particle with too few neighbours (det
+   * small) keeps the plain gradient: inverting a near-singular M amplifies
+   * noise. */
+  const double im0 = nm->summation && nm->consistent ? 1.0 / o->rs : 1.0 / out->rho[a];
+  const double mxx = o->mxx * im0, mxy = o->mxy * im0, myx = o->myx * im0, myy = o->myy * im0;
+  const double det = mxx * myy - mxy * myx;
+  const int corrected = nm->correct && det > 0.25;
+  if (out->vol && nm->correct && !corrected) {
+    /* Such a particle has lost most of its neighbours (a fragment flying
+     * off the mass, the tip of a front): its tracked volume V0 det F has
+     * no continuum left to follow, and the plain gradient below, divided by
+     * its own density m / V, would feed back on V (V grows, 1 / rho grows,
+     * L grows, V grows faster) until rho turns negative.  It takes the
+     * summation density instead, as the paper formulation does, which the
+     * particle arrangement bounds (at least m W(0)); docs/design.md
+     * section 2.4. */
+    out->rho[a] = o->rs;
+    out->vol[a] = mass / o->rs;
+  }
   double lxx = o->lxx, lxy = o->lxy, lyx = o->lyx, lyy = o->lyy;
   const double ir = 1.0 / out->rho[a];
   const double im = nm->summation && nm->consistent ? 1.0 / o->rs : ir; /* M's normalisation */
@@ -118,31 +138,25 @@ static void grad_finish(const pair_numerics *nm, const pair_grad_out *out, size_
   lyx *= ir;
   lyy *= ir;
   double mi[4] = {ir, 0.0, 0.0, ir};
-  if (nm->correct) {
-    const double mxx = o->mxx * im, mxy = o->mxy * im, myx = o->myx * im, myy = o->myy * im;
-    const double det = mxx * myy - mxy * myx;
-    /* A particle with too few neighbours (det small) keeps the plain
-     * gradient: inverting a near-singular M amplifies noise. */
-    if (det > 0.25) {
-      double ixx = myy / det, ixy = -mxy / det, iyx = -myx / det, iyy = mxx / det;
-      mi[0] = ixx * im;
-      mi[1] = ixy * im;
-      mi[2] = iyx * im;
-      mi[3] = iyy * im;
-      if (nm->consistent) { /* L = (ir Lraw) (M^-1 im / ir) = Lraw Mh^-1 */
-        const double q = im / ir;
-        ixx *= q;
-        ixy *= q;
-        iyx *= q;
-        iyy *= q;
-      }
-      const double nxx = lxx * ixx + lxy * iyx, nxy = lxx * ixy + lxy * iyy;
-      const double nyx = lyx * ixx + lyy * iyx, nyy = lyx * ixy + lyy * iyy;
-      lxx = nxx;
-      lxy = nxy;
-      lyx = nyx;
-      lyy = nyy;
+  if (corrected) {
+    double ixx = myy / det, ixy = -mxy / det, iyx = -myx / det, iyy = mxx / det;
+    mi[0] = ixx * im;
+    mi[1] = ixy * im;
+    mi[2] = iyx * im;
+    mi[3] = iyy * im;
+    if (nm->consistent) { /* L = (ir Lraw) (M^-1 im / ir) = Lraw Mh^-1 */
+      const double q = im / ir;
+      ixx *= q;
+      ixy *= q;
+      iyx *= q;
+      iyy *= q;
     }
+    const double nxx = lxx * ixx + lxy * iyx, nxy = lxx * ixy + lxy * iyy;
+    const double nyx = lyx * ixx + lyy * iyx, nyy = lyx * ixy + lyy * iyy;
+    lxx = nxx;
+    lxy = nxy;
+    lyx = nyx;
+    lyy = nyy;
   }
   double *L = out->L + 4 * a, *hd = out->hd + 3 * a;
   L[0] = lxx;
@@ -189,7 +203,7 @@ uint64_t pair_grad_groups(const pair_in *in, nbr_list *nb, int level, size_t g0,
     for (size_t a = a0; a < a1; a++) {
       nb->cnt[a] = (uint32_t)m[a - a0];
       total += m[a - a0];
-      grad_finish(&in->num, out, a, &o[a - a0]);
+      grad_finish(&in->num, out, a, in->mass[a], &o[a - a0]);
     }
   }
   return total;

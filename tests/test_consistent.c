@@ -16,6 +16,7 @@
 #include <string.h>
 
 #include "integrator.h"
+#include "kernel.h"
 #include "mechanics.h"
 #include "monitors.h"
 #include "sim_state.h"
@@ -265,6 +266,65 @@ START_TEST(energy_second_order_with_correction)
 }
 END_TEST
 
+/* A tensionless block expanding freely, v = B (x - x_c): no stress, so the
+ * motion stays homogeneous and V0 det F exact while the neighbours are
+ * there; then the particles separate beyond the kernel's support and each
+ * becomes a fragment whose M cannot be inverted.  The fragments' density
+ * must stay the summation bound (m W(0) at least, rho0 at most): the
+ * tracked volume with the plain gradient fed back on itself there (rho
+ * fell through zero, the embankment of docs/cases.md went unstable). */
+START_TEST(fragments_keep_a_bounded_density)
+{
+  static const char blk[] =
+      "{\"schema_version\": 1, \"name\": \"burst\", \"lattice\": {\"dx\": 0.01},"
+      " \"materials\": [{\"name\": \"m\", \"model\": \"mohr_coulomb\", \"density\": 1000,"
+      "   \"young\": 1.0e6, \"poisson\": 0.3, \"cohesion\": 0, \"friction_angle\": 30,"
+      "   \"dilatancy_angle\": 0, \"tensile_strength\": 0}],"
+      " \"bodies\": [{\"name\": \"b\", \"material\": \"m\","
+      "   \"shape\": {\"type\": \"rectangle\", \"min\": [0, 0], \"max\": [0.1, 0.1]}}],"
+      " \"stages\": [{\"name\": \"burst\", \"duration\": 0.6}]}";
+  sphsoil_case *c = tu_case_json(blk);
+  sphsoil_sim *s = tu_sim(c);
+  sphsoil_case_destroy(c);
+  const size_t n = sphsoil_sim_particle_count(s);
+  const double B = 5.0, rho0 = 1000.0;
+  double *x = malloc(2 * n * sizeof *x), *v = malloc(2 * n * sizeof *v);
+  double *rho = malloc(n * sizeof *rho);
+  ck_assert_int_eq(sphsoil_sim_get_field(s, "position", x, 2 * n), SPHSOIL_OK);
+  for (size_t i = 0; i < 2 * n; i++)
+    v[i] = B * (x[i] - 0.05);
+  ck_assert_int_eq(sphsoil_sim_set_field(s, "velocity", v, 2 * n), SPHSOIL_OK);
+  /* t = 0.1 s: spacing 1.5 dx, every particle still has its neighbours */
+  ck_assert_int_eq(sphsoil_sim_advance(s, 0.1, -1), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_sim_get_field(s, "density", rho, n), SPHSOIL_OK);
+  const double t1 = sphsoil_sim_time(s), f1 = (1.0 + B * t1) * (1.0 + B * t1);
+  size_t exact = 0;
+  for (size_t i = 0; i < n; i++)
+    exact += fabs(rho[i] * f1 / rho0 - 1.0) < 1e-9;
+  printf("expanding block at t = %.4f s: %zu of %zu densities rho0 / det F to 1e-9\n", t1, exact,
+         n);
+  ck_assert_uint_eq(exact, n);
+  /* t = 0.6 s: spacing 4 dx, beyond the support 3 dx: all fragments */
+  ck_assert_int_eq(sphsoil_sim_advance(s, 0.6, -1), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_sim_get_field(s, "density", rho, n), SPHSOIL_OK);
+  const double w0 = kernel_w(&s->k, 0.0) * (0.01 * 0.01) * rho0; /* m W(0), m = rho0 dx^2 */
+  double lo = HUGE_VAL, hi = -HUGE_VAL;
+  for (size_t i = 0; i < n; i++) {
+    lo = fmin(lo, rho[i]);
+    hi = fmax(hi, rho[i]);
+  }
+  printf("fragments at t = %.4f s: density %.6g .. %.6g kg/m^3 (m W(0) = %.6g)\n",
+         sphsoil_sim_time(s), lo, hi, w0);
+  ck_assert(isfinite(lo) && isfinite(hi));
+  ck_assert_double_ge(lo, w0 * (1.0 - 1e-12));
+  ck_assert_double_le(hi, rho0);
+  free(x);
+  free(v);
+  free(rho);
+  sphsoil_sim_destroy(s);
+}
+END_TEST
+
 int main(void)
 {
   Suite *s = suite_create("consistent");
@@ -274,6 +334,7 @@ int main(void)
   tcase_add_test(tc, volume_monitor_is_exact);
   tcase_add_test(tc, damping_only_dissipates);
   tcase_add_test(tc, energy_second_order_with_correction);
+  tcase_add_test(tc, fragments_keep_a_bounded_density);
   suite_add_tcase(s, tc);
   return tu_run_suite(s) ? EXIT_FAILURE : EXIT_SUCCESS;
 }
