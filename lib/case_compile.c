@@ -14,6 +14,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "absorbing.h"
 #include "case_int.h"
 #include "geometry.h"
 #include "models.h"
@@ -206,6 +207,12 @@ static void compile_lattice(const cJSON *root, cfg_case *cfg)
   vec(dom, "periodic_x", cfg->period, 2);
   cfg->has_bounds = cJSON_IsArray(get(dom, "bounds"));
   vec(dom, "bounds", cfg->bounds, 4);
+  const cJSON *ab = get(root, "absorbing_base");
+  cfg->absorb.on = cJSON_IsObject(ab);
+  cfg->absorb.y = num(ab, "y", 0.0);
+  cfg->absorb.density = num(ab, "density", 0.0);
+  cfg->absorb.vs = num(ab, "vs", 0.0);
+  cfg->absorb.vp = num(ab, "vp", 0.0);
   cfg->initial_stress = (cfg_initial_stress)enum_of(is, "type", "initial_stress.type", 0);
   vec(is, "gravity", cfg->initial_stress_gravity, 2);
   cfg->frames_float32 = boolean(get(root, "output"), "float32", 0);
@@ -219,6 +226,12 @@ static void check_domain(case_vctx *v, const cfg_case *cfg)
     case_add_error(v, "domain.periodic_x",
                    "must be [xmin, xmax] with xmax > xmin, got [%.10g, %.10g]", cfg->period[0],
                    cfg->period[1]);
+  const cfg_absorbing *ab = &cfg->absorb;
+  if (ab->on && ab->vs > 0.0 && !(ab->vp * ab->vp > 4.0 / 3.0 * ab->vs * ab->vs))
+    case_add_error(v, "absorbing_base.vp",
+                   "must exceed vs sqrt(4/3) = %.10g m/s (a Poisson's ratio above -1), got "
+                   "%.10g",
+                   ab->vs * sqrt(4.0 / 3.0), ab->vp);
   if (cfg->has_bounds && !(cfg->bounds[2] > cfg->bounds[0] && cfg->bounds[3] > cfg->bounds[1]))
     case_add_error(v, "domain.bounds",
                    "must be [xmin, ymin, xmax, ymax] with xmax > xmin and ymax > ymin, got "
@@ -793,6 +806,33 @@ static void check_inside(case_vctx *v, const cfg_case *cfg, const geom_particles
     }
 }
 
+/* The compliant base: no particle below its line, and a base row of soil
+ * particles (absorbing.h) to carry it. */
+static void check_absorbing(case_vctx *v, const cfg_case *cfg, const geom_particles *g)
+{
+  const cfg_absorbing *ab = &cfg->absorb;
+  size_t k, nrow = 0;
+  int reported_body = -1;
+  char p[CASE_PATH_LEN];
+  for (k = 0; k < g->n; k++) {
+    const double y = g->pos[2 * k + 1];
+    if (y <= ab->y && g->body[k] != reported_body) {
+      reported_body = g->body[k];
+      case_pathf(p, "bodies[%d]", g->body[k]);
+      case_add_error(v, p,
+                     "body '%s': particle at (%.10g, %.10g) lies on or below the compliant base "
+                     "(absorbing_base.y = %.10g m): the half-space below is not modelled",
+                     cfg->bodies[g->body[k]].name, g->pos[2 * k], y, ab->y);
+    }
+    nrow += cfg->bodies[g->body[k]].kind == KIND_SOIL && absorb_in_base_row(ab, y, g->volume[k]);
+  }
+  if (nrow == 0)
+    case_add_error(v, "absorbing_base.y",
+                   "no soil particle lies in the row just above the base line %.10g m (y - "
+                   "dx/2 within dx/2 of it): the base acts on that row",
+                   ab->y);
+}
+
 /* No two particles of different bodies closer than dx / 2. */
 static void check_overlap(case_vctx *v, const cfg_case *cfg, const geom_particles *g)
 {
@@ -832,6 +872,8 @@ static void check_geometry(case_vctx *v, const cfg_case *cfg, const int *shape_o
   if (domain_ok)
     check_inside(v, cfg, &g);
   check_overlap(v, cfg, &g);
+  if (cfg->absorb.on)
+    check_absorbing(v, cfg, &g);
   geom_free(&g);
 }
 
@@ -936,8 +978,9 @@ static int compile_monitors(case_vctx *v, const cJSON *root, cfg_case *cfg)
   for (k = 0; k < cfg->nbodies; k++)
     nwall += cfg->bodies[k].wall != WALL_MATERIAL;
   n = cJSON_IsArray(mons) ? (size_t)cJSON_GetArraySize(mons) : 0;
-  mem = n + 2 * nwall ? calloc(n + 2 * nwall, sizeof *cfg->monitors) : NULL;
-  if (n + 2 * nwall && !mem)
+  const size_t nbase = cfg->absorb.on ? 3 : 0; /* the compliant base's series */
+  mem = n + 2 * nwall + nbase ? calloc(n + 2 * nwall + nbase, sizeof *cfg->monitors) : NULL;
+  if (n + 2 * nwall + nbase && !mem)
     return -1;
   cfg->monitors = mem;
   cfg->nmonitors = n;
@@ -978,6 +1021,26 @@ static int compile_monitors(case_vctx *v, const cJSON *root, cfg_case *cfg)
       m->width = 1.0;
       cfg->nmonitors++;
     }
+  }
+  /* the compliant base: its input velocity and its force on the soil */
+  static const char *const base_series[] = {"base_input_velocity", "base_force_x", "base_force_y"};
+  for (k = 0; k < nbase; k++) {
+    for (i = 0; i < n; i++)
+      if (strcmp(cfg->monitors[i].name, base_series[k]) == 0) {
+        char p[CASE_PATH_LEN];
+        case_pathf(p, "monitors[%zu].name", i);
+        case_add_error(v, p,
+                       "'%s' is a series of the compliant base (recorded with absorbing_base); "
+                       "choose another name",
+                       base_series[k]);
+      }
+    cfg_monitor *m = &cfg->monitors[cfg->nmonitors++];
+    case_copy_name(m->name, base_series[k]);
+    m->type = k == 0 ? MONITOR_BASE_INPUT : MONITOR_BASE_FORCE;
+    m->body = -1;
+    m->component = k == 2;
+    m->scale = 1.0;
+    m->width = 1.0;
   }
   return 0;
 }

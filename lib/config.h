@@ -53,7 +53,9 @@ typedef enum {
   MONITOR_COM_DISPLACEMENT = 6,   /* displacement of a body's centre of mass, one component */
   MONITOR_COM_VELOCITY = 7,       /* velocity of a body's centre of mass, one component */
   MONITOR_FRONT = 8,              /* position enclosing a fraction of a body's mass */
-  MONITOR_SURFACE_HEIGHT = 9      /* top of a body's column at a station x, above base */
+  MONITOR_SURFACE_HEIGHT = 9,     /* top of a body's column at a station x, above base */
+  MONITOR_BASE_INPUT = 10,        /* compliant base: outcropping input velocity (not a case type) */
+  MONITOR_BASE_FORCE = 11         /* compliant base: its force on the soil / m (not a case type) */
 } cfg_monitor_type;
 
 /* A (time, value) table, e.g. a ground-motion record, times increasing. */
@@ -153,6 +155,17 @@ typedef struct cfg_monitor {
   double base;     /* m, surface_height: elevation the height is measured above */
 } cfg_monitor;
 
+/* The compliant (absorbing) base (lib/absorbing.h, docs/design.md section 2.21):
+ * Lysmer-Kuhlemeyer dashpots of the half-space below the line y = y on the
+ * lowest row of soil particles, fed the stages' base_acceleration as the
+ * outcropping motion. */
+typedef struct cfg_absorbing {
+  int on;
+  double y;       /* m, elevation of the base line */
+  double density; /* kg/m^3 of the half-space */
+  double vs, vp;  /* m/s, its S- and P-wave speeds */
+} cfg_absorbing;
+
 typedef struct cfg_case {
   int schema_version;
   char name[CFG_NAME_MAX];
@@ -181,6 +194,7 @@ typedef struct cfg_case {
   double period[2]; /* xmin, xmax of the periodic domain */
   int has_bounds;
   double bounds[4]; /* xmin ymin xmax ymax; particles leaving it stop the run */
+  cfg_absorbing absorb;
 
   cfg_initial_stress initial_stress;
   double initial_stress_gravity[2]; /* gravity used for K0 stresses (m/s^2) */

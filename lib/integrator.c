@@ -24,6 +24,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "absorbing.h"
 #include "integrator.h"
 #include "loads.h"
 #include "mechanics.h"
@@ -291,6 +292,7 @@ static void kick_drift(sphsoil_sim *s, const kick_ctx *kc, double ts0, const dou
   const kick_sums ks = kick_sums_of(wk, ext, dmp, NULL);
   double *parts = s->parts;
   loads_kick_table(s, s->t, ts0, dt, 1);
+  const absorb_kick_ctx abc = absorb_at(s, ts0); /* the compliant base (absorbing.h) */
   double bx0 = HUGE_VAL, by0 = HUGE_VAL, bx1 = -HUGE_VAL, by1 = -HUGE_VAL;
   int bbad = 0;
 #pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_light) reduction(min              \
@@ -306,10 +308,13 @@ static void kick_drift(sphsoil_sim *s, const kick_ctx *kc, double ts0, const dou
       double *v = p->vel + 2 * a;
       const double vx0 = v[0], vy0 = v[1];
       const double ax = p->acc[2 * a], ay = p->acc[2 * a + 1];
-      double vx, vy;
+      double vx, vy, da[2] = {0.0, 0.0};
+      const int base = abc.on && p->absorb[2 * a] > 0.0;
       if (p->kind[a] == KIND_SOIL) {
-        vx = vx0 + hdt * (ax - alpha * vx0);
-        vy = vy0 + hdt * (ay - alpha * vy0);
+        if (base)
+          absorb_accel_explicit(&abc, p->absorb + 2 * a, vx0, vy0, da);
+        vx = vx0 + hdt * (ax + da[0] - alpha * vx0);
+        vy = vy0 + hdt * (ay + da[1] - alpha * vy0);
         apply_constraint(p, a, &vx, &vy);
       } else {
         const int j = p->body[a];
@@ -318,7 +323,9 @@ static void kick_drift(sphsoil_sim *s, const kick_ctx *kc, double ts0, const dou
         vx = vi.x;
         vy = vi.y;
       }
-      kick_work(p, a, hdt, g0, ax, ay, vx0, vy0, vx, vy, ext, dmp, damped, wk);
+      kick_work(p, a, hdt, g0, ax + da[0], ay + da[1], vx0, vy0, vx, vy, ext, dmp, damped, wk);
+      if (base) /* the base's work is boundary work */
+        wk[1][a] = p->mass[a] * hdt * (da[0] * 0.5 * (vx0 + vx) + da[1] * 0.5 * (vy0 + vy));
       v[0] = vx;
       v[1] = vy;
       double *x = p->pos + 2 * a;
@@ -377,6 +384,7 @@ static double kick_final(sphsoil_sim *s, const kick_ctx *kc, double ts1, const d
   double ga[2]; /* the total acceleration's body part at ts1 (integ_total_accel) */
   ext_accel(s, ts1, ga);
   loads_kick_table(s, s->t, ts1, dt, 0);
+  const absorb_kick_ctx abc = absorb_at(s, ts1);
   double *ke = s->work + 3 * n;
   const int ext = g1[0] != 0.0 || g1[1] != 0.0;
   const kick_sums ks = kick_sums_of(wk, ext, dmp, ke);
@@ -402,8 +410,13 @@ static double kick_final(sphsoil_sim *s, const kick_ctx *kc, double ts1, const d
       const double ax = p->acc[2 * a] = soil ? p->acc_int[2 * a] + ga[0] : p->acc_int[2 * a];
       const double ay = p->acc[2 * a + 1] =
           soil ? p->acc_int[2 * a + 1] + ga[1] : p->acc_int[2 * a + 1];
-      double vx, vy;
-      if (soil) {
+      double vx, vy, da[2] = {0.0, 0.0};
+      const int base = abc.on && p->absorb[2 * a] > 0.0;
+      if (soil && base) {
+        absorb_kick_implicit(&abc, p->absorb + 2 * a, hdt, alpha, vx0, vy0, ax, ay, &vx, &vy, da);
+        apply_constraint(p, a, &vx, &vy);
+        ke[a] = 0.5 * m * (vx * vx + vy * vy);
+      } else if (soil) {
         const double id = 1.0 / (1.0 + alpha * hdt);
         vx = (vx0 + hdt * ax) * id;
         vy = (vy0 + hdt * ay) * id;
@@ -417,7 +430,9 @@ static double kick_final(sphsoil_sim *s, const kick_ctx *kc, double ts1, const d
         vy = vi.y;
         ke[a] = 0.0;
       }
-      kick_work(p, a, hdt, g1, ax, ay, vx0, vy0, vx, vy, ext, dmp, damped, wk);
+      kick_work(p, a, hdt, g1, ax + da[0], ay + da[1], vx0, vy0, vx, vy, ext, dmp, damped, wk);
+      if (base)
+        wk[1][a] = m * hdt * (da[0] * 0.5 * (vx0 + vx) + da[1] * 0.5 * (vy0 + vy));
       v[0] = vx;
       v[1] = vy;
       if (check_bad(p, a, vlim, cbounds, cb))

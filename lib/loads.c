@@ -137,7 +137,8 @@ static loads_vel body_velocity(const sphsoil_sim *s, const cfg_body *b, double t
 {
   loads_vel v = {0.0, 0.0};
   if (b->kind == KIND_FIXED) {
-    v.x = loads_base_velocity(s, t_stage);
+    /* with a compliant base the base motion enters through it (absorbing.h) */
+    v.x = s->cfg->absorb.on ? 0.0 : loads_base_velocity(s, t_stage);
     return v;
   }
   v.x = b->velocity[0];

@@ -10,6 +10,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "absorbing.h"
+#include "loads.h"
 #include "monitors.h"
 #include "parallel.h"
 #include "series.h"
@@ -231,6 +233,12 @@ static double monitor_value(sphsoil_sim *s, size_t m)
   case MONITOR_COM_VELOCITY: return mo->scale * body_mass_mean(s, mo->body, p->vel, k);
   case MONITOR_FRONT: return mo->scale * front_value(s, mo);
   case MONITOR_SURFACE_HEIGHT: return mo->scale * surface_height(s, mo);
+  case MONITOR_BASE_INPUT: return mo->scale * loads_base_velocity(s, s->t - s->stage_t0);
+  case MONITOR_BASE_FORCE: {
+    double f[2];
+    absorb_force(s, s->t - s->stage_t0, f);
+    return mo->scale * f[k];
+  }
   }
   return NAN;
 }

@@ -47,6 +47,8 @@ typedef struct particles {
   uint8_t *wall;       /* n, cfg_wall of the particle's body (0: not a wall, lib/walls.h) */
   double *wvel;        /* 2n, a wall particle's imposed velocity at the last rates, m/s
                           (its acceleration, lib/walls.c) */
+  double *absorb;      /* 2n, compliant base: (L / m, W / m) of a base-row particle, m/kg and
+                          1 (lib/absorbing.h); (0, 0) elsewhere */
 } particles;
 
 /* One array of the particle state: its name, element size, elements per

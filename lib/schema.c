@@ -131,6 +131,26 @@ static const schema_key base_keys[] = {
     {"domain.bounds", VEC(4), OPT, .units = "m",
      .help = "[xmin, ymin, xmax, ymax]: a particle leaving it stops the run."},
 
+    /* ---- compliant base ---- */
+    {"absorbing_base", T(OBJECT), OPT,
+     .help = "A compliant base (docs/design.md section 2.21): the soil rests on an elastic "
+             "half-space below the line y, represented by viscous dashpots (Lysmer & "
+             "Kuhlemeyer 1969) on the lowest row of soil particles (initial y - dx/2 within "
+             "dx/2 of the line), tractions -density vp v_y and density vs (v_out - v_x), "
+             "plus the weight of each particle's column (static reaction).  The stages' "
+             "base_acceleration is then the outcropping motion of the half-space (v_out, "
+             "twice the incident wave), not a motion of the fixed particles, which stay at "
+             "rest.  Absent: the rigid base of fixed particles."},
+    {"absorbing_base.y", T(NUMBER), REQ, .units = "m",
+     .help = "Elevation of the base line; no soil particle may lie below it."},
+    {"absorbing_base.density", T(NUMBER), REQ, GT(0), .units = "kg/m^3",
+     .help = "Density of the half-space (bedrock)."},
+    {"absorbing_base.vs", T(NUMBER), REQ, GT(0), .units = "m/s",
+     .help = "S-wave speed of the half-space."},
+    {"absorbing_base.vp", T(NUMBER), REQ, GT(0), .units = "m/s",
+     .help = "P-wave speed of the half-space; more than vs sqrt(4/3) (Poisson's ratio above "
+             "-1: vp^2 = vs^2 2 (1 - nu) / (1 - 2 nu))."},
+
     /* ---- initial stress ---- */
     {"initial_stress", T(OBJECT), DEF("{}"), .help = "Initial stresses of the soil."},
     {"initial_stress.type", T(ENUM), DEF("\"none\""), .values = "none|k0",
@@ -238,7 +258,8 @@ static const schema_key base_keys[] = {
              "(at most duration); 0 applies them at once."},
     ACCEL_KEYS("stages[].acceleration", "Horizontal body acceleration on every particle"),
     ACCEL_KEYS("stages[].base_acceleration",
-               "Horizontal acceleration of the moving base (all fixed particles)"),
+               "Horizontal acceleration of the moving base (all fixed particles); with "
+               "absorbing_base, of the outcropping motion that enters through it"),
     {"stages[].base_acceleration.baseline_correction", T(BOOL), DEF("true"),
      .when = "type=record",
      .help = "Remove the drift of the integrated base velocity (the least-squares c2 t^2 + "

@@ -47,6 +47,10 @@ static const struct {
                             "that has the fraction of the mass at or behind it"},
     [MONITOR_SURFACE_HEIGHT] = {"m", "top of a body's column at the station x (highest "
                                      "particle + dx/2) above base, 0 when empty"},
+    [MONITOR_BASE_INPUT] = {"m/s", "outcropping velocity of the compliant base's input (the "
+                                   "stage's base_acceleration integrated)"},
+    [MONITOR_BASE_FORCE] = {"N/m", "force of the compliant base (dashpots, input and static "
+                                   "reaction) on the soil, one component, per m of thickness"},
 };
 
 /* A reaction divided by a width other than 1 m is a stress. */

@@ -10,6 +10,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "absorbing.h"
 #include "case.h"
 #include "checkpoint.h"
 #include "fields.h"
@@ -265,6 +266,7 @@ sphsoil_status sphsoil_sim_create(const sphsoil_case *c, sphsoil_sim **out, char
   geom_free(&g);
   if (sim_reorder(s))
     FAIL(SPHSOIL_ERR_NOMEM, "out of memory");
+  absorb_init(s);
   s->stage = 0;
   stage_begin(s);
   if (loads_base_prepare(s))
