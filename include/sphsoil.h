@@ -501,6 +501,14 @@ SPHSOIL_API sphsoil_status sphsoil_result_add_newmark(const char *path, double y
  * (JSON: criterion, reduction, range, tolerance, outcome, every trial)
  * added when the search ends.
  * The search copies what it needs of the case: the caller may destroy it.
+ * A case with a stage of type "strength_reduction" carries its search: the
+ * range and tolerance are that stage's, the trials run the stages up to it
+ * (the criterion is its settling), and the stages after it are the run-out:
+ * sphsoil_fos_run_out runs the lowest failing trial again (bit for bit)
+ * and on through them with its reduced strength into the output file.
+ * The yield-acceleration search of such a case runs the same trials
+ * (without the run-out), with its own range and tolerance.
+ * Such a case is not a plain simulation: sphsoil_sim_create refuses it.
  * ------------------------------------------------------------------------ */
 
 typedef struct sphsoil_fos sphsoil_fos;
@@ -535,8 +543,18 @@ SPHSOIL_API sphsoil_status sphsoil_fos_set_threads(sphsoil_fos *f, int n);
 SPHSOIL_API sphsoil_status sphsoil_fos_set_output(sphsoil_fos *f, const char *path);
 /** Run the next trial (SPHSOIL_OK and nothing to do once done). */
 SPHSOIL_API sphsoil_status sphsoil_fos_step(sphsoil_fos *f);
-/** Run trials until the search ends. */
+/** Run trials until the search ends, then the run-out when the case has
+ *  one and the search has an output file. */
 SPHSOIL_API sphsoil_status sphsoil_fos_run(sphsoil_fos *f);
+/** 1 when the case's strength_reduction stage has stages after it. */
+SPHSOIL_API int sphsoil_fos_has_run_out(const sphsoil_fos *f);
+/** After a bracketed search with an output file: the whole case at the
+ *  lowest failing F into it (its root attribute "search" then has
+ *  "run_out"); SPHSOIL_OK and nothing done without a run-out or when done. */
+SPHSOIL_API sphsoil_status sphsoil_fos_run_out(sphsoil_fos *f);
+/** The index of the case's strength_reduction stage, -1 when it has none
+ *  (or the case is not valid). */
+SPHSOIL_API int sphsoil_case_search_stage(const sphsoil_case *c);
 /** 1 when the search has ended (bracketed, or out of the range). */
 SPHSOIL_API int sphsoil_fos_done(const sphsoil_fos *f);
 /** Stop the running trial (SPHSOIL_STOPPED); any thread or a signal handler. */

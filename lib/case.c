@@ -160,6 +160,16 @@ double sphsoil_case_end_time(const sphsoil_case *c)
   return c && c->valid ? cfg_end_time(c->cfg) : 0.0;
 }
 
+int sphsoil_case_search_stage(const sphsoil_case *c)
+{
+  if (!c || !c->valid)
+    return -1;
+  for (size_t i = 0; i < c->cfg->nstages; i++)
+    if (c->cfg->stages[i].search)
+      return (int)i;
+  return -1;
+}
+
 const char *sphsoil_case_reference_markdown(void)
 {
   return schema_markdown();

@@ -645,6 +645,26 @@ static void compile_stage(case_vctx *v, const cJSON *s, size_t is, cfg_stage *ou
   out->reset_displacement = boolean(s, "reset_displacement", 0);
   out->output_interval = num(outp, "frame_interval", 0.0);
   out->series_interval = num(outp, "series_interval", 0.0);
+  out->search = enum_of(s, "type", "stages[].type", 0) == 1;
+  if (out->search) {
+    const cJSON *se = get(s, "search");
+    out->search_range[0] = 0.5;
+    out->search_range[1] = 4.0;
+    vec(se, "range", out->search_range, 2);
+    out->search_tol = num(se, "tolerance", 0.01);
+    if (!(out->search_range[0] > 0.0 && out->search_range[1] > out->search_range[0])) {
+      case_pathf(p, "%s.search.range", path);
+      case_add_error(v, p, "must be [lo, hi] with 0 < lo < hi, got [%.10g, %.10g]",
+                     out->search_range[0], out->search_range[1]);
+    }
+    if (!(out->ke_tolerance > 0.0)) {
+      case_pathf(p, "%s.until.kinetic_energy_ratio", path);
+      case_add_error(v, p,
+                     "a strength_reduction stage needs it: a trial fails when the stage reaches "
+                     "its duration before the kinetic energy falls below this fraction of its "
+                     "peak");
+    }
+  }
 
   if (has_num(until, "min_duration") && has_num(s, "duration") &&
       out->min_duration > out->duration) {
@@ -963,8 +983,34 @@ static int compile_stages(case_vctx *v, const cJSON *root, cfg_case *cfg)
     return -1;
   cfg->stages = mem;
   cfg->nstages = n;
-  for (i = 0; i < n; i++)
+  int first_search = -1;
+  for (i = 0; i < n; i++) {
     compile_stage(v, array_item(stages, i), i, &cfg->stages[i]);
+    if (!cfg->stages[i].search)
+      continue;
+    char p[CASE_PATH_LEN];
+    case_pathf(p, "stages[%zu].type", i);
+    if (first_search >= 0)
+      case_add_error(v, p, "only one strength_reduction stage per case (stages[%d] is one)",
+                     first_search);
+    else
+      first_search = (int)i;
+  }
+  if (first_search >= 0) {
+    /* something to reduce: a material with cohesion and friction_angle */
+    const cJSON *mats = get(root, "materials");
+    size_t k, nm = cJSON_IsArray(mats) ? (size_t)cJSON_GetArraySize(mats) : 0, nstr = 0;
+    for (k = 0; k < nm; k++)
+      nstr += has_num(array_item(mats, k), "cohesion") &&
+              has_num(array_item(mats, k), "friction_angle");
+    if (nstr == 0) {
+      char p[CASE_PATH_LEN];
+      case_pathf(p, "stages[%d].type", first_search);
+      case_add_error(v, p,
+                     "strength_reduction: no material has a strength (cohesion, "
+                     "friction_angle) to reduce");
+    }
+  }
   return 0;
 }
 

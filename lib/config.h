@@ -138,6 +138,9 @@ typedef struct cfg_stage {
   double output_interval;     /* s between frames */
   double series_interval;     /* s between series records */
   double ramp;                /* s over which gravity and body_accel grow from 0 */
+  int search;                 /* 1: a strength_reduction stage (lib/fos.c) */
+  double search_range[2];     /* F searched in [lo, hi] */
+  double search_tol;          /* to this bracket width */
 } cfg_stage;
 
 typedef struct cfg_monitor {

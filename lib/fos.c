@@ -67,6 +67,10 @@ struct sphsoil_fos {
   int outcome; /* 0 searching, 1 bracketed, 2 fails at lo, 3 stable at hi */
   size_t ntrials;
   fos_trial trials[FOS_MAX_TRIALS];
+  int search_stage;  /* the case's strength_reduction stage, -1: none (sphsoil fos) */
+  size_t nstages;    /* the case's stages; those after search_stage are the run-out */
+  int ran_out;       /* the run-out continuation has been written */
+  fos_trial run_out; /* and how it went */
   volatile int stop;
   sphsoil_sim *volatile running;
 };
@@ -166,6 +170,12 @@ sphsoil_status sphsoil_fos_create(const sphsoil_case *c, sphsoil_search_kind kin
             "first");
     return SPHSOIL_ERR_CASE;
   }
+  int search_stage = -1;
+  for (size_t i = 0; i < cfg->nstages; i++)
+    if (cfg->stages[i].search)
+      search_stage = (int)i;
+  /* with a strength_reduction stage the yield-acceleration trials run the
+   * stages up to it, as plain stages, without the run-out (plain_stages) */
   if (kind == SPHSOIL_SEARCH_ACCELERATION) {
     for (size_t i = 0; i < cfg->nstages; i++)
       if (cfg->stages[i].body_accel.type != ACCEL_NONE ||
@@ -207,6 +217,12 @@ sphsoil_status sphsoil_fos_create(const sphsoil_case *c, sphsoil_search_kind kin
     f->lo = 0.5;
     f->hi = 4.0;
     f->tol = 0.01;
+    if (search_stage >= 0) {
+      const cfg_stage *ss = &cfg->stages[search_stage];
+      f->lo = ss->search_range[0];
+      f->hi = ss->search_range[1];
+      f->tol = ss->search_tol;
+    }
   } else {
     f->lo = 0.0;
     f->hi = 9.80665;
@@ -214,6 +230,8 @@ sphsoil_status sphsoil_fos_create(const sphsoil_case *c, sphsoil_search_kind kin
   }
   f->direction = -1.0;
   f->threads = 1;
+  f->search_stage = search_stage;
+  f->nstages = cfg->nstages;
   *out = f;
   put_err(errbuf, errbuf_size, "");
   return SPHSOIL_OK;
@@ -387,6 +405,12 @@ static char *search_json(const sphsoil_fos *f)
                           : f->outcome == 2 ? "fails at the lower end"
                           : f->outcome == 3 ? "settles at the upper end"
                                             : "searching");
+  if (f->ran_out)
+    len += (size_t)snprintf(b + len, cap - len,
+                            "\"run_out\": {\"F\": %.17g, \"from_stage\": %d, \"steps\": %ld, "
+                            "\"time\": %.9g, \"wall_seconds\": %.4g}, ",
+                            f->run_out.p, f->search_stage + 1, f->run_out.steps, f->run_out.t_end,
+                            f->run_out.wall);
   for (size_t i = 0; i < f->ntrials; i++) {
     const fos_trial *t = &f->trials[i];
     len += (size_t)snprintf(b + len, cap - len,
@@ -440,16 +464,41 @@ static sphsoil_status write_search_attrs(sphsoil_fos *f)
   return SPHSOIL_OK;
 }
 
-/* Build, run and judge the trial at p. */
-static sphsoil_status run_trial(sphsoil_fos *f, double p, fos_trial *t)
+/* The case's strength_reduction stage made a plain stage of doc, and the
+ * stages after it dropped unless full (the run-out continuation). */
+static int plain_stages(const sphsoil_fos *f, cJSON *doc, int full)
+{
+  if (f->search_stage < 0)
+    return 0;
+  cJSON *stages = cJSON_GetObjectItemCaseSensitive(doc, "stages");
+  cJSON *st = cJSON_GetArrayItem(stages, f->search_stage);
+  if (!st)
+    return -1;
+  cJSON_DeleteItemFromObjectCaseSensitive(st, "search");
+  cJSON *ty = cJSON_CreateString("dynamic");
+  if (!ty || !cJSON_ReplaceItemInObjectCaseSensitive(st, "type", ty)) {
+    cJSON_Delete(ty);
+    return -1;
+  }
+  if (!full)
+    while (cJSON_GetArraySize(stages) > f->search_stage + 1)
+      cJSON_DeleteItemFromArray(stages, f->search_stage + 1);
+  return 0;
+}
+
+/* Build, run and judge the trial at p; full: the whole case (the run-out
+ * continuation, written to the output file whatever it does). */
+static sphsoil_status run_trial(sphsoil_fos *f, double p, fos_trial *t, int full)
 {
   memset(t, 0, sizeof *t);
   t->p = p;
   cJSON *doc = cJSON_Duplicate(f->doc, 1);
   if (!doc)
     return fos_fail(f, SPHSOIL_ERR_NOMEM, "out of memory");
-  int rc = f->kind == SPHSOIL_SEARCH_STRENGTH ? (fos_reduce_strength(doc, p) > 0 ? 0 : -1)
-                                              : fos_set_acceleration(doc, f->direction * p);
+  int rc = plain_stages(f, doc, full);
+  if (rc == 0)
+    rc = f->kind == SPHSOIL_SEARCH_STRENGTH ? (fos_reduce_strength(doc, p) > 0 ? 0 : -1)
+                                            : fos_set_acceleration(doc, f->direction * p);
   char *text = rc == 0 ? cJSON_PrintUnformatted(doc) : NULL;
   cJSON_Delete(doc);
   if (!text)
@@ -516,7 +565,7 @@ static sphsoil_status run_trial(sphsoil_fos *f, double p, fos_trial *t)
     st = fos_fail(f, cst, "trial at %g: %s", p, sphsoil_sim_errmsg(sim));
   sphsoil_sim_destroy(sim);
   if (tpath) {
-    if (st == SPHSOIL_OK && t->failed && (!f->have_failed || p < f->p_failed)) {
+    if (st == SPHSOIL_OK && (full || (t->failed && (!f->have_failed || p < f->p_failed)))) {
       if (rename(tpath, f->out_path) != 0) {
         st = fos_fail(f, SPHSOIL_ERR_IO, "cannot rename '%s' to '%s'", tpath, f->out_path);
       } else {
@@ -545,7 +594,7 @@ sphsoil_status sphsoil_fos_step(sphsoil_fos *f)
                     FOS_MAX_TRIALS, f->lo, f->hi);
   const double p = next_parameter(f);
   fos_trial *t = &f->trials[f->ntrials];
-  sphsoil_status st = run_trial(f, p, t);
+  sphsoil_status st = run_trial(f, p, t, 0);
   if (st != SPHSOIL_OK)
     return st;
   f->ntrials++;
@@ -567,6 +616,31 @@ sphsoil_status sphsoil_fos_step(sphsoil_fos *f)
   return SPHSOIL_OK;
 }
 
+int sphsoil_fos_has_run_out(const sphsoil_fos *f)
+{
+  return f && f->search_stage >= 0 && (size_t)f->search_stage + 1 < f->nstages;
+}
+
+sphsoil_status sphsoil_fos_run_out(sphsoil_fos *f)
+{
+  if (!f)
+    return SPHSOIL_ERR_ARG;
+  if (!sphsoil_fos_has_run_out(f) || f->ran_out)
+    return SPHSOIL_OK;
+  if (f->outcome != 1)
+    return fos_fail(f, SPHSOIL_ERR_STATE,
+                    "run-out: the search has not bracketed the factor of safety");
+  if (!f->out_path)
+    return fos_fail(f, SPHSOIL_ERR_STATE, "run-out: the search has no output file");
+  /* the lowest failing trial again (bit for bit: runs are deterministic),
+   * on through the stages after the search stage */
+  sphsoil_status st = run_trial(f, f->p_failed, &f->run_out, 1);
+  if (st != SPHSOIL_OK)
+    return st;
+  f->ran_out = 1;
+  return write_search_attrs(f);
+}
+
 sphsoil_status sphsoil_fos_run(sphsoil_fos *f)
 {
   if (!f)
@@ -576,6 +650,8 @@ sphsoil_status sphsoil_fos_run(sphsoil_fos *f)
     if (st != SPHSOIL_OK)
       return st;
   }
+  if (f->outcome == 1 && f->out_path)
+    return sphsoil_fos_run_out(f);
   return SPHSOIL_OK;
 }
 

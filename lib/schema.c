@@ -250,6 +250,20 @@ static const schema_key base_keys[] = {
     /* ---- stages ---- */
     {"stages", T(ARRAY), REQ, .len = 1, .help = "Load stages, run one after the other."},
     {"stages[].name", T(NAME), FROM("stage", SCHEMA_OP_INDEX_NAME, 0), .help = "Stage name."},
+    {"stages[].type", T(ENUM), DEF("\"dynamic\""), .values = "dynamic|strength_reduction",
+     .help = "dynamic: a load stage; strength_reduction: the factor of safety F searched by "
+             "strength reduction (docs/design.md section 2.20): the stages up to this one run "
+             "again and again with c, c_r, sigma_t, tan(phi) and tan(psi) divided by F, and a "
+             "trial fails when this stage reaches its duration before until.kinetic_energy_ratio "
+             "is met (required).  The stages after it continue the lowest failing trial's "
+             "particles into run-out with its reduced strength.  At most one such stage; "
+             "`sphsoil run` and the service run the search."},
+    {"stages[].search", T(OBJECT), DEF("{}"), .when = "type=strength_reduction",
+     .help = "The search of a strength_reduction stage."},
+    {"stages[].search.range", VEC(2), DEF("[0.5, 4]"),
+     .help = "[lo, hi]: F = lo must settle and F = hi fail (0 < lo < hi)."},
+    {"stages[].search.tolerance", T(NUMBER), DEF("0.01"), GT(0),
+     .help = "Bisection until the failing and the settling F differ by at most this."},
     {"stages[].duration", T(NUMBER), REQ, GT(0), .units = "s",
      .help = "Duration (the longest, with until)."},
     {"stages[].gravity", VEC(2), DEF("[0, 0]"), .units = "m/s^2", .help = "Gravity."},

@@ -162,6 +162,12 @@ sphsoil_status sphsoil_sim_create(const sphsoil_case *c, sphsoil_sim **out, char
   const cfg_case *cc = case_config(c);
   if (!cc)
     FAIL(SPHSOIL_ERR_CASE, "the case is not valid: %s", sphsoil_case_errmsg(c));
+  for (size_t i = 0; i < cc->nstages; i++)
+    if (cc->stages[i].search)
+      FAIL(SPHSOIL_ERR_CASE,
+           "stages[%zu]: a strength_reduction stage is run by the factor-of-safety search "
+           "(sphsoil_fos_*, `sphsoil run`), not as a plain simulation",
+           i);
   s = calloc(1, sizeof *s);
   if (!s)
     FAIL(SPHSOIL_ERR_NOMEM, "out of memory");

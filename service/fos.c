@@ -47,6 +47,31 @@ static int exit_for(sphsoil_status st)
   }
 }
 
+static int search_loop(sphsoil_fos *f, const char *cmd, const char *out, int quiet,
+                       int yield_acceleration);
+
+int fos_run_case(const sphsoil_case *c, const char *case_path, const char *out, int threads,
+                 int quiet)
+{
+  char err[1024];
+  sphsoil_fos *f = NULL;
+  sphsoil_status st = sphsoil_fos_create(c, SPHSOIL_SEARCH_STRENGTH, &f, err, sizeof err);
+  if (st != SPHSOIL_OK) {
+    fprintf(stderr, "sphsoil run: %s: %s\n", case_path, err);
+    return exit_for(st);
+  }
+  if ((st = sphsoil_fos_set_output(f, out)) != SPHSOIL_OK) {
+    fprintf(stderr, "sphsoil run: %s\n", sphsoil_fos_errmsg(f));
+    sphsoil_fos_destroy(f);
+    return exit_for(st);
+  }
+  sphsoil_fos_set_threads(f, threads);
+  if (!quiet)
+    printf("%s: stage %d is a strength_reduction stage: searching the factor of safety\n",
+           case_path, sphsoil_case_search_stage(c));
+  return search_loop(f, "run", out, quiet, 0);
+}
+
 int fos_main(int argc, char **argv, int yield_acceleration)
 {
   const char *cmd = yield_acceleration ? "ky" : "fos";
@@ -130,6 +155,15 @@ int fos_main(int argc, char **argv, int yield_acceleration)
     return EXIT_USAGE;
   }
   sphsoil_fos_set_threads(f, (int)threads);
+  return search_loop(f, cmd, out, quiet, yield_acceleration);
+}
+
+/* Run the search f to its end (and its run-out), one line per trial; the
+ * exit code.  Destroys f. */
+static int search_loop(sphsoil_fos *f, const char *cmd, const char *out, int quiet,
+                       int yield_acceleration)
+{
+  sphsoil_status st = SPHSOIL_OK;
   g_search = f;
   struct sigaction sa;
   memset(&sa, 0, sizeof sa);
@@ -152,6 +186,17 @@ int fos_main(int argc, char **argv, int yield_acceleration)
       printf("trial %2zu  %s = %-10.6g %-7s  %6.1f s  (%s)\n", i + 1, pname, p,
              failed ? "fails" : "stable", wall, why);
     fflush(stdout);
+  }
+  if (st == SPHSOIL_OK && out && sphsoil_fos_has_run_out(f) &&
+      sphsoil_fos_result(f, NULL, NULL, NULL) == SPHSOIL_OK) {
+    double F;
+    sphsoil_fos_result(f, NULL, NULL, &F);
+    if (!quiet)
+      printf("run-out: the lowest failing trial (F = %.6g) on through the stages after the "
+             "search stage -> %s\n",
+             F, out);
+    fflush(stdout);
+    st = sphsoil_fos_run_out(f);
   }
   g_search = NULL;
   if (st != SPHSOIL_OK) {

@@ -77,9 +77,13 @@ typedef struct job {
   int deleted;  /* folder removed: never write it again */
   int refs;
   double started_mono;
-  sphsoil_sim *sim; /* while running */
-  svc_series snap;  /* partial series while running */
-  char *snap_json;  /* snap formatted, made by the first request that wants it */
+  sphsoil_sim *sim;           /* while running */
+  sphsoil_fos *search;        /* while a factor-of-safety search runs (case with a
+                                  strength_reduction stage) */
+  double fos, fos_lo, fos_hi; /* its factor and bracket; NaN: none */
+  int trials;                 /* its trials */
+  svc_series snap;            /* partial series while running */
+  char *snap_json;            /* snap formatted, made by the first request that wants it */
   size_t snap_json_len;
   unsigned long snap_gen;  /* counts snapshots */
   pthread_mutex_t file_mu; /* serialises writes into the job's folder */
@@ -124,6 +128,7 @@ static job *job_new(void)
     return NULL;
   }
   jb->refs = 1;
+  jb->fos = jb->fos_lo = jb->fos_hi = NAN;
   return jb;
 }
 
@@ -310,6 +315,16 @@ static cJSON *job_json(const jobs *J, const job *jb, int for_disk)
   add_time(o, "finished", jb->finished);
   add_opt_str(o, "error", jb->error);
   add_opt_str(o, "stop_reason", jb->stop_reason);
+  if (isfinite(jb->fos)) {
+    /* a search job (docs/service.md): the factor of safety and its bracket */
+    cJSON_AddNumberToObject(o, "factor_of_safety", jb->fos);
+    cJSON *br = cJSON_AddArrayToObject(o, "factor_of_safety_bracket");
+    if (br) {
+      cJSON_AddItemToArray(br, cJSON_CreateNumber(jb->fos_lo));
+      cJSON_AddItemToArray(br, cJSON_CreateNumber(jb->fos_hi));
+    }
+    cJSON_AddNumberToObject(o, "trials", jb->trials);
+  }
   cJSON_AddNumberToObject(o, "runs", jb->runs);
   cJSON_AddNumberToObject(o, "resumes", jb->resumes);
   if (jb->resumes > 0) {
@@ -451,6 +466,14 @@ static job *load_job(const jobs *J, const char *id, char *why, size_t whylen)
   jb->sim_time = get_num(o, "time", 0);
   jb->step = (long)get_num(o, "step", 0);
   jb->runs = (int)get_num(o, "runs", 0);
+  jb->fos = get_num(o, "factor_of_safety", NAN);
+  {
+    const cJSON *br = cJSON_GetObjectItemCaseSensitive(o, "factor_of_safety_bracket");
+    const cJSON *b0 = cJSON_GetArrayItem(br, 0), *b1 = cJSON_GetArrayItem(br, 1);
+    jb->fos_lo = cJSON_IsNumber(b0) ? b0->valuedouble : NAN;
+    jb->fos_hi = cJSON_IsNumber(b1) ? b1->valuedouble : NAN;
+  }
+  jb->trials = (int)get_num(o, "trials", 0);
   jb->resumes = (int)get_num(o, "resumes", 0);
   {
     const cJSON *r = cJSON_GetObjectItemCaseSensitive(o, "resumed_from");
@@ -901,15 +924,70 @@ static void end_job(jobs *J, job *jb, const run_outcome *out)
             out->pr.step, out->pr.time);
 }
 
+/* A case with a strength_reduction stage: the factor-of-safety search
+ * (docs/design.md section 2.20) and its run-out into result, the factor in
+ * the job's record; the outcome into out. */
+static void run_search(jobs *J, job *jb, const sphsoil_case *c, const char *result,
+                       run_outcome *out)
+{
+  sphsoil_fos *f = NULL;
+  out->final = ST_FAILED;
+  if (sphsoil_fos_create(c, SPHSOIL_SEARCH_STRENGTH, &f, out->err, sizeof out->err) != SPHSOIL_OK)
+    return;
+  remove(result); /* a search starts again from its first trial */
+  if (sphsoil_fos_set_threads(f, J->cfg->threads) != SPHSOIL_OK ||
+      sphsoil_fos_set_output(f, result) != SPHSOIL_OK) {
+    snprintf(out->err, sizeof out->err, "%s", sphsoil_fos_errmsg(f));
+    sphsoil_fos_destroy(f);
+    return;
+  }
+  pthread_mutex_lock(&J->mu);
+  jb->search = f;
+  if (jb->cancel_requested || J->stopping)
+    sphsoil_fos_request_stop(f);
+  pthread_mutex_unlock(&J->mu);
+  sphsoil_status st = sphsoil_fos_run(f);
+  double v = NAN, lo = NAN, hi = NAN;
+  const sphsoil_status rs = st == SPHSOIL_OK ? sphsoil_fos_result(f, &v, &lo, &hi) : st;
+  pthread_mutex_lock(&J->mu);
+  jb->search = NULL;
+  jb->fos = v;
+  jb->fos_lo = lo;
+  jb->fos_hi = hi;
+  jb->trials = (int)sphsoil_fos_trial_count(f);
+  if (rs == SPHSOIL_OK) {
+    out->final = ST_SUCCEEDED;
+    jb->progress = out->pr.fraction = 1.0;
+    snprintf(out->stop_reason, sizeof out->stop_reason,
+             "factor of safety %.6g (settles at %.6g, fails at %.6g; %d trials%s)", v, lo, hi,
+             jb->trials, sphsoil_fos_has_run_out(f) ? ", then the run-out" : "");
+  } else if (st == SPHSOIL_STOPPED) {
+    out->final = !jb->cancel_requested && J->stopping ? ST_QUEUED : ST_CANCELLED;
+    snprintf(out->stop_reason, sizeof out->stop_reason, "stopped");
+  } else {
+    snprintf(out->err, sizeof out->err, "%s", sphsoil_fos_errmsg(f));
+  }
+  pthread_mutex_unlock(&J->mu);
+  out->have_result = access(result, F_OK) == 0;
+  sphsoil_fos_destroy(f);
+}
+
 static void run_job(jobs *J, job *jb)
 {
   run_outcome out;
   memset(&out, 0, sizeof out);
   out.final = ST_FAILED;
   char *result = job_path(J, jb, RESULT_FILE);
-  sphsoil_sim *sim = start_sim(J, jb, result, &out);
-  if (sim)
-    run_sim(J, jb, sim, &out);
+  sphsoil_case *c = result ? load_case(J, jb, out.err, sizeof out.err) : NULL;
+  if (c && sphsoil_case_search_stage(c) >= 0) {
+    run_search(J, jb, c, result, &out);
+    sphsoil_case_destroy(c);
+  } else {
+    sphsoil_case_destroy(c);
+    sphsoil_sim *sim = start_sim(J, jb, result, &out);
+    if (sim)
+      run_sim(J, jb, sim, &out);
+  }
   end_job(J, jb, &out);
   free(result);
 }
@@ -979,6 +1057,8 @@ void jobs_shutdown(jobs *J)
   for (size_t i = 0; i < J->n; i++)
     if (J->v[i]->sim)
       sphsoil_sim_request_stop(J->v[i]->sim);
+    else if (J->v[i]->search)
+      sphsoil_fos_request_stop(J->v[i]->search);
   pthread_cond_broadcast(&J->work_cv);
   pthread_mutex_unlock(&J->mu);
   for (int i = 0; i < J->nthreads; i++)
@@ -1199,6 +1279,8 @@ jobs_rc jobs_delete(jobs *J, const char *id, double wait_s, cJSON **desc, int *d
     jb->cancel_requested = 1;
     if (jb->sim)
       sphsoil_sim_request_stop(jb->sim);
+    else if (jb->search)
+      sphsoil_fos_request_stop(jb->search);
     struct timespec ts;
     mono_deadline(&ts, wait_s);
     while (jb->status == ST_RUNNING)

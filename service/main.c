@@ -345,6 +345,13 @@ static int cmd_run(int argc, char **argv)
     return rc;
   char *def_out = o.out ? NULL : default_output(c, case_path);
   const char *out_path = o.out ? o.out : def_out;
+  if (sphsoil_case_search_stage(c) >= 0) {
+    /* the case carries a factor-of-safety search (docs/design.md section 2.20) */
+    rc = fos_run_case(c, case_path, out_path, o.threads, o.quiet);
+    sphsoil_case_destroy(c);
+    free(def_out);
+    return rc;
+  }
   if (!o.quiet)
     fprintf(stderr, "%s: %zu particles, %.4g s simulated, ~%.3g steps, %d thread%s -> %s\n",
             case_path, sphsoil_case_particle_count(c), sphsoil_case_end_time(c),

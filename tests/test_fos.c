@@ -300,6 +300,156 @@ START_TEST(bad_input)
 }
 END_TEST
 
+/* cut_json with its stages replaced by stages (a JSON array's inside) and
+ * a max_displacement monitor; caller frees. */
+static char *cut_with_stages(const char *stages)
+{
+  const char *at = strstr(cut_json, " \"stages\": [");
+  ck_assert_ptr_nonnull(at);
+  const size_t head = (size_t)(at - cut_json), cap = head + strlen(stages) + 256;
+  char *j = malloc(cap);
+  snprintf(j, cap,
+           "%.*s \"stages\": [%s], \"monitors\": [{\"name\": \"max_displacement\", \"type\": "
+           "\"max_displacement\", \"body\": \"soil\"}]}",
+           (int)head, cut_json, stages);
+  return j;
+}
+
+#define CUT_SEARCH_STAGE                                                                           \
+  "{\"name\": \"gravity\", \"type\": \"strength_reduction\", \"search\": {\"range\": [1.0, 1.8],"  \
+  " \"tolerance\": 0.2}, \"duration\": 3.0, \"gravity\": [0, -9.81], \"ramp\": 0.3,"               \
+  " \"damping\": {\"type\": \"viscous\", \"coefficient\": 50},"                                    \
+  " \"until\": {\"kinetic_energy_ratio\": 1e-4, \"min_duration\": 0.5},"                           \
+  " \"output\": {\"frame_interval\": 0.5}}"
+
+/* The search as a stage of the case (type strength_reduction) with a
+ * run-out stage after it: the range and tolerance are the stage's, the
+ * trials stop after it, and the result file is the lowest failing trial
+ * continued into run-out with its reduced strength. */
+START_TEST(search_stage_with_run_out)
+{
+  char *json = cut_with_stages(
+      CUT_SEARCH_STAGE ", {\"name\": \"run_out\", \"duration\": 0.6, \"gravity\": [0, -9.81],"
+                       " \"output\": {\"frame_interval\": 0.2}}");
+  sphsoil_case *c = tu_case_json(json);
+  free(json);
+  ck_assert_int_eq(sphsoil_case_search_stage(c), 0);
+  /* not a plain simulation */
+  sphsoil_sim *sim = NULL;
+  char err[512];
+  ck_assert_int_eq(sphsoil_sim_create(c, &sim, err, sizeof err), SPHSOIL_ERR_CASE);
+  ck_assert_msg(strstr(err, "stages[0]: a strength_reduction stage"), "%s", err);
+  sphsoil_fos *f = NULL;
+  ck_assert_int_eq(sphsoil_fos_create(c, SPHSOIL_SEARCH_STRENGTH, &f, err, sizeof err), SPHSOIL_OK);
+  sphsoil_case_destroy(c);
+  ck_assert(sphsoil_fos_has_run_out(f));
+  char *out = tu_tmpname(".h5");
+  ck_assert_int_eq(sphsoil_fos_set_output(f, out), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_fos_run(f), SPHSOIL_OK);
+  double v, lo, hi;
+  ck_assert_int_eq(sphsoil_fos_result(f, &v, &lo, &hi), SPHSOIL_OK);
+  /* the stage's range and tolerance: 1.0, 1.8, 1.4, 1.2 */
+  ck_assert_uint_eq(sphsoil_fos_trial_count(f), 4);
+  ck_assert_double_eq_tol(lo, 1.2, 1e-12);
+  ck_assert_double_eq_tol(hi, 1.4, 1e-12);
+  double tw = 0.0;
+  for (size_t i = 0; i < 4; i++) {
+    double w;
+    sphsoil_fos_trial(f, i, NULL, NULL, &w, NULL);
+    tw += w;
+  }
+  printf("search stage: F in [%g, %g], 4 trials in %.1f s, then the run-out\n", lo, hi, tw);
+  sphsoil_fos_destroy(f);
+
+  sphsoil_result *r = NULL;
+  ck_assert_int_eq(sphsoil_result_open(out, &r, err, sizeof err), SPHSOIL_OK);
+  /* the run-out's case: both stages, c / F_failed */
+  cJSON *cj = cJSON_Parse(sphsoil_result_case_json(r));
+  ck_assert_int_eq(cJSON_GetArraySize(cJSON_GetObjectItem(cj, "stages")), 2);
+  double coh =
+      cJSON_GetObjectItem(cJSON_GetArrayItem(cJSON_GetObjectItem(cj, "materials"), 0), "cohesion")
+          ->valuedouble;
+  cJSON_Delete(cj);
+  ck_assert_double_eq_tol(coh, 6800 / hi, 1e-9 * coh);
+  /* it ran into the second stage and the cut kept moving there */
+  const size_t n = sphsoil_result_series_length(r);
+  double *stg = malloc(n * sizeof *stg), *dm = malloc(n * sizeof *dm);
+  ck_assert_int_eq(sphsoil_result_read_series(r, "stage", stg, n), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_result_read_series(r, "max_displacement", dm, n), SPHSOIL_OK);
+  size_t first1 = 0;
+  while (first1 < n && stg[first1] < 1)
+    first1++;
+  ck_assert_uint_lt(first1, n);
+  printf("run-out: largest displacement %.4g m at the end of the search stage, %.4g m after "
+         "0.6 s more\n",
+         dm[first1], dm[n - 1]);
+  ck_assert_double_gt(dm[n - 1], dm[first1] + 0.002);
+  free(stg);
+  free(dm);
+  sphsoil_result_close(r);
+  hid_t file = H5Fopen(out, H5F_ACC_RDONLY, H5P_DEFAULT);
+  ck_assert(file >= 0);
+  double fa = 0;
+  hid_t a = H5Aopen(file, "factor_of_safety", H5P_DEFAULT);
+  ck_assert(a >= 0);
+  H5Aread(a, H5T_NATIVE_DOUBLE, &fa);
+  H5Aclose(a);
+  ck_assert_double_eq(fa, v);
+  H5Fclose(file);
+  remove(out);
+  free(out);
+}
+END_TEST
+
+/* The search stage's rules, each error at its JSON path. */
+START_TEST(search_stage_validated)
+{
+  static const struct {
+    const char *stages, *path, *what;
+  } bad[] = {
+      {"{\"type\": \"strength_reduction\", \"duration\": 1}",
+       "stages[0].until.kinetic_energy_ratio", "needs it"},
+      {CUT_SEARCH_STAGE ", {\"type\": \"strength_reduction\", \"duration\": 1, \"until\": "
+                        "{\"kinetic_energy_ratio\": 0.01}}",
+       "stages[1].type", "only one strength_reduction stage"},
+      {"{\"type\": \"strength_reduction\", \"search\": {\"range\": [2, 1]}, \"duration\": 1,"
+       " \"until\": {\"kinetic_energy_ratio\": 0.01}}",
+       "stages[0].search.range", "0 < lo < hi"},
+      {"{\"type\": \"dynamic\", \"search\": {}, \"duration\": 1}", "stages[0].search", ""},
+  };
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+    char *json = cut_with_stages(bad[i].stages);
+    sphsoil_case *c = NULL;
+    sphsoil_case_from_json(json, strlen(json), NULL, &c);
+    free(json);
+    ck_assert_ptr_nonnull(c);
+    int found = 0;
+    for (size_t k = 0; k < sphsoil_case_error_count(c); k++) {
+      const char *p, *m;
+      sphsoil_case_error(c, k, &p, &m);
+      found |= strcmp(p, bad[i].path) == 0 && strstr(m, bad[i].what) != NULL;
+    }
+    ck_assert_msg(found, "case %zu: no error at %s about '%s' in:\n%s", i, bad[i].path, bad[i].what,
+                  sphsoil_case_errmsg(c));
+    sphsoil_case_destroy(c);
+  }
+  /* nothing to reduce */
+  sphsoil_case *c = NULL;
+  static const char elastic[] =
+      "{\"schema_version\": 1, \"lattice\": {\"dx\": 0.5}, \"materials\": [{\"name\": \"m\","
+      " \"model\": \"elastic\", \"density\": 2000, \"young\": 1e7, \"poisson\": 0.3}],"
+      " \"bodies\": [{\"name\": \"b\", \"material\": \"m\", \"shape\": {\"type\": \"rectangle\","
+      " \"min\": [0, 0], \"max\": [2, 2]}}], \"stages\": [{\"type\": \"strength_reduction\","
+      " \"duration\": 1, \"until\": {\"kinetic_energy_ratio\": 0.01}}]}";
+  sphsoil_case_from_json(elastic, strlen(elastic), NULL, &c);
+  ck_assert_ptr_nonnull(c);
+  ck_assert_msg(strstr(sphsoil_case_errmsg(c), "stages[0].type") &&
+                    strstr(sphsoil_case_errmsg(c), "no material has a strength"),
+                "%s", sphsoil_case_errmsg(c));
+  sphsoil_case_destroy(c);
+}
+END_TEST
+
 int main(void)
 {
   Suite *s = suite_create("fos");
@@ -312,6 +462,8 @@ int main(void)
   tcase_add_test(tc, frictional_slope_against_bishop);
   tcase_add_test(tc, out_of_range);
   tcase_add_test(tc, bad_input);
+  tcase_add_test(tc, search_stage_validated);
+  tcase_add_test(tc, search_stage_with_run_out);
   suite_add_tcase(s, tc);
   return tu_run_suite(s) ? EXIT_FAILURE : EXIT_SUCCESS;
 }

@@ -20,6 +20,7 @@
 #include <fcntl.h>
 #include <dirent.h>
 #include <ftw.h>
+#include <hdf5.h>
 #include <math.h>
 #include <poll.h>
 #include <pthread.h>
@@ -648,6 +649,72 @@ START_TEST(submit_poll_download)
   free(file);
   free(id);
   free(text);
+  remove_root(&s);
+}
+END_TEST
+
+/* A case whose stage is a factor-of-safety search (type strength_reduction,
+ * docs/design.md section 2.20): the job runs the search and reports the
+ * factor in its description, and its result file carries it too. */
+static const char search_case[] =
+    "{\"schema_version\": 1, \"name\": \"cut_search\","
+    " \"lattice\": {\"dx\": 0.1, \"offset\": [0.05, 0.05], \"h_over_dx\": 1.5},"
+    " \"numerics\": {\"formulation\": \"paper\", \"density\": \"continuity\", \"hourglass\": 3},"
+    " \"materials\": [{\"name\": \"clay\", \"model\": \"mohr_coulomb\", \"density\": 2000,"
+    "   \"young\": 5.0e6, \"poisson\": 0.3, \"cohesion\": 6800, \"friction_angle\": 0,"
+    "   \"dilatancy_angle\": 0}],"
+    " \"bodies\": ["
+    "  {\"name\": \"soil\", \"material\": \"clay\", \"kind\": \"soil\","
+    "   \"shape\": {\"type\": \"rectangle\", \"min\": [0, 0], \"max\": [2.5, 1.0]}},"
+    "  {\"name\": \"base\", \"material\": \"clay\", \"kind\": \"fixed\","
+    "   \"shape\": {\"type\": \"rectangle\", \"min\": [-1.0, -0.3], \"max\": [2.8, 0]}},"
+    "  {\"name\": \"wall\", \"material\": \"clay\", \"kind\": \"fixed\","
+    "   \"shape\": {\"type\": \"rectangle\", \"min\": [2.5, 0], \"max\": [2.8, 1.0]}}],"
+    " \"stages\": [{\"name\": \"gravity\", \"type\": \"strength_reduction\","
+    "   \"search\": {\"range\": [1.0, 1.8], \"tolerance\": 0.2}, \"duration\": 3.0,"
+    "   \"gravity\": [0, -9.81], \"ramp\": 0.3, \"damping\": {\"type\": \"viscous\","
+    "   \"coefficient\": 50}, \"until\": {\"kinetic_energy_ratio\": 1e-4, \"min_duration\": 0.5},"
+    "   \"output\": {\"frame_interval\": 0.5}}]}";
+
+START_TEST(search_job_reports_factor_of_safety)
+{
+  svc s;
+  make_root(&s);
+  start_service(&s, NULL, NULL);
+  char *id = submit(&s, search_case);
+  cJSON *j = wait_status(&s, id, "succeeded", 300);
+  const double F = jnum(j, "factor_of_safety");
+  const cJSON *br = cJSON_GetObjectItemCaseSensitive(j, "factor_of_safety_bracket");
+  CHECK(cJSON_GetArraySize(br) == 2, "no factor_of_safety_bracket: %s", cJSON_PrintUnformatted(j));
+  const double lo = cJSON_GetArrayItem(br, 0)->valuedouble;
+  const double hi = cJSON_GetArrayItem(br, 1)->valuedouble;
+  /* the stage's range and tolerance: trials 1.0, 1.8, 1.4, 1.2 */
+  CHECK(fabs(lo - 1.2) < 1e-9 && fabs(hi - 1.4) < 1e-9 && fabs(F - 1.3) < 1e-9 &&
+            jnum(j, "trials") == 4,
+        "factor %g in [%g, %g] after %g trials", F, lo, hi, jnum(j, "trials"));
+  CHECK(strstr(jstr(j, "stop_reason"), "factor of safety 1.3"), "stop_reason %s",
+        jstr(j, "stop_reason"));
+  cJSON_Delete(j);
+  /* the result file: the lowest failing trial, with the attribute */
+  char *file = download(&s, id, "result.h5");
+  hid_t h = H5Fopen(file, H5F_ACC_RDONLY, H5P_DEFAULT);
+  CHECK(h >= 0, "cannot open %s", file);
+  double fa = 0.0;
+  hid_t a = H5Aopen(h, "factor_of_safety", H5P_DEFAULT);
+  CHECK(a >= 0 && H5Aread(a, H5T_NATIVE_DOUBLE, &fa) >= 0 && fabs(fa - F) < 1e-9,
+        "attribute %g, job %g", fa, F);
+  H5Aclose(a);
+  H5Fclose(h);
+  /* the record on disk keeps it across a restart */
+  stop_clean(&s);
+  start_service(&s, NULL, NULL);
+  j = job_get(&s, id);
+  CHECK(fabs(jnum(j, "factor_of_safety") - F) < 1e-9, "after a restart: %g",
+        jnum(j, "factor_of_safety"));
+  cJSON_Delete(j);
+  stop_clean(&s);
+  free(file);
+  free(id);
   remove_root(&s);
 }
 END_TEST
@@ -2014,6 +2081,7 @@ static Suite *service_suite(void)
   TCase *tc = tcase_create("http");
   tcase_set_timeout(tc, 120);
   tcase_add_test(tc, submit_poll_download);
+  tcase_add_test(tc, search_job_reports_factor_of_safety);
   tcase_add_test(tc, error_body_too_large);
   tcase_add_test(tc, error_too_many_particles);
   tcase_add_test(tc, error_too_much_work);
