@@ -8,9 +8,12 @@
  * times the direction (+1: toward +x).  It is sampled at the record's
  * points, at every series time and on a grid of at most 1 ms (and 1/40 of
  * a sinusoid's period), so that between samples it is linear to within
- * the ramp's curvature; the block starts each run at rest.  A base motion
- * (stages[].base_acceleration) is refused: its baseline correction
- * changes the acceleration the soil feels, which this does not model.
+ * the ramp's curvature; the block starts each run at rest.  A rigid moving
+ * base (stages[].base_acceleration without absorbing_base) is refused: its
+ * baseline correction changes the acceleration the soil feels, which this
+ * does not model.  With a compliant base the block rides on the rock
+ * outcrop: the input acceleration a_g as given (the record, uncorrected)
+ * drives it as -a_g.
  */
 #include <hdf5.h>
 #include <math.h>
@@ -58,11 +61,14 @@ static int cmp_double(const void *x, const void *y)
   return (a > b) - (a < b);
 }
 
-/* The x acceleration on soil in stage st at stage-local time ts. */
-static double stage_drive(const cfg_stage *st, double ts)
+/* The x acceleration on soil in stage st at stage-local time ts; with a
+ * compliant base (absorbing), the outcropping input acceleration a_g as the
+ * block on the rock outcrop feels it in its frame, -a_g. */
+static double stage_drive(const cfg_stage *st, double ts, int absorbing)
 {
   const double r = st->ramp > 0.0 && ts < st->ramp ? ts / st->ramp : 1.0;
-  return r * (st->gravity[0] + loads_accel(&st->body_accel, ts));
+  const double ag = absorbing ? loads_accel(&st->base_accel, ts) : 0.0;
+  return r * (st->gravity[0] + loads_accel(&st->body_accel, ts)) - ag;
 }
 
 static sphsoil_status nm_err(char *errbuf, size_t len, sphsoil_status st, const char *fmt,
@@ -148,7 +154,7 @@ sphsoil_status sphsoil_result_add_newmark(const char *path, double yield_acceler
   }
   const cfg_case *cfg = case_config(c);
   for (size_t i = 0; i < cfg->nstages; i++)
-    if (cfg->stages[i].base_accel.type != ACCEL_NONE) {
+    if (cfg->stages[i].base_accel.type != ACCEL_NONE && !cfg->absorb.on) {
       char p[64];
       snprintf(p, sizeof p, "stages[%zu].base_acceleration", i);
       st = nm_err(errbuf, errbuf_size, SPHSOIL_ERR_CASE,
@@ -180,20 +186,25 @@ sphsoil_status sphsoil_result_add_newmark(const char *path, double yield_acceler
     double h = 1e-3;
     if (sg->body_accel.type == ACCEL_SINUSOID)
       h = fmin(h, 1.0 / (40.0 * sg->body_accel.frequency));
+    if (sg->base_accel.type == ACCEL_SINUSOID)
+      h = fmin(h, 1.0 / (40.0 * sg->base_accel.frequency));
     for (double t = T0; t < T1; t += h)
       if (nm_push(&b, t, 0.0))
         goto nomem;
-    if (sg->body_accel.type == ACCEL_RECORD)
-      for (size_t k = 0; k < sg->body_accel.record.n; k++) {
-        double t = T0 + sg->body_accel.start + sg->body_accel.record.t[k];
-        if (t > T0 && t < T1 && nm_push(&b, t, 0.0))
-          goto nomem;
-      }
+    for (int w = 0; w < 2; w++) {
+      const cfg_accel *ac = w ? &sg->base_accel : &sg->body_accel;
+      if (ac->type == ACCEL_RECORD && (!w || cfg->absorb.on))
+        for (size_t k = 0; k < ac->record.n; k++) {
+          double t = T0 + ac->start + ac->record.t[k];
+          if (t > T0 && t < T1 && nm_push(&b, t, 0.0))
+            goto nomem;
+        }
+    }
     if (sg->ramp > 0.0 && T0 + sg->ramp < T1 && nm_push(&b, T0 + sg->ramp, 0.0))
       goto nomem;
     qsort(b.t + first, b.n - first, sizeof *b.t, cmp_double);
     for (size_t k = first; k < b.n; k++)
-      b.a[k] = direction * stage_drive(sg, b.t[k] - T0);
+      b.a[k] = direction * stage_drive(sg, b.t[k] - T0, cfg->absorb.on);
     i0 = i1 + 1;
   }
   d = malloc(b.n * sizeof *d);

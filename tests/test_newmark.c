@@ -242,6 +242,58 @@ START_TEST(newmark_series_in_a_result)
 }
 END_TEST
 
+/* On a compliant base the block rides on the rock outcrop: the input
+ * acceleration a_g drives it as -a_g (a pulse of +A toward +x pushes the
+ * block toward -x relative to the ground), the record as given. */
+static const char pulse_base_case[] =
+    "{\"schema_version\": 1, \"name\": \"pulse_base\","
+    " \"lattice\": {\"dx\": 0.1, \"offset\": [0.05, 0.05]},"
+    " \"absorbing_base\": {\"y\": 0, \"density\": 1000, \"vs\": 6.2, \"vp\": 11.6},"
+    " \"materials\": [{\"name\": \"m\", \"model\": \"elastic\", \"density\": 1000,"
+    "   \"young\": 1e5, \"poisson\": 0.3}],"
+    " \"bodies\": [{\"name\": \"block\", \"material\": \"m\", \"kind\": \"soil\","
+    "   \"shape\": {\"type\": \"rectangle\", \"min\": [0, 0], \"max\": [0.4, 0.3]}}],"
+    " \"stages\": [{\"name\": \"rest\", \"duration\": 0.1},"
+    "  {\"name\": \"shake\", \"duration\": 0.8, \"base_acceleration\": {\"type\": \"record\","
+    "   \"start\": 0.05, \"baseline_correction\": false, \"record\": {\"points\": [[0, 0],"
+    "   [1e-6, 3.217], [0.173, 3.217], [0.173001, 0], [0.5, 0]]}},"
+    "   \"output\": {\"series_interval\": 0.01}}]}";
+
+START_TEST(newmark_on_the_compliant_base)
+{
+  sphsoil_case *c = tu_case_json(pulse_base_case);
+  sphsoil_sim *sim = tu_sim(c);
+  sphsoil_case_destroy(c);
+  char *out = tu_tmpname(".h5");
+  ck_assert_int_eq(sphsoil_sim_open_output(sim, out), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_sim_run(sim), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_sim_close_output(sim), SPHSOIL_OK);
+  sphsoil_sim_destroy(sim);
+  char err[512];
+  const double A = 3.217, t0 = 0.173 - 1e-6, N = 1.19;
+  ck_assert_msg(sphsoil_result_add_newmark(out, N, -1, NULL, err, sizeof err) == SPHSOIL_OK, "%s",
+                err);
+  sphsoil_result *r = NULL;
+  ck_assert_int_eq(sphsoil_result_open(out, &r, err, sizeof err), SPHSOIL_OK);
+  const size_t n = sphsoil_result_series_length(r);
+  double *d = malloc(n * sizeof *d);
+  ck_assert_int_eq(sphsoil_result_read_series(r, "newmark_displacement", d, n), SPHSOIL_OK);
+  const double ref = pulse_closed_form(A, t0, N);
+  printf("Newmark on the compliant base's outcrop pulse: %.6g m, closed form %.6g m\n", d[n - 1],
+         ref);
+  ck_assert_msg(fabs(d[n - 1] - ref) <= 0.01 * ref, "newmark %.6g, closed form %.6g", d[n - 1],
+                ref);
+  sphsoil_result_close(r);
+  free(d);
+  remove(out);
+  char *x = malloc(strlen(out) + 8);
+  sprintf(x, "%.*s.xmf", (int)(strlen(out) - 3), out);
+  remove(x);
+  free(x);
+  free(out);
+}
+END_TEST
+
 int main(void)
 {
   Suite *s = suite_create("newmark");
@@ -251,6 +303,7 @@ int main(void)
   tcase_add_test(tc, sinusoid_against_fine_steps);
   tcase_add_test(tc, bad_input);
   tcase_add_test(tc, newmark_series_in_a_result);
+  tcase_add_test(tc, newmark_on_the_compliant_base);
   suite_add_tcase(s, tc);
   return tu_run_suite(s) ? EXIT_FAILURE : EXIT_SUCCESS;
 }
