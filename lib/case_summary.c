@@ -90,6 +90,13 @@ char *case_summary_text(const cfg_case *cfg, size_t nparticles, double est_steps
   else
     case_bprintf(&b, "  dt = %.6g s (CFL estimate %.6g h / c_max, c_max = %.6g m/s)\n",
                  case_estimate_dt(cfg), cfg->cfl, cmax);
+  if (cfg->periodic_x)
+    case_bprintf(&b, "  periodic in x over [%.6g, %.6g] m\n", cfg->period[0], cfg->period[1]);
+  if (cfg->absorb.on)
+    case_bprintf(&b,
+                 "  compliant base at y = %.6g m: half-space rho = %.6g kg/m^3, V_s = %.6g m/s, "
+                 "V_p = %.6g m/s (base motion = outcropping input)\n",
+                 cfg->absorb.y, cfg->absorb.density, cfg->absorb.vs, cfg->absorb.vp);
   for (i = 0; i < cfg->nstages; i++) {
     const cfg_stage *s = &cfg->stages[i];
     case_bprintf(&b, "  stage %s: %.6g s, gravity [%.6g, %.6g], acceleration ", s->name,
@@ -100,6 +107,9 @@ char *case_summary_text(const cfg_case *cfg, size_t nparticles, double est_steps
     case_bprintf(&b, ", damping %s", enum_name("stages[].damping.type", s->damping, e1, sizeof e1));
     if (s->ke_tolerance > 0.0)
       case_bprintf(&b, ", until KE < %.3g peak", s->ke_tolerance);
+    if (s->search)
+      case_bprintf(&b, ", strength reduction: F in [%.6g, %.6g] to %.3g", s->search_range[0],
+                   s->search_range[1], s->search_tol);
     case_bprintf(&b, "\n");
   }
   case_bprintf(&b, "  end time %.6g s, estimated steps %.0f\n", cfg_end_time(cfg), est_steps);
