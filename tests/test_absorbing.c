@@ -43,13 +43,10 @@ static void pulse_points(char *buf, size_t cap)
   snprintf(buf + l, cap - l, "]");
 }
 
-/* A layer of width w and height h at spacing dx on a compliant base of
- * S-wave speed vr (same density), periodic in x when periodic; the top row
- * is the body "top", the left column's top particle the body "corner";
- * the input pulse for duration s, with gravity gy and K0 stresses when
- * k0. */
-static sphsoil_sim *layer(double dx, double w, double h, double vr, double duration, int periodic,
-                          double gy, int k0)
+/* layer with, when v0 is not 0, no input but an initial velocity v0 in x
+ * of the soil below the top row (the dashpots still work). */
+static sphsoil_sim *layer_v(double dx, double w, double h, double vr, double duration, int periodic,
+                            double gy, int k0, double v0)
 {
   char pts[4096], dom[128], ist[128], json[16384];
   pulse_points(pts, sizeof pts);
@@ -58,6 +55,14 @@ static sphsoil_sim *layer(double dx, double w, double h, double vr, double durat
              gy);
   else
     ist[0] = 0;
+  char stage_load[4200];
+  if (v0 != 0.0)
+    snprintf(stage_load, sizeof stage_load, "\"damping\": {\"type\": \"none\"}");
+  else
+    snprintf(stage_load, sizeof stage_load,
+             "\"base_acceleration\": {\"type\": \"record\", \"baseline_correction\": false,"
+             " \"record\": {\"points\": %s}}",
+             pts);
   if (periodic)
     snprintf(dom, sizeof dom, "\"domain\": {\"periodic_x\": [0, %.17g]},", w);
   else
@@ -71,14 +76,14 @@ static sphsoil_sim *layer(double dx, double w, double h, double vr, double durat
       " \"materials\": [{\"name\": \"m\", \"model\": \"elastic\", \"density\": %.17g,"
       "   \"young\": 5e7, \"poisson\": 0.25}],"
       " \"bodies\": [{\"name\": \"soil\", \"material\": \"m\", \"shape\": {\"type\": "
-      "\"rectangle\", \"min\": [0, 0], \"max\": [%.17g, %.17g]}},"
+      "\"rectangle\", \"min\": [0, 0], \"max\": [%.17g, %.17g]},"
+      "   \"initial_velocity\": [%.17g, 0]},"
       "   {\"name\": \"top\", \"material\": \"m\", \"shape\": {\"type\": \"rectangle\","
       "    \"min\": [%.17g, %.17g], \"max\": [%.17g, %.17g]}},"
       "   {\"name\": \"corner\", \"material\": \"m\", \"shape\": {\"type\": \"rectangle\","
       "    \"min\": [0, %.17g], \"max\": [%.17g, %.17g]}}],"
       " \"stages\": [{\"name\": \"shake\", \"duration\": %.17g, \"gravity\": [0, %.17g],"
-      "   \"base_acceleration\": {\"type\": \"record\", \"baseline_correction\": false,"
-      "     \"record\": {\"points\": %s}},"
+      "   %s,"
       "   \"output\": {\"frame_interval\": %.17g, \"series_interval\": 0.002}}],"
       " \"monitors\": [{\"name\": \"top_v\", \"type\": \"center_of_mass_velocity\", \"body\": "
       "\"top\", \"component\": \"x\"},"
@@ -86,12 +91,23 @@ static sphsoil_sim *layer(double dx, double w, double h, double vr, double durat
       "    \"component\": \"x\"},"
       "   {\"name\": \"top_y\", \"type\": \"displacement\", \"body\": \"top\", \"component\": "
       "\"y\"}]}",
-      dx, 0.5 * dx, 0.5 * dx, dom, RHO, vr, vr * sqrt(3.0), ist, RHO, w, h - dx, dx, h - dx, w, h,
-      h - dx, dx, h, duration, gy, pts, duration);
+      dx, 0.5 * dx, 0.5 * dx, dom, RHO, vr, vr * sqrt(3.0), ist, RHO, w, h - dx, v0, dx, h - dx, w,
+      h, h - dx, dx, h, duration, gy, stage_load, duration);
   sphsoil_case *c = tu_case_json(json);
   sphsoil_sim *s = tu_sim(c);
   sphsoil_case_destroy(c);
   return s;
+}
+
+/* A layer of width w and height h at spacing dx on a compliant base of
+ * S-wave speed vr (same density), periodic in x when periodic; the top row
+ * is the body "top", the left column's top particle the body "corner";
+ * the input pulse for duration s, with gravity gy and K0 stresses when
+ * k0. */
+static sphsoil_sim *layer(double dx, double w, double h, double vr, double duration, int periodic,
+                          double gy, int k0)
+{
+  return layer_v(dx, w, h, vr, duration, periodic, gy, k0, 0.0);
 }
 
 /* The value of series x nearest time tt. */
@@ -276,6 +292,52 @@ START_TEST(periodic_sides_are_free_field)
 }
 END_TEST
 
+/* A checkpoint of a run on the compliant base resumes it exactly (the base
+ * row's coefficients are particle state, the input table is rebuilt). */
+START_TEST(resumes_exactly)
+{
+  feenableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW);
+  sphsoil_sim *a = layer_v(0.25, 2.5, 10.0, 2.0 * VS, 0.5, 1, -9.81, 1, 0.01);
+  ck_assert_int_eq(sphsoil_sim_run(a), SPHSOIL_OK);
+  char *ck = tu_tmpname(".ckpt");
+  sphsoil_sim *b = layer_v(0.25, 2.5, 10.0, 2.0 * VS, 0.5, 1, -9.81, 1, 0.01);
+  ck_assert_int_eq(sphsoil_sim_set_checkpoint(b, ck, 0.1, 0.0), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_sim_advance(b, HUGE_VAL, 700),
+                   SPHSOIL_OK); /* steps: no shortened step */
+  sphsoil_sim_destroy(b);
+  char err[512];
+  b = NULL;
+  ck_assert_msg(sphsoil_sim_create_from_checkpoint(ck, NULL, &b, err, sizeof err) == SPHSOIL_OK,
+                "%s", err);
+  double t;
+  long step;
+  ck_assert(sphsoil_sim_resumed_from(b, &t, &step));
+  ck_assert(t > 0.09 && t < 0.31);
+  ck_assert_int_eq(sphsoil_sim_run(b), SPHSOIL_OK);
+  const size_t n = sphsoil_sim_particle_count(a);
+  double *va = tu_field(a, "velocity"), *vb = tu_field(b, "velocity");
+  double *sa = tu_field(a, "stress"), *sb = tu_field(b, "stress");
+  ck_assert_int_eq(memcmp(va, vb, 2 * n * sizeof *va), 0);
+  ck_assert_int_eq(memcmp(sa, sb, 4 * n * sizeof *sa), 0);
+  size_t na, nb;
+  double *fa = tu_series(a, "base_force_x", &na), *fb = tu_series(b, "base_force_x", &nb);
+  ck_assert_uint_eq(na, nb);
+  ck_assert_int_eq(memcmp(fa, fb, na * sizeof *fa), 0);
+  printf("compliant base: resumed from t = %.4g s (step %ld), the end state equal bit for bit\n", t,
+         step);
+  free(va);
+  free(vb);
+  free(sa);
+  free(sb);
+  free(fa);
+  free(fb);
+  remove(ck);
+  free(ck);
+  sphsoil_sim_destroy(a);
+  sphsoil_sim_destroy(b);
+}
+END_TEST
+
 /* One error for json, at path, whose message contains what. */
 static void expect_error(const char *json, const char *path, const char *what)
 {
@@ -353,6 +415,7 @@ int main(void)
   tcase_add_test(tc, layer_resonance);
   tcase_add_test(tc, column_carried_under_gravity);
   tcase_add_test(tc, periodic_sides_are_free_field);
+  tcase_add_test(tc, resumes_exactly);
   suite_add_tcase(s, tc);
   return tu_run_suite(s) ? EXIT_FAILURE : EXIT_SUCCESS;
 }
