@@ -32,9 +32,10 @@ GALLERY_EMB_MID_FRAME ?= 20
 # at true scale.
 GALLERY_X30_FRAME ?= 5
 
-.PHONY: gallery gallery-compression gallery-embankment gallery-seismic gallery-clean gallery-web
+.PHONY: gallery gallery-compression gallery-embankment gallery-seismic gallery-absorbing gallery-clean \
+	gallery-web
 
-gallery: gallery-compression gallery-embankment gallery-seismic
+gallery: gallery-compression gallery-embankment gallery-seismic gallery-absorbing
 
 # A run that fails leaves no file behind, so the next make tries again.
 $(GALLERY_RUNS)/%.h5: cases/%.json | $(PROGRAM)
@@ -103,6 +104,26 @@ gallery-seismic: $(GALLERY_RUNS)/vertical_cut_fos.h5 $(GALLERY_RUNS)/slope_recor
 	$(PROGRAM) newmark $(GALLERY_RUNS)/slope_record.h5 --ky $(GALLERY_SLOPE_KY) --base-dir cases
 	$(GALLERY_PLOT) $(GALLERY_RUNS)/slope_record.h5 --series time:crest_x,newmark_displacement \
 	  -o $(GALLERY_DIR)/slope_record_newmark.png
+
+# The embankment on the compliant base with free-field (periodic) sides
+# (design.md section 2.21): the record run (about 3 minutes on 2 threads),
+# its factor-of-safety search (`sphsoil run` of the strength_reduction
+# case, 8 trials, about 10 minutes) with its mechanism, and the Newmark
+# displacement for the yield acceleration of `sphsoil ky
+# cases/embankment_seismic_fos.json --range 0 4 --tolerance 0.1`.
+GALLERY_EMB_SEISMIC_KY ?= 3.375
+gallery-absorbing: $(GALLERY_RUNS)/embankment_seismic.h5 $(GALLERY_RUNS)/embankment_seismic_fos.h5 \
+		| $(PROGRAM)
+	@mkdir -p $(GALLERY_DIR)
+	$(GALLERY_PLOT) $(GALLERY_RUNS)/embankment_seismic.h5 --field plastic_strain \
+	  --size $(GALLERY_EMB_SIZE) -o $(GALLERY_DIR)/embankment_seismic_plastic_strain.png
+	$(GALLERY_PLOT) $(GALLERY_RUNS)/embankment_seismic_fos.h5 --field plastic_strain \
+	  --size $(GALLERY_EMB_SIZE) -o $(GALLERY_DIR)/embankment_seismic_fos_mechanism.png
+	$(PROGRAM) newmark $(GALLERY_RUNS)/embankment_seismic.h5 --ky $(GALLERY_EMB_SEISMIC_KY) \
+	  --direction +x --base-dir cases
+	$(GALLERY_PLOT) $(GALLERY_RUNS)/embankment_seismic.h5 \
+	  --series time:crest_x,foundation_x,newmark_displacement \
+	  -o $(GALLERY_DIR)/embankment_seismic_newmark.png
 
 gallery-clean:
 	rm -rf $(GALLERY_RUNS)

@@ -121,19 +121,26 @@ int fos_reduce_strength(cJSON *root, double F)
 
 int fos_set_acceleration(cJSON *root, double a)
 {
+  /* as gravity's x component: the same body acceleration (docs/design.md
+   * section 2.14, bit for bit), and a compliant base carries it statically
+   * as it carries gravity (lib/absorbing.h), where a body acceleration would
+   * only meet its dashpots */
   cJSON *stages = cJSON_GetObjectItemCaseSensitive(root, "stages"), *st;
   cJSON_ArrayForEach(st, stages)
   {
-    cJSON *acc = cJSON_CreateObject();
-    if (!acc || !cJSON_AddStringToObject(acc, "type", "constant") ||
-        !cJSON_AddNumberToObject(acc, "value", a)) {
-      cJSON_Delete(acc);
+    cJSON *g = cJSON_GetObjectItemCaseSensitive(st, "gravity");
+    const double gy =
+        cJSON_IsNumber(cJSON_GetArrayItem(g, 1)) ? cJSON_GetArrayItem(g, 1)->valuedouble : 0.0;
+    const double gx =
+        cJSON_IsNumber(cJSON_GetArrayItem(g, 0)) ? cJSON_GetArrayItem(g, 0)->valuedouble : 0.0;
+    const double v[2] = {gx + a, gy};
+    cJSON *ng = cJSON_CreateDoubleArray(v, 2);
+    if (!ng)
       return -1;
-    }
-    if (cJSON_GetObjectItemCaseSensitive(st, "acceleration"))
-      cJSON_ReplaceItemInObjectCaseSensitive(st, "acceleration", acc);
+    if (g)
+      cJSON_ReplaceItemInObjectCaseSensitive(st, "gravity", ng);
     else
-      cJSON_AddItemToObject(st, "acceleration", acc);
+      cJSON_AddItemToObject(st, "gravity", ng);
   }
   return 0;
 }

@@ -16,8 +16,9 @@
  * number of materials reduced, or -1 when out of memory. */
 int fos_reduce_strength(cJSON *root, double F);
 
-/* Set the horizontal body acceleration of every stage of root to the
- * constant a (m/s^2).  Returns 0, or -1 when out of memory. */
+/* Add the constant horizontal body acceleration a (m/s^2) to every stage
+ * of root, as the x component of its gravity.  Returns 0, or -1 when out
+ * of memory. */
 int fos_set_acceleration(cJSON *root, double a);
 
 #endif

@@ -44,9 +44,10 @@ static void pulse_points(char *buf, size_t cap)
 }
 
 /* layer with, when v0 is not 0, no input but an initial velocity v0 in x
- * of the soil below the top row (the dashpots still work). */
+ * of the soil below the top row (the dashpots still work); gravity
+ * (gx, gy). */
 static sphsoil_sim *layer_v(double dx, double w, double h, double vr, double duration, int periodic,
-                            double gy, int k0, double v0)
+                            double gy, int k0, double v0, double gx)
 {
   char pts[4096], dom[128], ist[128], json[16384];
   pulse_points(pts, sizeof pts);
@@ -82,7 +83,7 @@ static sphsoil_sim *layer_v(double dx, double w, double h, double vr, double dur
       "    \"min\": [%.17g, %.17g], \"max\": [%.17g, %.17g]}},"
       "   {\"name\": \"corner\", \"material\": \"m\", \"shape\": {\"type\": \"rectangle\","
       "    \"min\": [0, %.17g], \"max\": [%.17g, %.17g]}}],"
-      " \"stages\": [{\"name\": \"shake\", \"duration\": %.17g, \"gravity\": [0, %.17g],"
+      " \"stages\": [{\"name\": \"shake\", \"duration\": %.17g, \"gravity\": [%.17g, %.17g],"
       "   %s,"
       "   \"output\": {\"frame_interval\": %.17g, \"series_interval\": 0.002}}],"
       " \"monitors\": [{\"name\": \"top_v\", \"type\": \"center_of_mass_velocity\", \"body\": "
@@ -92,7 +93,7 @@ static sphsoil_sim *layer_v(double dx, double w, double h, double vr, double dur
       "   {\"name\": \"top_y\", \"type\": \"displacement\", \"body\": \"top\", \"component\": "
       "\"y\"}]}",
       dx, 0.5 * dx, 0.5 * dx, dom, RHO, vr, vr * sqrt(3.0), ist, RHO, w, h - dx, v0, dx, h - dx, w,
-      h, h - dx, dx, h, duration, gy, stage_load, duration);
+      h, h - dx, dx, h, duration, gx, gy, stage_load, duration);
   sphsoil_case *c = tu_case_json(json);
   sphsoil_sim *s = tu_sim(c);
   sphsoil_case_destroy(c);
@@ -107,7 +108,7 @@ static sphsoil_sim *layer_v(double dx, double w, double h, double vr, double dur
 static sphsoil_sim *layer(double dx, double w, double h, double vr, double duration, int periodic,
                           double gy, int k0)
 {
-  return layer_v(dx, w, h, vr, duration, periodic, gy, k0, 0.0);
+  return layer_v(dx, w, h, vr, duration, periodic, gy, k0, 0.0, 0.0);
 }
 
 /* The value of series x nearest time tt. */
@@ -292,15 +293,40 @@ START_TEST(periodic_sides_are_free_field)
 }
 END_TEST
 
+/* A constant horizontal body acceleration given as gravity's x component
+ * (as the yield-acceleration search gives it) is carried by the base's
+ * static reaction: the column comes to rest under it, the base's force is
+ * minus its weight times g_x / g.  (As `acceleration` it would only meet
+ * the dashpots, and the whole model would drift away.) */
+START_TEST(horizontal_gravity_carried)
+{
+  feenableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW);
+  const double gx = -0.981;
+  sphsoil_sim *s = layer_v(0.25, 2.5, 10.0, 2.0 * VS, 2.0, 1, -9.81, 1, 1e-12, gx);
+  ck_assert_int_eq(sphsoil_sim_run(s), SPHSOIL_OK);
+  size_t n;
+  double *fx = tu_series(s, "base_force_x", &n), *ke = tu_series(s, "kinetic_energy", &n);
+  const double mass = RHO * 10.0 * 2.5, kmax = 0.5 * mass * pow(gx * 1.0, 2);
+  printf("horizontal gravity %.3g m/s^2 on the compliant base: base force %.6g N/m (-M g_x = "
+         "%.6g), kinetic energy at the end %.3g J/m (a free drift would have %.3g)\n",
+         gx, fx[n - 1], -mass * gx, ke[n - 1], kmax);
+  ck_assert_double_eq_tol(fx[n - 1], -mass * gx, 1e-3 * mass * fabs(gx));
+  ck_assert_double_lt(ke[n - 1], 1e-6 * kmax);
+  free(fx);
+  free(ke);
+  sphsoil_sim_destroy(s);
+}
+END_TEST
+
 /* A checkpoint of a run on the compliant base resumes it exactly (the base
  * row's coefficients are particle state, the input table is rebuilt). */
 START_TEST(resumes_exactly)
 {
   feenableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW);
-  sphsoil_sim *a = layer_v(0.25, 2.5, 10.0, 2.0 * VS, 0.5, 1, -9.81, 1, 0.01);
+  sphsoil_sim *a = layer_v(0.25, 2.5, 10.0, 2.0 * VS, 0.5, 1, -9.81, 1, 0.01, 0.0);
   ck_assert_int_eq(sphsoil_sim_run(a), SPHSOIL_OK);
   char *ck = tu_tmpname(".ckpt");
-  sphsoil_sim *b = layer_v(0.25, 2.5, 10.0, 2.0 * VS, 0.5, 1, -9.81, 1, 0.01);
+  sphsoil_sim *b = layer_v(0.25, 2.5, 10.0, 2.0 * VS, 0.5, 1, -9.81, 1, 0.01, 0.0);
   ck_assert_int_eq(sphsoil_sim_set_checkpoint(b, ck, 0.1, 0.0), SPHSOIL_OK);
   ck_assert_int_eq(sphsoil_sim_advance(b, HUGE_VAL, 700),
                    SPHSOIL_OK); /* steps: no shortened step */
@@ -416,6 +442,7 @@ int main(void)
   tcase_add_test(tc, column_carried_under_gravity);
   tcase_add_test(tc, periodic_sides_are_free_field);
   tcase_add_test(tc, resumes_exactly);
+  tcase_add_test(tc, horizontal_gravity_carried);
   suite_add_tcase(s, tc);
   return tu_run_suite(s) ? EXIT_FAILURE : EXIT_SUCCESS;
 }
