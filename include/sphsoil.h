@@ -485,9 +485,9 @@ SPHSOIL_API sphsoil_status sphsoil_result_add_newmark(const char *path, double y
  *    with a c-phi strength gets c / F, c_r / F, sigma_t / F,
  *    tan(phi) / F and tan(psi) / F (so psi_F <= phi_F);
  *  - SPHSOIL_SEARCH_ACCELERATION: p = k_y (m/s^2), the yield acceleration;
- *    every stage gets a constant horizontal body acceleration (added to
- *    its gravity's x component)
- *    direction * k (the case may have none of its own).
+ *    every stage gets a constant horizontal body acceleration
+ *    direction * k, added to its gravity's x component (the case may have
+ *    no acceleration of its own).
  * A trial fails when a stage with until.kinetic_energy_ratio reaches its
  * duration before its kinetic energy falls below that fraction of its
  * peak (the body has not come to rest within the stated time); the case
