@@ -110,8 +110,9 @@ gallery-seismic: $(GALLERY_RUNS)/vertical_cut_fos.h5 $(GALLERY_RUNS)/slope_recor
 # its factor-of-safety search (`sphsoil run` of the strength_reduction
 # case, 8 trials, about 10 minutes) with its mechanism, and the Newmark
 # displacement for the yield acceleration of `sphsoil ky
-# cases/embankment_seismic_fos.json --range 0 4 --tolerance 0.1`.
-GALLERY_EMB_SEISMIC_KY ?= 3.375
+# cases/embankment_seismic_fos.json --range 4 9.8 --tolerance 0.1` (8 trials,
+# about 15 minutes).
+GALLERY_EMB_SEISMIC_KY ?= 4.408
 gallery-absorbing: $(GALLERY_RUNS)/embankment_seismic.h5 $(GALLERY_RUNS)/embankment_seismic_fos.h5 \
 		| $(PROGRAM)
 	@mkdir -p $(GALLERY_DIR)
