@@ -449,19 +449,6 @@ static void compile_body(case_vctx *v, const cJSON *root, const cJSON *b, size_t
   out->wall = (cfg_wall)enum_of(b, "wall", "bodies[].wall", WALL_MATERIAL);
   if (out->kind == KIND_SOIL)
     out->wall = WALL_MATERIAL;
-  if (out->wall != WALL_MATERIAL) {
-    /* the walls' extrapolated stress (design.md section 2.11) is written for
-     * the paper's momentum equation; with the consistent one the wall cases
-     * miss their references (free-slip peak -14 %, friction onset 0.09 for
-     * 0.47), so the combination is refused rather than run wrong */
-    const char *f = str(get(root, "numerics"), "formulation");
-    if (!f || strcmp(f, "paper") != 0) {
-      sub_path(p, path, "wall");
-      case_add_error(v, p,
-                     "a wall (no_slip, free_slip, friction) needs numerics.formulation \"paper\": "
-                     "walls are not yet coupled to the consistent formulation");
-    }
-  }
   if (out->wall != WALL_MATERIAL && get(b, "normal")) {
     double nv[2] = {0.0, 0.0};
     vec(b, "normal", nv, 2);

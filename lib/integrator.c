@@ -157,7 +157,7 @@ int integ_rates(sphsoil_sim *s, double dt, double *stress_work, long *bad)
     walls_stress(s, g);
   }
   mech_forces(s, s->work + s->p.n);
-  walls_restore(s);
+  walls_restore(s, dt);
   timers_lap(tm, PH_FORCES, &t0);
   return SPHSOIL_OK;
 }

@@ -33,6 +33,15 @@
  *              against s.
  * A wall particle with no soil in its support carries no stress and its
  * imposed velocity.
+ *
+ * Consistent formulation (docs/design.md sections 2.10, 2.11): the wall
+ * particle's volume is the lattice's, m / rho0, and its stress term S_w =
+ * sigma_w Mh_w^-T / rho_w with Mh_w^-1 = R (sum_f rho_f Mh_f^-1 W_wf / S) R
+ * / rho_w, R = I - 2 n (x) n: the mirror image of the soil's correction
+ * (I / rho_w^2 where the soil's support is full, so a uniform stress
+ * leaves the soil next to the wall in equilibrium).  The power the walls
+ * exchange with the soil through the pair sums is booked to the boundary
+ * work (section 2.16, walls_restore).
  */
 #include <math.h>
 #include <omp.h>
@@ -64,9 +73,10 @@ int walls_init(sphsoil_sim *s)
 }
 
 /* The sums of wall particle a over the soil of its row: S, sum v W,
- * sum r W and (when sig) sum sigma W and sum rho r W. */
+ * sum r W and (when sig) sum sigma W, sum rho r W and, in the consistent
+ * formulation, sum rho Mh^-1 W. */
 typedef struct {
-  double S, v[2], r[2], sg[4], rr[2];
+  double S, v[2], r[2], sg[4], rr[2], mi[4];
 } wall_sums;
 
 static wall_sums wall_row(const sphsoil_sim *s, size_t a, int sig)
@@ -76,6 +86,8 @@ static wall_sums wall_row(const sphsoil_sim *s, size_t a, int sig)
   wall_sums w;
   memset(&w, 0, sizeof w);
   const double xa = p->pos[2 * a], ya = p->pos[2 * a + 1];
+  /* the soil's correction, for the consistent formulation's walls */
+  const int mi = sig && s->cfg->formulation == FORMULATION_CONSISTENT;
   for (uint64_t q = nb->start[a]; q < nb->start[a + 1]; q++) {
     const size_t b = nb->j[q];
     if (p->kind[b] != KIND_SOIL)
@@ -93,12 +105,34 @@ static wall_sums wall_row(const sphsoil_sim *s, size_t a, int sig)
         w.sg[i] += sb[i] * wk;
       w.rr[0] += p->rho[b] * rx * wk;
       w.rr[1] += p->rho[b] * ry * wk;
+      if (mi)
+        for (int i = 0; i < 4; i++)
+          w.mi[i] += p->rho[b] * p->mi[4 * b + i] * wk;
     } else {
       w.v[0] += p->vel[2 * b] * wk;
       w.v[1] += p->vel[2 * b + 1] * wk;
     }
   }
   return w;
+}
+
+/* The consistent formulation's Mh_w^-1 of a wall particle (its sums w,
+ * S > 0; the wall's normal n, its density rho): R (sum_f rho_f Mh_f^-1
+ * W_wf / S) R / rho, R = I - 2 n (x) n, the mirror image across the wall
+ * of the soil's correction: rho Mh^-1 = I where the soil's support is
+ * full, and at a free edge the ghost carries the edge's truncation
+ * (docs/design.md section 2.11). */
+static void wall_mirror_mi(const wall_sums *w, double nx, double ny, double rho, double mw[4])
+{
+  const double R[4] = {1.0 - 2.0 * nx * nx, -2.0 * nx * ny, -2.0 * nx * ny, 1.0 - 2.0 * ny * ny};
+  const double q = 1.0 / (w->S * rho);
+  const double A[4] = {w->mi[0] * q, w->mi[1] * q, w->mi[2] * q, w->mi[3] * q};
+  const double T[4] = {R[0] * A[0] + R[1] * A[2], R[0] * A[1] + R[1] * A[3],
+                       R[2] * A[0] + R[3] * A[2], R[2] * A[1] + R[3] * A[3]};
+  mw[0] = T[0] * R[0] + T[1] * R[2];
+  mw[1] = T[0] * R[1] + T[1] * R[3];
+  mw[2] = T[2] * R[0] + T[3] * R[2];
+  mw[3] = T[2] * R[1] + T[3] * R[3];
 }
 
 void walls_velocity(sphsoil_sim *s, double dt)
@@ -190,6 +224,7 @@ void walls_stress(sphsoil_sim *s, const double g[2])
     return;
   particles *p = &s->p;
   const size_t n = p->n;
+  const int consistent = s->cfg->formulation == FORMULATION_CONSISTENT;
 #pragma omp parallel for num_threads(s->nthreads) schedule(static) if (n > s->omp_min_light)
   for (size_t a = 0; a < n; a++) {
     if (!p->wall[a])
@@ -237,17 +272,68 @@ void walls_stress(sphsoil_sim *s, const double g[2])
     p->sr[3 * a] = sg[0] * ir2;
     p->sr[3 * a + 1] = sg[1] * ir2;
     p->sr[3 * a + 2] = sg[3] * ir2;
+    if (consistent) {
+      /* S_w = sigma_w Mh_w^-T / rho_w with Mh_w^-1 the mirror image of the
+       * soil's (docs/design.md section 2.11) */
+      p->vol[a] = p->mass[a] / rho;
+      double mw[4] = {1.0 / rho, 0.0, 0.0, 1.0 / rho};
+      if (w.S > 0.0)
+        wall_mirror_mi(&w, buf[0], buf[1], rho, mw);
+      const double ir = 1.0 / rho;
+      const double sxx = sg[0] * ir, syy = sg[1] * ir, sxy = sg[3] * ir;
+      double *t = p->st + 4 * a;
+      t[0] = sxx * mw[0] + sxy * mw[1];
+      t[1] = sxx * mw[2] + sxy * mw[3];
+      t[2] = sxy * mw[0] + syy * mw[1];
+      t[3] = sxy * mw[2] + syy * mw[3];
+    }
     if (p->artR)
       p->artR[3 * a] = p->artR[3 * a + 1] = p->artR[3 * a + 2] = 0.0;
   }
 }
 
-void walls_restore(sphsoil_sim *s)
+void walls_restore(sphsoil_sim *s, double dt)
 {
   if (!s->nwall)
     return;
   particles *p = &s->p;
-  for (size_t a = 0; a < p->n; a++)
+  const size_t n = p->n;
+  if (dt > 0.0 && s->cfg->formulation == FORMULATION_CONSISTENT) {
+    /* The power the walls put into the soil through the pair sums
+     * (docs/design.md section 2.16): per wall particle, with the ghost
+     * velocity v_w still in p->vel,
+     *   P_w = -m_w (sum_b m_b (v_b - v_w) . S_w grad_w W_wb + v_w . a_w),
+     * less what the kicks book, -m_w v_imposed . a_w: into wall_buf[4]. */
+    const nbr_list *nb = &s->nbr;
+#pragma omp parallel for num_threads(s->nthreads) schedule(static) if (n > s->omp_min_light)
+    for (size_t a = 0; a < n; a++) {
+      if (!p->wall[a])
+        continue;
+      const double xa = p->pos[2 * a], ya = p->pos[2 * a + 1];
+      const double vx = p->vel[2 * a], vy = p->vel[2 * a + 1], *t = p->st + 4 * a;
+      double sum = 0.0;
+      for (uint64_t q = nb->start[a]; q < nb->start[a + 1]; q++) {
+        const size_t b = nb->j[q];
+        const double rx = nbr_dx(&s->per, xa, p->pos[2 * b]), ry = ya - p->pos[2 * b + 1];
+        double wk, fk;
+        kernel_wf(&s->k, sqrt(rx * rx + ry * ry), &wk, &fk);
+        if (!(wk > 0.0))
+          continue;
+        const double gx = fk * rx, gy = fk * ry; /* grad_w W_wb */
+        const double dvx = p->vel[2 * b] - vx, dvy = p->vel[2 * b + 1] - vy;
+        sum += p->mass[b] * (dvx * (t[0] * gx + t[1] * gy) + dvy * (t[2] * gx + t[3] * gy));
+      }
+      const double *ac = p->acc_int + 2 * a, *wv = p->wvel + 2 * a;
+      s->wall_buf[WALL_BUF * a + 4] =
+          -p->mass[a] * (sum + (vx - wv[0]) * ac[0] + (vy - wv[1]) * ac[1]);
+    }
+    double pw = 0.0;
+    for (size_t a = 0; a < n; a++)
+      if (p->wall[a])
+        pw += s->wall_buf[WALL_BUF * a + 4];
+    s->energy.boundary += dt * pw;
+  }
+  for (size_t a = 0; a < n; a++)
     if (p->wall[a]) {
       p->vel[2 * a] = p->wvel[2 * a];
       p->vel[2 * a + 1] = p->wvel[2 * a + 1];

@@ -15,7 +15,8 @@
  *                   imposed ones kept in p->wvel);
  *   walls_stress    after the stress update: the walls' stress, density
  *                   and sigma / rho^2;
- *   walls_restore   after pass 2: the imposed velocities back in p->vel.
+ *   walls_restore   after pass 2: the walls' share of the stress power
+ *                   booked, the imposed velocities back in p->vel.
  * Each is a no-op when the case has no wall.
  */
 #ifndef SPHSOIL_WALLS_H
@@ -40,7 +41,9 @@ void walls_velocity(sphsoil_sim *s, double dt);
 /* After the stress update; g the soil's body acceleration at this time,
  * m/s^2. */
 void walls_stress(sphsoil_sim *s, const double g[2]);
-/* After pass 2. */
-void walls_restore(sphsoil_sim *s);
+/* After pass 2; dt the step (0: the rates at rest).  In the consistent
+ * formulation books the walls' share of the stress power to the boundary
+ * work first (docs/design.md section 2.16). */
+void walls_restore(sphsoil_sim *s, double dt);
 
 #endif
