@@ -78,6 +78,7 @@ int integ_rates(sphsoil_sim *s, double dt, double *stress_work, long *bad)
 {
   sim_timers *tm = &s->timers;
   double t0 = timers_now();
+  walls_list(s);
   int rc = nbr_prepare(&s->nbr, s->p.pos, s->p.n, s->k.support, &s->per, s->max_cells, s->nthreads);
   if (rc == 1) {
     tm->rebuilds++;

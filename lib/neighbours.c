@@ -287,10 +287,14 @@ int nbr_prepare(nbr_list *l, const double *pos, size_t n, double support, const 
 
 /* Scan the (2 reach + 1)^2 block of cells around particle a for entries
  * closer than sqrt(r2max), row-major, each cell's particles in index
- * order.  When out_j is NULL only counts. */
-static size_t scan(const nbr_grid *g, const double *pos, size_t a, double r2max,
+ * order, but for those l->sep_tag leaves out.  When out_j is NULL only
+ * counts. */
+static size_t scan(const nbr_list *l, const nbr_grid *g, const double *pos, size_t a, double r2max,
                    const nbr_periodic *per, long reach, uint32_t *out_j)
 {
+  /* the entries left out (nbr_list.sep_tag) */
+  const uint8_t *tag = l->sep_tag && l->sep_tag[a] ? l->sep_tag : NULL;
+  const int32_t ga = tag ? l->sep_group[a] : 0;
   const double xa = pos[2 * a], ya = pos[2 * a + 1];
   const long c = (long)g->part_cell[a];
   const long nx = g->g.nx, ny = g->g.ny;
@@ -319,6 +323,8 @@ static size_t scan(const nbr_grid *g, const double *pos, size_t a, double r2max,
         const double rx = periodic ? nbr_dx(per, xa, pos[2 * b]) : xa - pos[2 * b];
         const double ry = ya - pos[2 * b + 1];
         if (rx * rx + ry * ry >= r2max)
+          continue;
+        if (tag && tag[b] && l->sep_group[b] != ga)
           continue;
         if (out_j)
           out_j[cnt] = b;
@@ -409,7 +415,7 @@ int nbr_build(nbr_list *l, const double *pos, size_t n, double support, double s
   l->start[0] = 0;
 #pragma omp parallel for num_threads(nthreads) schedule(static) if (n > omp_min)
   for (size_t a = 0; a < n; a++)
-    l->start[a + 1] = scan(g, pos, a, r2max, per, 1, NULL);
+    l->start[a + 1] = scan(l, g, pos, a, r2max, per, 1, NULL);
   for (size_t a = 0; a < n; a++)
     l->start[a + 1] += l->start[a];
   const size_t npairs = (size_t)l->start[n];
@@ -433,7 +439,7 @@ int nbr_build(nbr_list *l, const double *pos, size_t n, double support, double s
 #pragma omp parallel for num_threads(nthreads) schedule(static) if (n > omp_min)
   for (size_t a = 0; a < n; a++) {
     uint32_t *row = l->j + l->start[a];
-    const size_t m = scan(g, pos, a, r2max, per, 1, row);
+    const size_t m = scan(l, g, pos, a, r2max, per, 1, row);
     sort_new_row(l, a, row, m);
     l->dirty[a] = 0;
     l->xb[2 * a] = pos[2 * a];

@@ -58,7 +58,12 @@ typedef struct nbr_list {
   double radius;  /* m, list radius of the last build: support + skin (shortened) */
   int valid;      /* 0: the list must be rebuilt whatever the positions */
   int periodic;
-  int keep_w;     /* also store W of the interacting pairs (aw) */
+  int keep_w; /* also store W of the interacting pairs (aw) */
+  /* When sep_tag is set: no entry between two particles whose tags are
+   * both nonzero and whose groups differ (the particles of two wall
+   * bodies, lib/walls.c); the arrays are the caller's, n long. */
+  const uint8_t *sep_tag;
+  const int32_t *sep_group;
   size_t omp_min; /* loops over fewer particles run on one thread */
   size_t cap_n, cap_pairs;
   uint64_t *start; /* n + 1 row offsets */

@@ -72,6 +72,16 @@ int walls_init(sphsoil_sim *s)
   return s->wall_buf ? 0 : -1;
 }
 
+void walls_list(sphsoil_sim *s)
+{
+  /* the consistent formulation's walls of two bodies do not interact
+   * (docs/design.md section 2.11); the paper formulation's keep the
+   * results before */
+  const int sep = s->nwall && s->cfg->formulation == FORMULATION_CONSISTENT;
+  s->nbr.sep_tag = sep ? s->p.wall : NULL;
+  s->nbr.sep_group = sep ? s->p.body : NULL;
+}
+
 /* The sums of wall particle a over the soil of its row: S, sum v W,
  * sum r W and (when sig) sum sigma W, sum rho r W and, in the consistent
  * formulation, sum rho Mh^-1 W. */

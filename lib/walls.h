@@ -10,7 +10,8 @@
  * paper's behaviour and are not touched here.
  *
  * The hooks of one evaluation of the rates (lib/integrator.c,
- * integ_rates), once the neighbour list serves the new positions:
+ * integ_rates): walls_list before the neighbour search, then, once the
+ * neighbour list serves the new positions:
  *   walls_velocity  before pass 1: ghost velocities in p->vel (the
  *                   imposed ones kept in p->wvel);
  *   walls_stress    after the stress update: the walls' stress, density
@@ -35,6 +36,9 @@
  * kept, the walls counted, their scratch (6 n + 2 nbodies doubles); 0 or -1 (out of
  * memory). */
 int walls_init(sphsoil_sim *s);
+/* Before the neighbour search: in the consistent formulation the list
+ * leaves out the pairs of particles of two different wall bodies. */
+void walls_list(sphsoil_sim *s);
 /* Before pass 1; dt the step (0: the rates at rest, the walls'
  * acceleration taken as zero). */
 void walls_velocity(sphsoil_sim *s, double dt);

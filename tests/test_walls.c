@@ -13,6 +13,8 @@
  *    a slowly ramped horizontal acceleration: it starts to slide at k_h =
  *    tan(delta) + adhesion / sigma_n within 3 %, the wall's traction never
  *    above tan(delta) |R_y| + adhesion B before;
+ *  - where walls meet (cases/compression_symmetry_half.json) the
+ *    particles of two wall bodies do not interact;
  *  - the case's old behaviour ("wall": "material") is the default, and the
  *    rules of the wall keys name their JSON path.
  */
@@ -274,6 +276,38 @@ START_TEST(friction_block_slides)
 }
 END_TEST
 
+/* Where walls meet (the half model's symmetry plane against its base and
+ * platen) the particles of two wall bodies do not interact: the
+ * free-slip symmetry wall takes no vertical load but what the soil's
+ * corners put on it, and the base walls balance the platen walls. */
+START_TEST(walls_meet)
+{
+  feenableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW);
+  sphsoil_case *c = tu_case_file("cases/compression_symmetry_half.json");
+  sphsoil_sim *s = tu_sim(c);
+  sphsoil_case_destroy(c);
+  sphsoil_sim_set_threads(s, 2);
+  ck_assert_int_eq(sphsoil_sim_advance(s, 0.4, -1), SPHSOIL_OK); /* the peak */
+  size_t n;
+  double *sy = tu_series(s, "symmetry_reaction_y", &n), *py = tu_series(s, "platen_reaction_y", &n);
+  double *pm = tu_series(s, "platen_mirror_reaction_y", &n);
+  double *by = tu_series(s, "base_reaction_y", &n),
+         *bm = tu_series(s, "base_mirror_reaction_y", &n);
+  const double top = py[n - 1] + pm[n - 1], bottom = by[n - 1] + bm[n - 1];
+  printf("walls meet: symmetry wall's vertical reaction %.1f N/m (%.4f of the platens' %.1f); "
+         "base walls %.1f N/m\n",
+         sy[n - 1], sy[n - 1] / top, top, bottom);
+  ck_assert_msg(fabs(sy[n - 1]) < 0.01 * top, "symmetry wall's vertical reaction %g", sy[n - 1]);
+  ck_assert_msg(fabs(top + bottom) < 0.01 * top, "platens %g, bases %g", top, bottom);
+  free(sy);
+  free(py);
+  free(pm);
+  free(by);
+  free(bm);
+  sphsoil_sim_destroy(s);
+}
+END_TEST
+
 /* A wall case with one edit; the error's path and rule. */
 static void expect_error(const char *key, const char *value, const char *path, const char *rule)
 {
@@ -357,6 +391,7 @@ int main(void)
   tcase_add_test(tc, compression_free_slip);
   tcase_add_test(tc, compression_free_slip_case2);
   tcase_add_test(tc, friction_block_slides);
+  tcase_add_test(tc, walls_meet);
   suite_add_tcase(s, tc);
   return tu_run_suite(s) ? EXIT_FAILURE : EXIT_SUCCESS;
 }
