@@ -13,8 +13,10 @@
  *    a slowly ramped horizontal acceleration: it starts to slide at k_h =
  *    tan(delta) + adhesion / sigma_n within 3 %, the wall's traction never
  *    above tan(delta) |R_y| + adhesion B before;
- *  - where walls meet (cases/compression_symmetry_half.json) the
- *    particles of two wall bodies do not interact;
+ *  - cases/compression_symmetry_half.json against _full: a half model
+ *    with a free-slip symmetry wall has the full model's limit load
+ *    within 1 %; where walls meet the particles of two wall bodies do
+ *    not interact;
  *  - the case's old behaviour ("wall": "material") is the default, and the
  *    rules of the wall keys name their JSON path.
  */
@@ -276,35 +278,62 @@ START_TEST(friction_block_slides)
 }
 END_TEST
 
-/* Where walls meet (the half model's symmetry plane against its base and
- * platen) the particles of two wall bodies do not interact: the
- * free-slip symmetry wall takes no vertical load but what the soil's
- * corners put on it, and the base walls balance the platen walls. */
-START_TEST(walls_meet)
+/* The series name at its last row and its largest value up to there. */
+static double series_last(const sphsoil_sim *s, const char *name, double *max)
 {
-  feenableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW);
-  sphsoil_case *c = tu_case_file("cases/compression_symmetry_half.json");
+  size_t n;
+  double *v = tu_series(s, name, &n);
+  double last = v[n - 1], m = v[0];
+  for (size_t i = 0; i < n; i++)
+    m = fmax(m, v[i]);
+  free(v);
+  if (max)
+    *max = m;
+  return last;
+}
+
+/* cases/compression_symmetry_{full,half}.json to t: the peak of
+ * axial_stress, side_displacement at 0.3 s (elastic) and the sim. */
+static sphsoil_sim *symmetry_run(const char *file, double t, double *peak, double *side)
+{
+  sphsoil_case *c = tu_case_file(file);
   sphsoil_sim *s = tu_sim(c);
   sphsoil_case_destroy(c);
   sphsoil_sim_set_threads(s, 2);
-  ck_assert_int_eq(sphsoil_sim_advance(s, 0.4, -1), SPHSOIL_OK); /* the peak */
-  size_t n;
-  double *sy = tu_series(s, "symmetry_reaction_y", &n), *py = tu_series(s, "platen_reaction_y", &n);
-  double *pm = tu_series(s, "platen_mirror_reaction_y", &n);
-  double *by = tu_series(s, "base_reaction_y", &n),
-         *bm = tu_series(s, "base_mirror_reaction_y", &n);
-  const double top = py[n - 1] + pm[n - 1], bottom = by[n - 1] + bm[n - 1];
-  printf("walls meet: symmetry wall's vertical reaction %.1f N/m (%.4f of the platens' %.1f); "
-         "base walls %.1f N/m\n",
-         sy[n - 1], sy[n - 1] / top, top, bottom);
-  ck_assert_msg(fabs(sy[n - 1]) < 0.01 * top, "symmetry wall's vertical reaction %g", sy[n - 1]);
-  ck_assert_msg(fabs(top + bottom) < 0.01 * top, "platens %g, bases %g", top, bottom);
-  free(sy);
-  free(py);
-  free(pm);
-  free(by);
-  free(bm);
-  sphsoil_sim_destroy(s);
+  ck_assert_int_eq(sphsoil_sim_advance(s, 0.3, -1), SPHSOIL_OK);
+  *side = series_last(s, "side_displacement", NULL);
+  ck_assert_int_eq(sphsoil_sim_advance(s, t, -1), SPHSOIL_OK);
+  series_last(s, "axial_stress", peak);
+  return s;
+}
+
+/* A symmetry plane: the half model with a free-slip symmetry wall and
+ * the full model have the same limit load.  Where walls meet (the
+ * symmetry wall against the base and the platen) the particles of two
+ * wall bodies do not interact: the free-slip symmetry wall takes no
+ * vertical load but what the soil's corners put on it, and the base
+ * balances the platen. */
+START_TEST(symmetry_plane)
+{
+  feenableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW);
+  double pf, sf, ph, sh;
+  sphsoil_sim *full = symmetry_run("cases/compression_symmetry_full.json", 0.6, &pf, &sf);
+  sphsoil_sim *half = symmetry_run("cases/compression_symmetry_half.json", 0.6, &ph, &sh);
+  printf("symmetry plane: peak axial_stress half %.0f Pa, full %.0f Pa (%+.3f %%); elastic side "
+         "displacement half %.4e m, full %.4e m (%+.3f %%)\n",
+         ph, pf, 100 * (ph / pf - 1), sh, sf, 100 * (sh / sf - 1));
+  ck_assert_msg(fabs(ph / pf - 1) < 0.01, "peak: half %g, full %g", ph, pf);
+  ck_assert_msg(fabs(sh / sf - 1) < 0.02, "side displacement: half %g, full %g", sh, sf);
+  const double sy = series_last(half, "symmetry_reaction_y", NULL);
+  const double top = series_last(half, "platen_reaction_y", NULL);
+  const double bottom = series_last(half, "base_reaction_y", NULL);
+  printf("walls meet: symmetry wall's vertical reaction %.1f N/m (%.4f of the platen's %.1f); "
+         "base %.1f N/m\n",
+         sy, sy / top, top, bottom);
+  ck_assert_msg(fabs(sy) < 0.01 * top, "symmetry wall's vertical reaction %g", sy);
+  ck_assert_msg(fabs(top + bottom) < 0.01 * top, "platen %g, base %g", top, bottom);
+  sphsoil_sim_destroy(full);
+  sphsoil_sim_destroy(half);
 }
 END_TEST
 
@@ -391,7 +420,7 @@ int main(void)
   tcase_add_test(tc, compression_free_slip);
   tcase_add_test(tc, compression_free_slip_case2);
   tcase_add_test(tc, friction_block_slides);
-  tcase_add_test(tc, walls_meet);
+  tcase_add_test(tc, symmetry_plane);
   suite_add_tcase(s, tc);
   return tu_run_suite(s) ? EXIT_FAILURE : EXIT_SUCCESS;
 }
