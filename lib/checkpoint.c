@@ -109,7 +109,7 @@ enum { CK_SAVED, CK_ARRAY, CK_CASE, CK_REBUILT, CK_SCRATCH, CK_CONTROL };
   OTHER(base_n, CK_REBUILT, "loads_base_prepare")                                                  \
   OTHER(base_step, CK_REBUILT, "loads_base_prepare")                                               \
   OTHER(nwall, CK_CASE, "walls_init")                                                              \
-  OTHER(wall_buf, CK_SCRATCH, "walls_velocity rewrites it before each read")                       \
+  OTHER(wall_buf, CK_SCRATCH, "walls_velocity rewrites it (the partner: a search hint)")           \
   SAVED(wall_primed)                                                                               \
   OTHER(monitor_point, CK_ARRAY, "the followed particles")                                         \
   OTHER(monitor_v0, CK_ARRAY, "the reference volumes")                                             \

@@ -39,9 +39,15 @@
  * sigma_w Mh_w^-T / rho_w with Mh_w^-1 = R (sum_f rho_f Mh_f^-1 W_wf / S) R
  * / rho_w, R = I - 2 n (x) n: the mirror image of the soil's correction
  * (I / rho_w^2 where the soil's support is full, so a uniform stress
- * leaves the soil next to the wall in equilibrium).  The power the walls
- * exchange with the soil through the pair sums is booked to the boundary
- * work (section 2.16, walls_restore).
+ * leaves the soil next to the wall in equilibrium).  A free-slip wall
+ * particle there is a mirror ghost instead: it takes the values of its
+ * partner, the soil particle nearest to its mirror image x_m across the
+ * wall plane, mirrored by R (sigma_w = R sigma_m R + d (b (x) n + n (x) b
+ * - (b . n) n (x) n), d = rho_m (x_w - x_m) . n; v_w = R v_m with the
+ * normal part about the imposed; Mh_w^-1 from rho_m Mh_m^-1), the kernel
+ * averages where it has none.  The power the walls exchange with the soil
+ * through the pair sums is booked to the boundary work (section 2.16,
+ * walls_restore).
  */
 #include <math.h>
 #include <omp.h>
@@ -52,9 +58,11 @@
 
 #include "sim_state.h"
 
-/* Per particle in s->wall_buf: the normal, the imposed acceleration and
- * v~ of this step (then 2 per body: the body's normal). */
-#define WALL_BUF 6
+/* Per particle in s->wall_buf: the normal, the imposed acceleration, v~
+ * of this step, the mirror partner and (x_w - x_m) . n (then 2 per body:
+ * the body's normal, and 1 per body: the largest n . x of its
+ * particles). */
+#define WALL_BUF 8
 
 int walls_init(sphsoil_sim *s)
 {
@@ -68,7 +76,10 @@ int walls_init(sphsoil_sim *s)
   s->wall_primed = 1; /* p->wvel: the imposed velocities at the start */
   if (!s->nwall)
     return 0;
-  s->wall_buf = calloc(WALL_BUF * p->n + 2 * s->cfg->nbodies, sizeof *s->wall_buf);
+  s->wall_buf = calloc(WALL_BUF * p->n + 3 * s->cfg->nbodies, sizeof *s->wall_buf);
+  if (s->wall_buf)
+    for (size_t a = 0; a < p->n; a++)
+      s->wall_buf[WALL_BUF * a + 6] = -1.0;
   return s->wall_buf ? 0 : -1;
 }
 
@@ -145,6 +156,86 @@ static void wall_mirror_mi(const wall_sums *w, double nx, double ny, double rho,
   mw[3] = T[2] * R[1] + T[3] * R[3];
 }
 
+/* Whether wall particle a takes a mirror partner: a free-slip wall of the
+ * consistent formulation (docs/design.md section 2.11). */
+static int wall_mirror_on(const sphsoil_sim *s, size_t a)
+{
+  return s->p.wall[a] == WALL_FREE_SLIP && s->cfg->formulation == FORMULATION_CONSISTENT;
+}
+
+/* squared distance of soil particle b from (x, y) */
+static double wall_d2(const sphsoil_sim *s, size_t b, double x, double y)
+{
+  const double rx = nbr_dx(&s->per, x, s->p.pos[2 * b]), ry = y - s->p.pos[2 * b + 1];
+  return rx * rx + ry * ry;
+}
+
+/* The mirror partners: for wall particle a of a free-slip wall, the soil
+ * particle nearest to its mirror image x_m across the wall plane (half a
+ * spacing in front of the body's front row), into buf[6], and (x_a - x_m)
+ * . n into buf[7] (NAN: no soil particle within half a spacing of x_m).
+ * The search walks from the last partner through the soil's rows to the
+ * nearest (the lowest index of equals), from a scan of the whole soil when
+ * there is none: buf[6] is a hint, the partner is the nearest either way. */
+static void wall_mirror_partners(sphsoil_sim *s, const double *bn)
+{
+  particles *p = &s->p;
+  const nbr_list *nb = &s->nbr;
+  const size_t n = p->n, nbod = s->cfg->nbodies;
+  double *pl = s->wall_buf + WALL_BUF * n + 2 * nbod; /* per body: max n . x */
+  for (size_t k = 0; k < nbod; k++)
+    pl[k] = -HUGE_VAL;
+  for (size_t a = 0; a < n; a++)
+    if (p->wall[a]) {
+      const size_t k = (size_t)p->body[a];
+      pl[k] = fmax(pl[k], bn[2 * k] * p->pos[2 * a] + bn[2 * k + 1] * p->pos[2 * a + 1]);
+    }
+  const double dx = s->cfg->dx;
+  for (size_t a = 0; a < n; a++) {
+    if (!wall_mirror_on(s, a))
+      continue;
+    double *buf = s->wall_buf + WALL_BUF * a;
+    const size_t k = (size_t)p->body[a];
+    const double nx = bn[2 * k], ny = bn[2 * k + 1];
+    const double d = pl[k] + 0.5 * dx - (nx * p->pos[2 * a] + ny * p->pos[2 * a + 1]);
+    const double xm = p->pos[2 * a] + 2.0 * d * nx, ym = p->pos[2 * a + 1] + 2.0 * d * ny;
+    long b = (long)buf[6];
+    if (b < 0 || (size_t)b >= n || p->kind[b] != KIND_SOIL) {
+      b = -1;
+      double best = HUGE_VAL;
+      for (size_t c = 0; c < n; c++)
+        if (p->kind[c] == KIND_SOIL) {
+          const double d2 = wall_d2(s, c, xm, ym);
+          if (d2 < best) {
+            best = d2;
+            b = (long)c;
+          }
+        }
+    }
+    /* walk to the nearest through the soil's rows */
+    for (int it = 0; b >= 0 && it < 64; it++) {
+      double best = wall_d2(s, (size_t)b, xm, ym);
+      long nbst = b;
+      for (uint64_t q = nb->start[b]; q < nb->start[b + 1]; q++) {
+        const size_t c = nb->j[q];
+        if (p->kind[c] != KIND_SOIL)
+          continue;
+        const double d2 = wall_d2(s, c, xm, ym);
+        if (d2 < best || (d2 == best && (long)c < nbst)) {
+          best = d2;
+          nbst = (long)c;
+        }
+      }
+      if (nbst == b)
+        break;
+      b = nbst;
+    }
+    buf[6] = (double)b;
+    const int ok = b >= 0 && wall_d2(s, (size_t)b, xm, ym) < 0.25 * dx * dx;
+    buf[7] = ok ? -2.0 * d : NAN;
+  }
+}
+
 void walls_velocity(sphsoil_sim *s, double dt)
 {
   if (!s->nwall)
@@ -196,6 +287,7 @@ void walls_velocity(sphsoil_sim *s, double dt)
     bn[2 * k] = m > 0.0 ? bn[2 * k] / m : 0.0;
     bn[2 * k + 1] = m > 0.0 ? bn[2 * k + 1] / m : 0.0;
   }
+  wall_mirror_partners(s, bn);
   for (size_t a = 0; a < n; a++) {
     if (!p->wall[a])
       continue;
@@ -203,6 +295,14 @@ void walls_velocity(sphsoil_sim *s, double dt)
     const double nr[2] = {bn[2 * (size_t)p->body[a]], bn[2 * (size_t)p->body[a] + 1]};
     buf[0] = nr[0];
     buf[1] = nr[1];
+    if (wall_mirror_on(s, a) && !isnan(buf[7])) {
+      /* the partner's velocity mirrored, its normal part about the imposed */
+      const double *vm = p->vel + 2 * (size_t)buf[6];
+      const double vmn = vm[0] * nr[0] + vm[1] * nr[1], vin = v[0] * nr[0] + v[1] * nr[1];
+      v[0] = vm[0] + 2.0 * (vin - vmn) * nr[0];
+      v[1] = vm[1] + 2.0 * (vin - vmn) * nr[1];
+      continue;
+    }
     if (isnan(buf[4]))
       continue; /* no soil near: the imposed velocity */
     const double vi[2] = {v[0], v[1]}, vt[2] = {buf[4], buf[5]};
@@ -244,8 +344,36 @@ void walls_stress(sphsoil_sim *s, const double g[2])
     double *sg = p->sig + 4 * a;
     const double rho = s->mats[p->mat[a]].rho0;
     p->rho[a] = rho;
-    const wall_sums w = wall_row(s, a, 1);
-    if (!(w.S > 0.0)) {
+    wall_sums w = wall_row(s, a, 1);
+    if (wall_mirror_on(s, a) && !isnan(buf[7])) {
+      /* the partner's values, one particle: its stress and rho Mh^-1 as
+       * the Shepard sums of weight 1, the mirror and the layer's weight
+       * below (R sigma R has no shear on the plane: free slip) */
+      const size_t b = (size_t)buf[6];
+      const double nx = buf[0], ny = buf[1];
+      const double R[4] = {1.0 - 2.0 * nx * nx, -2.0 * nx * ny, -2.0 * nx * ny,
+                           1.0 - 2.0 * ny * ny};
+      const double *sb = p->sig + 4 * b;
+      const double S2[4] = {sb[0], sb[3], sb[3], sb[1]};
+      double T[4], M[4];
+      T[0] = R[0] * S2[0] + R[1] * S2[2];
+      T[1] = R[0] * S2[1] + R[1] * S2[3];
+      T[2] = R[2] * S2[0] + R[3] * S2[2];
+      T[3] = R[2] * S2[1] + R[3] * S2[3];
+      M[0] = T[0] * R[0] + T[1] * R[2];
+      M[1] = T[0] * R[1] + T[1] * R[3];
+      M[3] = T[2] * R[1] + T[3] * R[3];
+      const double bx = buf[2] - g[0], by = buf[3] - g[1];
+      const double dd = p->rho[b] * buf[7], bnn = bx * nx + by * ny;
+      sg[0] = M[0] + dd * (2.0 * bx * nx - bnn * nx * nx);
+      sg[1] = M[3] + dd * (2.0 * by * ny - bnn * ny * ny);
+      sg[3] = M[1] + dd * (bx * ny + by * nx - bnn * nx * ny);
+      sg[2] = sb[2];
+      /* rho Mh^-1 of the partner, mirrored by wall_mirror_mi (its R A R) */
+      w.S = 1.0;
+      for (int i = 0; i < 4; i++)
+        w.mi[i] = p->rho[b] * p->mi[4 * b + i];
+    } else if (!(w.S > 0.0)) {
       sg[0] = sg[1] = sg[2] = sg[3] = 0.0;
     } else {
       const double iS = 1.0 / w.S, nx = buf[0], ny = buf[1];

@@ -166,9 +166,16 @@ static void free_slip_run(const char *file, double width, double height)
   double *ad = tu_series(s, "axial_displacement", &n), *vc = tu_series(s, "volume_change", &n);
   double *st = tu_series(s, "axial_stress", &n), *rx = tu_series(s, "platen_reaction_x", &n);
   double *ry = tu_series(s, "platen_reaction_y", &n);
+  /* axial_stress averaged over 0.05 s (10 rows, two periods of the
+   * loading wave's first mode) */
   double st_peak = 0.0, rx_max = 0.0;
   for (size_t i = 0; i < n; i++) {
-    st_peak = fmax(st_peak, st[i]);
+    if (i >= 9) {
+      double m10 = 0.0;
+      for (size_t j = i - 9; j <= i; j++)
+        m10 += st[j];
+      st_peak = fmax(st_peak, m10 / 10);
+    }
     if (ad[i] < 0.01) /* before the specimen localises */
       rx_max = fmax(rx_max, fabs(rx[i]) / fmax(fabs(ry[i]), 1.0));
   }
@@ -192,7 +199,8 @@ static void free_slip_run(const char *file, double width, double height)
   const double eerr = ee[n - 1] / bw[n - 1];
   printf("%s: specimen sigma_yy peak %.0f Pa (%.4f of the limit "
          "%.0f) at %.2f s, spread %.4f there and %.4f at 0.3 s (loading wave up to %.4f from "
-         "0.3 s); axial_stress peak %.0f Pa (%.4f); platen shear / normal before 1 %% strain "
+         "0.3 s); axial_stress peak (0.05 s means) %.0f Pa (%.4f); platen shear / normal before 1 "
+         "%% strain "
          "%.2e; volume growth %.4f per unit axial strain (%.4f of %.4f); energy_error %.3g of "
          "boundary_work %.4g J/m\n",
          file, peak, peak / limit, limit, t_peak, peak_sd, elastic_sd, wave_max, st_peak,
@@ -204,8 +212,8 @@ static void free_slip_run(const char *file, double width, double height)
   ck_assert_msg(rx_max < 1e-3, "platen shear %g of its normal force", rx_max);
   /* the reaction over the material width: the consistent formulation
    * carries the specimen's stress to the wall (docs/design.md section
-   * 2.10); the loading wave is in it */
-  ck_assert_msg(fabs(st_peak / limit - 1) < 0.015, "axial_stress peak %g", st_peak);
+   * 2.10) */
+  ck_assert_msg(fabs(st_peak / limit - 1) < 0.01, "axial_stress peak %g", st_peak);
   ck_assert_msg(rate > 0.5 * rate_ref, "dilation %g", rate);
   /* the books close: the walls' share of the stress power is booked to
    * the boundary work (docs/design.md section 2.16) */
@@ -323,7 +331,7 @@ START_TEST(symmetry_plane)
          "displacement half %.4e m, full %.4e m (%+.3f %%)\n",
          ph, pf, 100 * (ph / pf - 1), sh, sf, 100 * (sh / sf - 1));
   ck_assert_msg(fabs(ph / pf - 1) < 0.01, "peak: half %g, full %g", ph, pf);
-  ck_assert_msg(fabs(sh / sf - 1) < 0.02, "side displacement: half %g, full %g", sh, sf);
+  ck_assert_msg(fabs(sh / sf - 1) < 0.01, "side displacement: half %g, full %g", sh, sf);
   const double sy = series_last(half, "symmetry_reaction_y", NULL);
   const double top = series_last(half, "platen_reaction_y", NULL);
   const double bottom = series_last(half, "base_reaction_y", NULL);
