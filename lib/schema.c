@@ -182,8 +182,10 @@ static const schema_key base_keys[] = {
              "gradient they see; no_slip, free_slip, friction: a wall, its particles' stress "
              "and velocity extrapolated from the adjacent soil each step (after Adami, Hu & "
              "Adams 2012); free_slip transmits no tangential traction, friction at most "
-             "sigma_n tan(delta) + adhesion.  A wall body records its reaction as the series "
-             "<name>_reaction_x and <name>_reaction_y (N/m)."},
+             "sigma_n tan(delta) + adhesion; with the consistent formulation a free_slip "
+             "wall's particles are mirror images of the soil particles nearest their mirror "
+             "points, and the particles of two wall bodies do not interact.  A wall body "
+             "records its reaction as the series <name>_reaction_x and <name>_reaction_y (N/m)."},
     {"bodies[].delta", T(NUMBER), REQ, GE(0), LT(90), .when = "wall=friction", .units = "deg",
      .help = "Wall friction angle delta."},
     {"bodies[].adhesion", T(NUMBER), DEF("0"), GE(0), .when = "wall=friction", .units = "Pa",
