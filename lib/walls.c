@@ -59,10 +59,11 @@
 #include "sim_state.h"
 
 /* Per particle in s->wall_buf: the normal, the imposed acceleration, v~
- * of this step, the mirror partner and (x_w - x_m) . n (then 2 per body:
+ * of this step, the mirror partner, (x_w - x_m) . n and the partner's id
+ * (the next search's start) (then 2 per body:
  * the body's normal, and 1 per body: the largest n . x of its
  * particles). */
-#define WALL_BUF 8
+#define WALL_BUF 9
 
 int walls_init(sphsoil_sim *s)
 {
@@ -79,7 +80,7 @@ int walls_init(sphsoil_sim *s)
   s->wall_buf = calloc(WALL_BUF * p->n + 3 * s->cfg->nbodies, sizeof *s->wall_buf);
   if (s->wall_buf)
     for (size_t a = 0; a < p->n; a++)
-      s->wall_buf[WALL_BUF * a + 6] = -1.0;
+      s->wall_buf[WALL_BUF * a + 8] = -1.0;
   return s->wall_buf ? 0 : -1;
 }
 
@@ -174,9 +175,11 @@ static double wall_d2(const sphsoil_sim *s, size_t b, double x, double y)
  * particle nearest to its mirror image x_m across the wall plane (half a
  * spacing in front of the body's front row), into buf[6], and (x_a - x_m)
  * . n into buf[7] (NAN: no soil particle within half a spacing of x_m).
- * The search walks from the last partner through the soil's rows to the
- * nearest (the lowest index of equals), from a scan of the whole soil when
- * there is none: buf[6] is a hint, the partner is the nearest either way. */
+ * The search walks from the last partner (buf[8], its id) through the
+ * soil's rows to the nearest (the lowest index of equals), from a scan of
+ * the whole soil when there is none.  Within half a spacing of x_m the
+ * walk's end is the nearest of all (any nearer particle is in its row), so
+ * the start is a hint only: a resumed run, which scans, finds the same. */
 static void wall_mirror_partners(sphsoil_sim *s, const double *bn)
 {
   particles *p = &s->p;
@@ -199,8 +202,9 @@ static void wall_mirror_partners(sphsoil_sim *s, const double *bn)
     const double nx = bn[2 * k], ny = bn[2 * k + 1];
     const double d = pl[k] + 0.5 * dx - (nx * p->pos[2 * a] + ny * p->pos[2 * a + 1]);
     const double xm = p->pos[2 * a] + 2.0 * d * nx, ym = p->pos[2 * a + 1] + 2.0 * d * ny;
-    long b = (long)buf[6];
-    if (b < 0 || (size_t)b >= n || p->kind[b] != KIND_SOIL) {
+    /* the last partner, by its id (the particles are reordered) */
+    long b = buf[8] >= 0.0 ? (long)s->inv_id[(size_t)buf[8]] : -1;
+    if (b < 0 || p->kind[b] != KIND_SOIL) {
       b = -1;
       double best = HUGE_VAL;
       for (size_t c = 0; c < n; c++)
@@ -231,6 +235,7 @@ static void wall_mirror_partners(sphsoil_sim *s, const double *bn)
       b = nbst;
     }
     buf[6] = (double)b;
+    buf[8] = b >= 0 ? (double)p->id[b] : -1.0;
     const int ok = b >= 0 && wall_d2(s, (size_t)b, xm, ym) < 0.25 * dx * dx;
     buf[7] = ok ? -2.0 * d : NAN;
   }
