@@ -79,6 +79,7 @@ int integ_rates(sphsoil_sim *s, double dt, double *stress_work, long *bad)
 {
   sim_timers *tm = &s->timers;
   double t0 = timers_now();
+  walls_list(s);
   int rc = nbr_prepare(&s->nbr, s->p.pos, s->p.n, s->k.support, &s->per, s->max_cells, s->nthreads);
   if (rc == 1) {
     tm->rebuilds++;
@@ -158,7 +159,7 @@ int integ_rates(sphsoil_sim *s, double dt, double *stress_work, long *bad)
     walls_stress(s, g);
   }
   mech_forces(s, s->work + s->p.n);
-  walls_restore(s);
+  walls_restore(s, dt);
   timers_lap(tm, PH_FORCES, &t0);
   return SPHSOIL_OK;
 }

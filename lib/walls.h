@@ -10,12 +10,14 @@
  * paper's behaviour and are not touched here.
  *
  * The hooks of one evaluation of the rates (lib/integrator.c,
- * integ_rates), once the neighbour list serves the new positions:
+ * integ_rates): walls_list before the neighbour search, then, once the
+ * neighbour list serves the new positions:
  *   walls_velocity  before pass 1: ghost velocities in p->vel (the
  *                   imposed ones kept in p->wvel);
  *   walls_stress    after the stress update: the walls' stress, density
  *                   and sigma / rho^2;
- *   walls_restore   after pass 2: the imposed velocities back in p->vel.
+ *   walls_restore   after pass 2: the walls' share of the stress power
+ *                   booked, the imposed velocities back in p->vel.
  * Each is a no-op when the case has no wall.
  */
 #ifndef SPHSOIL_WALLS_H
@@ -34,13 +36,18 @@
  * kept, the walls counted, their scratch (6 n + 2 nbodies doubles); 0 or -1 (out of
  * memory). */
 int walls_init(sphsoil_sim *s);
+/* Before the neighbour search: in the consistent formulation the list
+ * leaves out the pairs of particles of two different wall bodies. */
+void walls_list(sphsoil_sim *s);
 /* Before pass 1; dt the step (0: the rates at rest, the walls'
  * acceleration taken as zero). */
 void walls_velocity(sphsoil_sim *s, double dt);
 /* After the stress update; g the soil's body acceleration at this time,
  * m/s^2. */
 void walls_stress(sphsoil_sim *s, const double g[2]);
-/* After pass 2. */
-void walls_restore(sphsoil_sim *s);
+/* After pass 2; dt the step (0: the rates at rest).  In the consistent
+ * formulation books the walls' share of the stress power to the boundary
+ * work first (docs/design.md section 2.16). */
+void walls_restore(sphsoil_sim *s, double dt);
 
 #endif
