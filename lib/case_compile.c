@@ -198,6 +198,10 @@ static void compile_lattice(const cJSON *root, cfg_case *cfg)
   cfg->art_stress = num(as, "epsilon", 0.0);
   cfg->art_stress_n = num(as, "n", 4.0);
   cfg->gradient_correction = boolean(nm, "gradient_correction", 1);
+  /* quadratic by default where it applies (docs/design.md section 2.5) */
+  cfg->correction_quadratic =
+      enum_of(nm, "correction_order", "numerics.correction_order",
+              cfg->formulation == FORMULATION_CONSISTENT && cfg->gradient_correction ? 0 : 1) == 0;
   cfg->hourglass = num(nm, "hourglass", 1.0);
   cfg->cfl = num(nm, "cfl", 0.2);
   cfg->dt = num(nm, "dt", 0.0);
@@ -215,6 +219,11 @@ static void compile_lattice(const cJSON *root, cfg_case *cfg)
 
 static void check_domain(case_vctx *v, const cfg_case *cfg)
 {
+  if (cfg->correction_quadratic &&
+      (cfg->formulation != FORMULATION_CONSISTENT || !cfg->gradient_correction))
+    case_add_error(v, "numerics.correction_order",
+                   "\"quadratic\" needs numerics.formulation \"consistent\" and "
+                   "numerics.gradient_correction true (the momentum equation is its dual)");
   if (cfg->periodic_x && !(cfg->period[1] > cfg->period[0]))
     case_add_error(v, "domain.periodic_x",
                    "must be [xmin, xmax] with xmax > xmin, got [%.10g, %.10g]", cfg->period[0],

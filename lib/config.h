@@ -171,6 +171,7 @@ typedef struct cfg_case {
   double art_stress;                      /* Gray-Monaghan-Swift epsilon; 0 = off */
   double art_stress_n;                    /* exponent n of f = W(r)/W(dx) */
   int gradient_correction;                /* Bonet-Lok corrected velocity gradient */
+  int correction_quadratic;               /* the quadratic correction (consistent formulation) */
   double hourglass;                       /* coefficient of the zero-energy-mode damping; 0 = off */
   double cfl;                             /* dt = cfl h / max(c + |v|) */
   double dt;                              /* s; 0 = from the CFL condition */

@@ -43,6 +43,7 @@ static pair_in pair_input(const sphsoil_sim *s)
   in.cs = p->cs;
   in.sr = p->sr;
   in.st = p->st;
+  in.sq = p->sq;
   in.hd = p->hd;
   in.artR = p->artR;
   in.k = &s->k;
@@ -54,6 +55,7 @@ static pair_in pair_input(const sphsoil_sim *s)
    * summation only judges the correction, grad_finish) */
   nm->summation = c->density == DENSITY_SUMMATION;
   nm->correct = c->gradient_correction;
+  nm->quad = c->correction_quadratic;
   nm->w0 = kernel_w(&s->k, 0.0);
   nm->support2 = s->nbr.support * s->nbr.support;
   nm->h = s->k.h;
@@ -74,8 +76,13 @@ int mech_gradient(sphsoil_sim *s, uint64_t *pairs, mech_fused_stress *fs)
 {
   const size_t n = s->p.n;
   const pair_in in = pair_input(s);
-  const pair_grad_out out = {s->p.rho, s->p.L, s->p.hd, s->p.drho,
-                             s->cfg->formulation == FORMULATION_CONSISTENT ? s->p.mi : NULL};
+  const int cons = s->cfg->formulation == FORMULATION_CONSISTENT;
+  const pair_grad_out out = {s->p.rho,
+                             s->p.L,
+                             s->p.hd,
+                             s->p.drho,
+                             cons ? s->p.mi : NULL,
+                             s->cfg->correction_quadratic ? s->p.mq : NULL};
   const int lv = pair_level_for(n, s->lanes);
   const size_t W = (size_t)pair_lanes_width(lv);
   nbr_list *nb = &s->nbr;
@@ -173,6 +180,15 @@ static inline void stress_term(sphsoil_sim *restrict s, size_t a)
     t[1] = sxx * mi[2] + sxy * mi[3];
     t[2] = sxy * mi[0] + syy * mi[1];
     t[3] = sxy * mi[2] + syy * mi[3];
+    if (s->cfg->correction_quadratic) { /* T = sigma A2 / rho (lib/pair_laws.h) */
+      const double *mq = p->mq + 6 * a;
+      double *u = p->sq + 6 * a;
+      for (int k = 0; k < 3; k++) {
+        const double c = k == 1 ? 1.0 : 0.5; /* the monomials u v w of q */
+        u[k] = c * (sxx * mq[k] + sxy * mq[3 + k]);
+        u[3 + k] = c * (sxy * mq[k] + syy * mq[3 + k]);
+      }
+    }
   } else {
     const double ir2 = 1.0 / (p->rho[a] * p->rho[a]);
     p->sr[3 * a] = sg[0] * ir2;

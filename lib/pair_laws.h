@@ -103,6 +103,7 @@ PAIR_INLINE vd FN(law_r2)(vd rx, vd ry)
 /* The row sums of pass 1 for LW particles. */
 typedef struct {
   vd rs, lxx, lxy, lyx, lyy, dr, mxx, mxy, myx, myy;
+  vd t0, t1, t2, t3, f0, f1, f2, f3, f4, q0, q1, q2, q3, q4, q5; /* quadratic correction */
 } sums_t;
 
 /* Summation density, eq. (26): rho_a = sum_b m_b W_ab. */
@@ -138,6 +139,37 @@ PAIR_INLINE void FN(law_correction)(sums_t *s, vd rx, vd ry, vd gx, vd gy)
   s->myy = FNMADD(ry, gy, s->myy);
 }
 
+/* The moments of the quadratic correction (docs/design.md section 2.5): a
+ * least-squares fit of v_b - v_a by G d + (1/2) d . H d over the
+ * neighbours, d = x_b - x_a = -r, with the weights -m_b F >= 0 of the
+ * linear correction (whose moments are rho M above), needs the third and
+ * fourth moments of d and the velocity differences against the quadratic
+ * monomials u = rx^2, v = rx ry, w = ry^2 (even in r).  With g = m_b F r
+ * and nmf = -m_b F: t = sum g (x) (u, v, w) (xxx xxy xyy, and yyy from
+ * gy), f = sum nmf (u u, u v, u w, v w, w w), q = sum nmf (v_b - v_a) (x)
+ * (u, v, w). */
+PAIR_INLINE void FN(law_quad_moments)(sums_t *s, vd rx, vd ry, vd gx, vd gy, vd nmf, vd dvx, vd dvy)
+{
+  const vd u = rx * rx, v = rx * ry, w = ry * ry;
+  s->t0 = FMADD(gx, u, s->t0);
+  s->t1 = FMADD(gx, v, s->t1);
+  s->t2 = FMADD(gx, w, s->t2);
+  s->t3 = FMADD(gy, w, s->t3);
+  const vd nu = nmf * u, nw = nmf * w;
+  s->f0 = FMADD(nu, u, s->f0);
+  s->f1 = FMADD(nu, v, s->f1);
+  s->f2 = FMADD(nu, w, s->f2);
+  s->f3 = FMADD(nw, v, s->f3);
+  s->f4 = FMADD(nw, w, s->f4);
+  const vd ex = nmf * dvx, ey = nmf * dvy;
+  s->q0 = FMADD(ex, u, s->q0);
+  s->q1 = FMADD(ex, v, s->q1);
+  s->q2 = FMADD(ex, w, s->q2);
+  s->q3 = FMADD(ey, u, s->q3);
+  s->q4 = FMADD(ey, v, s->q4);
+  s->q5 = FMADD(ey, w, s->q5);
+}
+
 /* ---- pass 2: momentum, viscosity, hourglass, artificial stress ------- */
 
 /* Momentum: a_a = sum_b T_ab . m_b grad_a W_ab, t the pair's tensor T_ab
@@ -154,6 +186,19 @@ PAIR_INLINE void FN(law_momentum)(vd *ax, vd *ay, vd txx, vd txy, vd tyx, vd tyy
 {
   *ax = FMADD(txx, gx, FMADD(txy, gy, *ax));
   *ay = FMADD(tyx, gx, FMADD(tyy, gy, *ay));
+}
+
+/* The quadratic correction's part of the momentum equation, the dual of
+ * its gradient's part L_a += sum_b (-m_b F) (v_b - v_a) (x) A2_a q_ab
+ * (q = (rx^2 / 2, rx ry, ry^2 / 2)): a_a += sum_b (-m_b F) (T_a - T_b)
+ * q_ab with T = sigma A2 / rho, written with the monomials (u v w) and
+ * d = the pair's T_a - T_b scaled by (1/2, 1, 1/2) (lib/mechanics.c). */
+PAIR_INLINE void FN(law_quad_momentum)(vd *ax, vd *ay, vd nmf, vd rx, vd ry, vd d0, vd d1, vd d2,
+                                       vd d3, vd d4, vd d5)
+{
+  const vd u = rx * rx, v = rx * ry, w = ry * ry;
+  *ax = FMADD(nmf, FMADD(d0, u, FMADD(d1, v, d2 * w)), *ax);
+  *ay = FMADD(nmf, FMADD(d3, u, FMADD(d4, v, d5 * w)), *ay);
 }
 
 /* f_ab^n = (W_ab / W(dx))^n of the artificial stress, lane by lane. */

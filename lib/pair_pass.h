@@ -36,6 +36,8 @@ typedef struct pair_numerics {
   int cs_uniform;        /* every particle has the wave speed cs[0] */
   int consistent;        /* the consistent formulation: momentum from st (4 components), the
                             hourglass damping only where the pair approaches */
+  int quad;              /* the quadratic correction (consistent formulation): the moments of
+                            pass 1 to third and fourth order, the sq term of pass 2 */
 } pair_numerics;
 
 /* The arrays and constants the passes read (solver order, interleaved
@@ -49,6 +51,8 @@ typedef struct pair_in {
   const double *cs;   /* n, P-wave speed, m/s (pass 2) */
   const double *sr;   /* 3n, sigma / rho^2 (xx yy xy) (pass 2, paper formulation) */
   const double *st;   /* 4n, sigma Mh^-T / rho (xx xy yx yy) (pass 2, consistent) */
+  const double *sq;   /* 6n, the quadratic correction's stress term (pass 2, quad):
+                         sigma A2 / rho scaled by (1/2, 1, 1/2) (xu xv xw yu yv yw) */
   const double *hd;   /* 3n, symmetric part of L / 2 (pass 2, hourglass damping) */
   const double *artR; /* 3n, artificial stress R (pass 2; NULL when off) */
   const kernel *k;
@@ -63,7 +67,11 @@ typedef struct pair_grad_out {
   double *L;    /* 4n: velocity gradient (xx xy yx yy), 1/s */
   double *hd;   /* 3n: (Lxx, (Lxy + Lyx), Lyy) / 2 */
   double *drho; /* n: continuity rate, kg/m^3/s */
-  double *mi;   /* 4n: Mh^-1 (consistent formulation; NULL otherwise) */
+  double *mi;   /* 4n: Mh^-1, or A1 of the quadratic correction (consistent formulation;
+                   NULL otherwise) */
+  double *mq;   /* 6n: A2 of the quadratic correction (xu xv xw yu yv yw, u v w the
+                   monomials rx^2 / 2, rx ry, ry^2 / 2; 0 where it is not applied; NULL
+                   without it) */
 } pair_grad_out;
 
 /* What pass 2 writes per particle. */
@@ -87,6 +95,10 @@ typedef struct pair_rows {
 /* The row sums of pass 1 for one particle. */
 typedef struct pair_sums {
   double rs, lxx, lxy, lyx, lyy, dr, mxx, mxy, myx, myy;
+  /* the quadratic correction's (quad): t = sum m_b F r (x) r (x) r (xxx xxy xyy yyy),
+   * f = -sum m_b F r^4 (xxxx xxxy xxyy xyyy yyyy), dq = -sum m_b F (v_b - v_a) (x)
+   * (rx^2, rx ry, ry^2) (xu xv xw yu yv yw), r = x_a - x_b */
+  double t[4], f[5], dq[6];
 } pair_sums;
 
 /* One compiled variant of the sweeps: its lanes and its two sweeps over

@@ -70,7 +70,7 @@ PAIR_INLINE grad_entry_t FN(grad_fetch)(const double *restrict pos, const double
  * interacting pairs into cnt[i]. */
 PAIR_INLINE void FN(grad_sweep)(const pair_in *restrict in, const pair_rows *restrict rw,
                                 int periodic, int cubic, int correct, int summation, int keep_w,
-                                pair_sums *restrict o, size_t *restrict cnt)
+                                int quad, pair_sums *restrict o, size_t *restrict cnt)
 {
   const double *restrict pos = in->pos, *restrict vel = in->vel, *restrict mass = in->mass;
   const size_t a0 = rw->a0, glen = rw->len;
@@ -98,6 +98,8 @@ PAIR_INLINE void FN(grad_sweep)(const pair_in *restrict in, const pair_rows *res
   s.rs = rs0;
   s.lxx = s.lxy = s.lyx = s.lyy = s.dr = zero;
   s.mxx = s.mxy = s.myx = s.myy = zero;
+  s.t0 = s.t1 = s.t2 = s.t3 = s.f0 = s.f1 = s.f2 = s.f3 = s.f4 = zero;
+  s.q0 = s.q1 = s.q2 = s.q3 = s.q4 = s.q5 = zero;
   grad_entry_t nx = {zero, zero, zero, zero, zero, zero, zero};
   if (glen > 0)
     nx = FN(grad_fetch)(pos, vel, mass, gj, xa, ya, periodic, plen, phalf);
@@ -125,6 +127,8 @@ PAIR_INLINE void FN(grad_sweep)(const pair_in *restrict in, const pair_rows *res
       s.dr = FN(law_continuity)(s.dr, dvx, dvy, gx, gy);
     if (correct)
       FN(law_correction)(&s, e.rx, e.ry, gx, gy);
+    if (quad)
+      FN(law_quad_moments)(&s, e.rx, e.ry, gx, gy, zero - mf, dvx, dvy);
   }
   /* out of the struct before lanes are taken one by one (a struct with a
    * lane taken by index would stay in memory through the sweep) */
@@ -143,6 +147,18 @@ PAIR_INLINE void FN(grad_sweep)(const pair_in *restrict in, const pair_rows *res
     o[i].myx = LANE(myx, i);
     o[i].myy = LANE(myy, i);
   }
+  if (quad) {
+    const vd t[4] = {s.t0, s.t1, s.t2, s.t3}, f5[5] = {s.f0, s.f1, s.f2, s.f3, s.f4};
+    const vd dq[6] = {s.q0, s.q1, s.q2, s.q3, s.q4, s.q5};
+    for (int i = 0; i < LW; i++) {
+      for (int k = 0; k < 4; k++)
+        o[i].t[k] = LANE(t[k], i);
+      for (int k = 0; k < 5; k++)
+        o[i].f[k] = LANE(f5[k], i);
+      for (int k = 0; k < 6; k++)
+        o[i].dq[k] = LANE(dq[k], i);
+    }
+  }
 }
 
 PAIR_ENTRY static void FN(grad)(const pair_in *in, const pair_rows *rw, pair_sums *o, size_t *cnt)
@@ -150,16 +166,21 @@ PAIR_ENTRY static void FN(grad)(const pair_in *in, const pair_rows *rw, pair_sum
   const pair_numerics *nm = &in->num;
   const int keep_w = rw->w != NULL;
   if (!in->per.on && nm->cubic && !keep_w) {
-    if (nm->correct && nm->summation)
-      FN(grad_sweep)(in, rw, 0, 1, 1, 1, 0, o, cnt);
+    if (nm->quad && nm->summation)
+      FN(grad_sweep)(in, rw, 0, 1, 1, 1, 0, 1, o, cnt);
+    else if (nm->quad)
+      FN(grad_sweep)(in, rw, 0, 1, 1, 0, 0, 1, o, cnt);
+    else if (nm->correct && nm->summation)
+      FN(grad_sweep)(in, rw, 0, 1, 1, 1, 0, 0, o, cnt);
     else if (nm->correct)
-      FN(grad_sweep)(in, rw, 0, 1, 1, 0, 0, o, cnt);
+      FN(grad_sweep)(in, rw, 0, 1, 1, 0, 0, 0, o, cnt);
     else if (nm->summation)
-      FN(grad_sweep)(in, rw, 0, 1, 0, 1, 0, o, cnt);
+      FN(grad_sweep)(in, rw, 0, 1, 0, 1, 0, 0, o, cnt);
     else
-      FN(grad_sweep)(in, rw, 0, 1, 0, 0, 0, o, cnt);
+      FN(grad_sweep)(in, rw, 0, 1, 0, 0, 0, 0, o, cnt);
   } else {
-    FN(grad_sweep)(in, rw, in->per.on, nm->cubic, nm->correct, nm->summation, keep_w, o, cnt);
+    FN(grad_sweep)
+    (in, rw, in->per.on, nm->cubic, nm->correct, nm->summation, keep_w, nm->quad, o, cnt);
   }
 }
 
@@ -170,6 +191,7 @@ typedef struct {
   vd mf, rx, ry, sxx, sxy, syx, syy; /* m_b F, x_ab, the stress term of b (sr or st) */
   vd w, rb0, rb1, rb2;               /* W_ab and R_b (artificial stress) */
   vd rab, cab, vdotr, edotr, dv, dh; /* viscosity and hourglass terms */
+  vd qb0, qb1, qb2, qb3, qb4, qb5;   /* the quadratic correction's term of b (sq) */
   vd qd;                             /* 1 / (rho_ab dv dh) */
   vm apv, aph;                       /* viscosity, hourglass damping act */
 } force_entry_t;
@@ -177,6 +199,7 @@ typedef struct {
 /* The per-lane values of particle a that pass 2 holds. */
 typedef struct {
   vd xa, ya, vxa, vya, axx, axy, ayx, ayy, csa, rhoa, ha0, ha1, ha2, ra0, ra1, ra2;
+  vd qa0, qa1, qa2, qa3, qa4, qa5;
 } force_a_t;
 
 /* The pass's constants in every lane. */
@@ -192,6 +215,7 @@ PAIR_INLINE force_entry_t FN(force_none)(const force_c_t *c)
   e.mf = e.rx = e.ry = e.sxx = e.sxy = e.syx = e.syy = c->zero;
   e.w = e.rb0 = e.rb1 = e.rb2 = c->zero;
   e.rab = e.cab = e.vdotr = e.edotr = e.qd = c->zero;
+  e.qb0 = e.qb1 = e.qb2 = e.qb3 = e.qb4 = e.qb5 = c->zero;
   e.dv = e.dh = c->one;
   e.apv = e.aph = none;
   return e;
@@ -201,10 +225,11 @@ PAIR_INLINE force_entry_t FN(force_fetch)(const double *restrict pos, const doub
                                           const double *restrict sr, const double *restrict st,
                                           const double *restrict rho, const double *restrict cs,
                                           const double *restrict hd, const double *restrict artR,
-                                          const uint32_t *restrict jq, const double *restrict fq,
-                                          const double *restrict wq, const force_a_t *pa,
-                                          const force_c_t *c, int visc, int hgon, int csu,
-                                          int periodic, int art, int cons)
+                                          const double *restrict sq, const uint32_t *restrict jq,
+                                          const double *restrict fq, const double *restrict wq,
+                                          const force_a_t *pa, const force_c_t *c, int visc,
+                                          int hgon, int csu, int periodic, int art, int cons,
+                                          int quad)
 {
   force_entry_t e = FN(force_none)(c);
   const vi b = LOAD_J(jq); /* the padding: b = a ... */
@@ -223,6 +248,15 @@ PAIR_INLINE force_entry_t FN(force_fetch)(const double *restrict pos, const doub
     e.syy = GATHER(sr, b3, 1);
     e.sxy = GATHER(sr, b3, 2);
     e.syx = e.sxy;
+  }
+  if (quad) {
+    const vi b6 = b3 + b3;
+    e.qb0 = GATHER(sq, b6, 0);
+    e.qb1 = GATHER(sq, b6, 1);
+    e.qb2 = GATHER(sq, b6, 2);
+    e.qb3 = GATHER(sq, b6, 3);
+    e.qb4 = GATHER(sq, b6, 4);
+    e.qb5 = GATHER(sq, b6, 5);
   }
   if (art) {
     e.w = LOAD_D(wq);
@@ -254,7 +288,7 @@ PAIR_INLINE force_entry_t FN(force_fetch)(const double *restrict pos, const doub
 /* Pass 2 over the rows rw: acc and visc_power of lanes i. */
 PAIR_INLINE void FN(force_sweep)(const pair_in *restrict in, const pair_rows *restrict rw,
                                  const pair_force_out *restrict out, int visc, int hgon, int csu,
-                                 int periodic, int art, int cons)
+                                 int periodic, int art, int cons, int quad)
 {
   const pair_numerics *nm = &in->num;
   const size_t a0 = rw->a0, glen = rw->len;
@@ -277,6 +311,7 @@ PAIR_INLINE void FN(force_sweep)(const pair_in *restrict in, const pair_rows *re
   vd axy = c.zero, ayx = c.zero, csa = c.zero, rhoa = c.zero, ha0 = c.zero, ha1 = c.zero,
      ha2 = c.zero;
   vd ra0 = c.zero, ra1 = c.zero, ra2 = c.zero;
+  vd qa[6] = {c.zero, c.zero, c.zero, c.zero, c.zero, c.zero};
   for (int i = 0; i < LW; i++) {
     const size_t a = a0 + (size_t)i;
     LANE(xa, i) = in->pos[2 * a];
@@ -304,6 +339,9 @@ PAIR_INLINE void FN(force_sweep)(const pair_in *restrict in, const pair_rows *re
       LANE(ra1, i) = in->artR[3 * a + 1];
       LANE(ra2, i) = in->artR[3 * a + 2];
     }
+    if (quad)
+      for (int k = 0; k < 6; k++)
+        LANE(qa[k], i) = in->sq[6 * a + (size_t)k];
   }
   force_a_t pa;
   pa.xa = xa;
@@ -322,6 +360,12 @@ PAIR_INLINE void FN(force_sweep)(const pair_in *restrict in, const pair_rows *re
   pa.ra0 = ra0;
   pa.ra1 = ra1;
   pa.ra2 = ra2;
+  pa.qa0 = qa[0];
+  pa.qa1 = qa[1];
+  pa.qa2 = qa[2];
+  pa.qa3 = qa[3];
+  pa.qa4 = qa[4];
+  pa.qa5 = qa[5];
   vd ax = c.zero, ay = c.zero, vx = c.zero, vy = c.zero;
   const int vh = visc || hgon;
   /* with one wave speed the products of the constants and c_a + c_b hoist */
@@ -329,20 +373,20 @@ PAIR_INLINE void FN(force_sweep)(const pair_in *restrict in, const pair_rows *re
   const double *restrict pos = in->pos, *restrict vel = in->vel, *restrict sr = in->sr;
   const double *restrict st = in->st;
   const double *restrict rho = in->rho, *restrict cs = in->cs, *restrict hd = in->hd;
-  const double *restrict artR = in->artR;
+  const double *restrict artR = in->artR, *restrict sq = in->sq;
   const uint32_t *restrict gj = rw->j;
   const double *restrict gf = rw->f, *restrict gw = rw->w;
   const size_t fs = LW > 1 ? (size_t)LW : rw->fs;
   force_entry_t nx = FN(force_none)(&c);
   if (glen > 0)
-    nx = FN(force_fetch)(pos, vel, sr, st, rho, cs, hd, artR, gj, gf, gw, &pa, &c, visc, hgon, csu,
-                         periodic, art, cons);
+    nx = FN(force_fetch)(pos, vel, sr, st, rho, cs, hd, artR, sq, gj, gf, gw, &pa, &c, visc, hgon,
+                         csu, periodic, art, cons, quad);
   for (size_t q = 0; q < glen; q++) {
     const force_entry_t e = nx;
     if (q + 1 < glen)
-      nx = FN(force_fetch)(pos, vel, sr, st, rho, cs, hd, artR, gj + (q + 1) * LW,
+      nx = FN(force_fetch)(pos, vel, sr, st, rho, cs, hd, artR, sq, gj + (q + 1) * LW,
                            gf + (q + 1) * fs, gw ? gw + (q + 1) * fs : NULL, &pa, &c, visc, hgon,
-                           csu, periodic, art, cons);
+                           csu, periodic, art, cons, quad);
     vd txx = pa.axx + e.sxx;
     vd tyy = pa.ayy + e.syy;
     vd txy = pa.axy + e.sxy;
@@ -354,6 +398,10 @@ PAIR_INLINE void FN(force_sweep)(const pair_in *restrict in, const pair_rows *re
     }
     const vd gx = e.mf * e.rx, gy = e.mf * e.ry; /* m_b grad_a W_ab */
     FN(law_momentum)(&ax, &ay, txx, txy, tyx, tyy, gx, gy);
+    if (quad)
+      FN(law_quad_momentum)
+    (&ax, &ay, c.zero - e.mf, e.rx, e.ry, pa.qa0 - e.qb0, pa.qa1 - e.qb1, pa.qa2 - e.qb2,
+     pa.qa3 - e.qb3, pa.qa4 - e.qb4, pa.qa5 - e.qb5);
     if (vh) {
       const vd irab = e.qd * e.dv * e.dh;
       vd pi = c.zero;
@@ -380,17 +428,21 @@ PAIR_ENTRY static void FN(forces)(const pair_in *in, const pair_rows *rw, const 
   const pair_numerics *nm = &in->num;
   const int visc = nm->zeta > 0.0 || nm->eta > 0.0, hgon = nm->hourglass > 0.0;
   const int csu = nm->cs_uniform, periodic = in->per.on, art = nm->art_eps > 0.0;
-  const int cons = nm->consistent;
-  if (!periodic && !art && visc && hgon && csu && cons)
-    FN(force_sweep)(in, rw, out, 1, 1, 1, 0, 0, 1);
+  const int cons = nm->consistent, quad = nm->quad;
+  if (!periodic && !art && visc && hgon && csu && quad)
+    FN(force_sweep)(in, rw, out, 1, 1, 1, 0, 0, 1, 1);
+  else if (!periodic && !art && visc && hgon && quad)
+    FN(force_sweep)(in, rw, out, 1, 1, 0, 0, 0, 1, 1);
+  else if (!periodic && !art && visc && hgon && csu && cons)
+    FN(force_sweep)(in, rw, out, 1, 1, 1, 0, 0, 1, 0);
   else if (!periodic && !art && visc && hgon && cons)
-    FN(force_sweep)(in, rw, out, 1, 1, 0, 0, 0, 1);
+    FN(force_sweep)(in, rw, out, 1, 1, 0, 0, 0, 1, 0);
   else if (!periodic && !art && visc && hgon && csu)
-    FN(force_sweep)(in, rw, out, 1, 1, 1, 0, 0, 0);
+    FN(force_sweep)(in, rw, out, 1, 1, 1, 0, 0, 0, 0);
   else if (!periodic && !art && visc && hgon)
-    FN(force_sweep)(in, rw, out, 1, 1, 0, 0, 0, 0);
+    FN(force_sweep)(in, rw, out, 1, 1, 0, 0, 0, 0, 0);
   else
-    FN(force_sweep)(in, rw, out, visc, hgon, csu, periodic, art, cons);
+    FN(force_sweep)(in, rw, out, visc, hgon, csu, periodic, art, cons, quad);
 }
 
 #undef LW

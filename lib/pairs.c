@@ -96,6 +96,99 @@ static pair_rows one_row(const nbr_list *nb, size_t a)
   return rw;
 }
 
+/* The quadratic correction of particle a (docs/design.md section 2.5): the
+ * gradient G of the least-squares fit v_b - v_a = G d + (1/2) d . H d over
+ * the neighbours (d = x_b - x_a), weights -m_b F, i.e. the first two rows
+ * A = (A1 A2) of C^-1, C = sum (-m_b F) P P^T, P = (d, q), q = (dx^2 / 2,
+ * dx dy, dy^2 / 2): L = sum_b (-m_b F) (v_b - v_a) (x) A P, exact for
+ * quadratic velocity fields.  C is blocked as (M B; B^T Q), M = Mh the
+ * linear correction's matrix; with S = Q - B^T M^-1 B (the Schur
+ * complement), A2 = -M^-1 B S^-1 and A1 = M^-1 - A2 B^T M^-1.  The blocks
+ * are scaled to O(1) (by im = 1 / sum m W, and h for q), and S must have
+ * Cholesky pivots above `quad_pivot` (0.156 inside a lattice at h = 1.5 dx,
+ * 0.0175 on its free surface and its corners, 0 for a particle on a line):
+ * else 0, and the caller keeps the linear correction.  On success L, mi =
+ * A1^T (L = Lraw mi + Dq A2^T) and mq = A2 (xu xv xw yu yv yw). */
+static const double quad_pivot = 1e-3;
+
+static int quad_finish(const pair_sums *o, double im, double h, double L[4], double mi[4],
+                       double mq[6])
+{
+  const double mxx = o->mxx * im, mxy = o->mxy * im, myx = o->myx * im, myy = o->myy * im;
+  const double det = mxx * myy - mxy * myx;
+  const double Mi[2][2] = {{myy / det, -mxy / det}, {-myx / det, mxx / det}};
+  const double sb = im / h, sq = im / (h * h);
+  /* B = sum g (x) q (g = m_b F (x_a - x_b) = -m_b F d), Q = sum (-m_b F) q (x) q */
+  const double B[2][3] = {{0.5 * o->t[0] * sb, o->t[1] * sb, 0.5 * o->t[2] * sb},
+                          {0.5 * o->t[1] * sb, o->t[2] * sb, 0.5 * o->t[3] * sb}};
+  const double Q[3][3] = {{0.25 * o->f[0] * sq, 0.5 * o->f[1] * sq, 0.25 * o->f[2] * sq},
+                          {0.5 * o->f[1] * sq, o->f[2] * sq, 0.5 * o->f[3] * sq},
+                          {0.25 * o->f[2] * sq, 0.5 * o->f[3] * sq, 0.25 * o->f[4] * sq}};
+  double MB[2][3], S[3][3]; /* M^-1 B, S = Q - B^T M^-1 B */
+  for (int i = 0; i < 2; i++)
+    for (int k = 0; k < 3; k++)
+      MB[i][k] = Mi[i][0] * B[0][k] + Mi[i][1] * B[1][k];
+  for (int k = 0; k < 3; k++)
+    for (int l = 0; l < 3; l++)
+      S[k][l] = Q[k][l] - (B[0][k] * MB[0][l] + B[1][k] * MB[1][l]);
+  /* S = R^T R (Cholesky, symmetrised), then S^-1 = R^-1 R^-T */
+  double R[3][3] = {{0}};
+  for (int k = 0; k < 3; k++) {
+    double d = S[k][k];
+    for (int j = 0; j < k; j++)
+      d -= R[j][k] * R[j][k];
+    if (!(d > quad_pivot))
+      return 0;
+    R[k][k] = sqrt(d);
+    for (int l = k + 1; l < 3; l++) {
+      double e = 0.5 * (S[k][l] + S[l][k]);
+      for (int j = 0; j < k; j++)
+        e -= R[j][k] * R[j][l];
+      R[k][l] = e / R[k][k];
+    }
+  }
+  double Ri[3][3] = {{0}}; /* R^-1, upper triangular */
+  for (int k = 0; k < 3; k++) {
+    Ri[k][k] = 1.0 / R[k][k];
+    for (int l = k + 1; l < 3; l++) {
+      double e = 0.0;
+      for (int j = k; j < l; j++)
+        e += Ri[k][j] * R[j][l];
+      Ri[k][l] = -e / R[l][l];
+    }
+  }
+  double Si[3][3];
+  for (int k = 0; k < 3; k++)
+    for (int l = 0; l < 3; l++) {
+      double e = 0.0;
+      for (int j = (k > l ? k : l); j < 3; j++)
+        e += Ri[k][j] * Ri[l][j];
+      Si[k][l] = e;
+    }
+  double A1[2][2], A2[2][3];
+  for (int i = 0; i < 2; i++)
+    for (int k = 0; k < 3; k++)
+      A2[i][k] = -(MB[i][0] * Si[0][k] + MB[i][1] * Si[1][k] + MB[i][2] * Si[2][k]);
+  for (int i = 0; i < 2; i++)
+    for (int j = 0; j < 2; j++) /* (A2 B^T M^-1)_ij = sum_k A2_ik (M^-1 B)_jk (M symmetric) */
+      A1[i][j] = Mi[i][j] - (A2[i][0] * MB[j][0] + A2[i][1] * MB[j][1] + A2[i][2] * MB[j][2]);
+  /* back to physical units: A1 = im A1^, A2 = (im / h) A2^ */
+  const double Dq[2][3] = {{0.5 * o->dq[0], o->dq[1], 0.5 * o->dq[2]},
+                           {0.5 * o->dq[3], o->dq[4], 0.5 * o->dq[5]}};
+  const double Dl[2][2] = {{o->lxx, o->lxy}, {o->lyx, o->lyy}};
+  for (int i = 0; i < 2; i++)
+    for (int j = 0; j < 2; j++)
+      L[2 * i + j] = im * (Dl[i][0] * A1[j][0] + Dl[i][1] * A1[j][1]) +
+                     sb * (Dq[i][0] * A2[j][0] + Dq[i][1] * A2[j][1] + Dq[i][2] * A2[j][2]);
+  for (int i = 0; i < 2; i++)
+    for (int j = 0; j < 2; j++)
+      mi[2 * i + j] = im * A1[j][i];
+  for (int j = 0; j < 2; j++)
+    for (int k = 0; k < 3; k++)
+      mq[3 * j + k] = sb * A2[j][k];
+  return 1;
+}
+
 /* Density, gradient and correction of particle a from its row sums: L =
  * (1/rho) sum ..., corrected L M^-1 (Bonet & Lok 1999) where M is well
  * conditioned.  With out->mi, also Mh^-1 = M^-1 / rho (Mh the row sum
@@ -117,13 +210,24 @@ static void grad_finish(const pair_numerics *nm, const pair_grad_out *out, size_
   lxy *= ir;
   lyx *= ir;
   lyy *= ir;
-  double mi[4] = {ir, 0.0, 0.0, ir};
+  double mi[4] = {ir, 0.0, 0.0, ir}, mq[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+  int quad = 0;
   if (nm->correct) {
     const double mxx = o->mxx * im, mxy = o->mxy * im, myx = o->myx * im, myy = o->myy * im;
     const double det = mxx * myy - mxy * myx;
     /* A particle with too few neighbours (det small) keeps the plain
      * gradient: inverting a near-singular M amplifies noise. */
-    if (det > 0.25) {
+    if (det > 0.25 && nm->quad) {
+      double Lq[4];
+      quad = quad_finish(o, im, nm->h, Lq, mi, mq);
+      if (quad) {
+        lxx = Lq[0];
+        lxy = Lq[1];
+        lyx = Lq[2];
+        lyy = Lq[3];
+      }
+    }
+    if (det > 0.25 && !quad) {
       double ixx = myy / det, ixy = -mxy / det, iyx = -myx / det, iyy = mxx / det;
       mi[0] = ixx * im;
       mi[1] = ixy * im;
@@ -160,6 +264,9 @@ static void grad_finish(const pair_numerics *nm, const pair_grad_out *out, size_
     m[2] = mi[2];
     m[3] = mi[3];
   }
+  if (out->mq)
+    for (int k = 0; k < 6; k++)
+      out->mq[6 * a + (size_t)k] = mq[k];
 }
 
 uint64_t pair_grad_groups(const pair_in *in, nbr_list *nb, int level, size_t g0, size_t g1,

@@ -12,8 +12,8 @@
   X(pos, double, 2) X(vel, double, 2) X(rho, double, 1) X(mass, double, 1)                 \
   X(sig, double, 4) X(cs, double, 1) X(sr, double, 3) X(acc, double, 2)                    \
   X(acc_int, double, 2) X(L, double, 4) X(hd, double, 3) X(drho, double, 1)                \
-  X(st, double, 4) X(mi, double, 4) X(vol, double, 1) X(disp, double, 2)                   \
-  X(eps, double, 3) X(kappa, double, 1) X(flags, uint32_t, 1) X(mat, int32_t, 1)           \
+  X(st, double, 4) X(mi, double, 4) X(mq, double, 6) X(sq, double, 6)                      \
+  X(vol, double, 1) X(disp, double, 2) X(eps, double, 3) X(kappa, double, 1) X(flags, uint32_t, 1) X(mat, int32_t, 1)           \
   X(body, int32_t, 1) X(kind, uint8_t, 1) X(constraint, uint8_t, 1) X(id, uint32_t, 1)    \
   X(wall, uint8_t, 1) X(wvel, double, 2)
 /* clang-format on */
@@ -55,7 +55,11 @@ void particles_free(particles *p)
 int particles_permute(particles *p, const uint32_t *perm)
 {
   const size_t n = p->n;
-  void *tmp = malloc((n ? n : 1) * 4 * sizeof(double));
+  size_t big = 0; /* the largest field's bytes per particle */
+#define BIG(name, type, k) big = (k) * sizeof(type) > big ? (k) * sizeof(type) : big;
+  FIELDS(BIG)
+#undef BIG
+  void *tmp = malloc((n ? n : 1) * big);
   if (!tmp)
     return -1;
 #define PERM(name, type, k)                                                                        \

@@ -31,7 +31,10 @@ typedef struct particles {
                       damping needs of L (x . L x), formed with L in the gradient pass */
   double *drho;    /* n, continuity rate, kg/m^3/s */
   double *mi;      /* 4n, Mh^-1 (xx xy yx yy) of the gradient pass, Mh = sum_b m_b (x_b - x_a)
-                      (x) grad_a W_ab (I / rho where uncorrected), m^2/kg */
+                      (x) grad_a W_ab (I / rho where uncorrected), m^2/kg; with the
+                      quadratic correction A1 (pairs.c, grad_finish) */
+  double *mq;      /* 6n, A2 of the quadratic correction (xu xv xw yu yv yw; pairs.c) */
+  double *sq;      /* 6n, sigma A2 / rho scaled by (1/2, 1, 1/2): its stress term */
   double *vol;     /* n, volume V0 det F (consistent formulation), m^3 per m */
   double *artR;    /* 3n, artificial stress R (xx yy xy), Gray et al. 2001; NULL when off */
   /* cold: bookkeeping */

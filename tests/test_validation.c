@@ -102,13 +102,14 @@ START_TEST(oscillating_plate)
   printf("oscillating plate: period %.4f s (theory %.4f s, error %+.2f %%), amplitude %.3g m, "
          "%ld steps\n",
          Tm, T, 100 * (Tm - T) / T, amp, sphsoil_sim_step(s));
-  /* 10 particles across the plate: with the particle volumes right (the
-   * consistent formulation, V0 det F) its bending is too soft, +8.5 %
-   * measured, the gradient at the outer layers being one-sided; the paper
-   * formulation's -1.7 % is that error cancelled by its summation density,
-   * which inflates the outer layers' volumes (with the continuity density
-   * the paper formulation gives +13.7 %).  docs/design.md section 4. */
-  ck_assert_msg(fabs(Tm - T) < 0.10 * T, "period %.4f s vs %.4f s", Tm, T);
+  /* 10 particles across the plate.  The quadratic correction (the default,
+   * docs/design.md section 2.5) gives +3.8 %; the linear one +8.6 %: its
+   * gradient at the one-sided neighbourhoods of the two free surfaces
+   * sees the strain of a point inside the plate, so the outer layers,
+   * which carry most of the bending stiffness, read 9 % less strain.  The
+   * rest shrinks as (h / H)^2 towards about +1 %, the thick-plate
+   * (Timoshenko) lengthening the thin-plate reference leaves out. */
+  ck_assert_msg(fabs(Tm - T) < 0.05 * T, "period %.4f s vs %.4f s", Tm, T);
   free(t);
   free(d);
   sphsoil_sim_destroy(s);
