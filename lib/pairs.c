@@ -107,7 +107,8 @@ static pair_rows one_row(const nbr_list *nb, size_t a)
  * are scaled to O(1) (by im = 1 / sum m W, and h for q), and S must have
  * Cholesky pivots above `quad_pivot` (0.156 inside a lattice at h = 1.5 dx,
  * 0.0175 on its free surface and its corners, 0 for a particle on a line):
- * else 0, and the caller keeps the linear correction.  On success L, mi =
+ * else 0, and the caller keeps the linear correction (also where det M <=
+ * 0.25, which keeps the plain gradient).  On success L, mi =
  * A1^T (L = Lraw mi + Dq A2^T) and mq = A2 (xu xv xw yu yv yw). */
 static const double quad_pivot = 1e-3;
 
@@ -116,6 +117,8 @@ static int quad_finish(const pair_sums *o, double im, double h, double L[4], dou
 {
   const double mxx = o->mxx * im, mxy = o->mxy * im, myx = o->myx * im, myy = o->myy * im;
   const double det = mxx * myy - mxy * myx;
+  if (!(det > 0.25)) /* where the linear correction is not applied either */
+    return 0;
   const double Mi[2][2] = {{myy / det, -mxy / det}, {-myx / det, mxx / det}};
   const double sb = im / h, sq = im / (h * h);
   /* B = sum g (x) q (g = m_b F (x_a - x_b) = -m_b F d), Q = sum (-m_b F) q (x) q */
@@ -210,24 +213,13 @@ static void grad_finish(const pair_numerics *nm, const pair_grad_out *out, size_
   lxy *= ir;
   lyx *= ir;
   lyy *= ir;
-  double mi[4] = {ir, 0.0, 0.0, ir}, mq[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
-  int quad = 0;
+  double mi[4] = {ir, 0.0, 0.0, ir};
   if (nm->correct) {
     const double mxx = o->mxx * im, mxy = o->mxy * im, myx = o->myx * im, myy = o->myy * im;
     const double det = mxx * myy - mxy * myx;
     /* A particle with too few neighbours (det small) keeps the plain
      * gradient: inverting a near-singular M amplifies noise. */
-    if (det > 0.25 && nm->quad) {
-      double Lq[4];
-      quad = quad_finish(o, im, nm->h, Lq, mi, mq);
-      if (quad) {
-        lxx = Lq[0];
-        lxy = Lq[1];
-        lyx = Lq[2];
-        lyy = Lq[3];
-      }
-    }
-    if (det > 0.25 && !quad) {
+    if (det > 0.25) {
       double ixx = myy / det, ixy = -mxy / det, iyx = -myx / det, iyy = mxx / det;
       mi[0] = ixx * im;
       mi[1] = ixy * im;
@@ -246,6 +238,16 @@ static void grad_finish(const pair_numerics *nm, const pair_grad_out *out, size_
       lxy = nxy;
       lyx = nyx;
       lyy = nyy;
+    }
+  }
+  double mq[6] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+  if (nm->quad) { /* in place of the linear correction where it applies */
+    double Lq[4];
+    if (quad_finish(o, im, nm->h, Lq, mi, mq)) {
+      lxx = Lq[0];
+      lxy = Lq[1];
+      lyx = Lq[2];
+      lyy = Lq[3];
     }
   }
   double *L = out->L + 4 * a, *hd = out->hd + 3 * a;
