@@ -198,10 +198,8 @@ static void compile_lattice(const cJSON *root, cfg_case *cfg)
   cfg->art_stress = num(as, "epsilon", 0.0);
   cfg->art_stress_n = num(as, "n", 4.0);
   cfg->gradient_correction = boolean(nm, "gradient_correction", 1);
-  /* quadratic by default where it applies (docs/design.md section 2.5) */
-  cfg->correction_quadratic =
-      enum_of(nm, "correction_order", "numerics.correction_order",
-              cfg->formulation == FORMULATION_CONSISTENT && cfg->gradient_correction ? 0 : 1) == 0;
+  /* linear unless asked for (docs/design.md section 2.5) */
+  cfg->correction_quadratic = enum_of(nm, "correction_order", "numerics.correction_order", 1) == 0;
   cfg->hourglass = num(nm, "hourglass", 1.0);
   cfg->cfl = num(nm, "cfl", 0.2);
   cfg->dt = num(nm, "dt", 0.0);

@@ -76,12 +76,12 @@ int mech_gradient(sphsoil_sim *s, uint64_t *pairs, mech_fused_stress *fs)
 {
   const size_t n = s->p.n;
   const pair_in in = pair_input(s);
-  const int cons = s->cfg->formulation == FORMULATION_CONSISTENT;
+  const int consistent = s->cfg->formulation == FORMULATION_CONSISTENT;
   const pair_grad_out out = {s->p.rho,
                              s->p.L,
                              s->p.hd,
                              s->p.drho,
-                             cons ? s->p.mi : NULL,
+                             consistent ? s->p.mi : NULL,
                              s->cfg->correction_quadratic ? s->p.mq : NULL};
   const int lv = pair_level_for(n, s->lanes);
   const size_t W = (size_t)pair_lanes_width(lv);

@@ -13,7 +13,8 @@
   X(sig, double, 4) X(cs, double, 1) X(sr, double, 3) X(acc, double, 2)                    \
   X(acc_int, double, 2) X(L, double, 4) X(hd, double, 3) X(drho, double, 1)                \
   X(st, double, 4) X(mi, double, 4) X(mq, double, 6) X(sq, double, 6)                      \
-  X(vol, double, 1) X(disp, double, 2) X(eps, double, 3) X(kappa, double, 1) X(flags, uint32_t, 1) X(mat, int32_t, 1)           \
+  X(vol, double, 1) X(disp, double, 2) X(eps, double, 3) X(kappa, double, 1)               \
+  X(flags, uint32_t, 1) X(mat, int32_t, 1)                                                 \
   X(body, int32_t, 1) X(kind, uint8_t, 1) X(constraint, uint8_t, 1) X(id, uint32_t, 1)    \
   X(wall, uint8_t, 1) X(wvel, double, 2)
 /* clang-format on */

@@ -114,13 +114,13 @@ static const schema_key base_keys[] = {
     {"numerics.gradient_correction", T(BOOL), DEF("true"),
      .help = "Corrected velocity gradient, L = L_SPH M^-1 (Bonet & Lok 1999): exact for "
              "linear velocity fields, also at free surfaces; false: the paper's eq. (22)."},
-    {"numerics.correction_order", T(ENUM), OPT, .values = "quadratic|linear",
-     .help = "quadratic: the gradient is the least-squares fit of a quadratic velocity "
-             "field over the neighbours (exact for quadratic fields, so the one-sided "
-             "neighbourhoods of free surfaces do not soften bending), the momentum equation "
-             "its dual; linear: the correction matrix alone.  Default quadratic with the "
-             "consistent formulation and the correction, linear otherwise; quadratic needs "
-             "both."},
+    {"numerics.correction_order", T(ENUM), DEF("\"linear\""), .values = "quadratic|linear",
+     .help = "linear: the correction matrix alone (exact for linear fields); quadratic: the "
+             "gradient is the least-squares fit of a quadratic velocity field over the "
+             "neighbours (exact for quadratic fields, so the one-sided neighbourhoods of free "
+             "surfaces do not soften bending), the momentum equation its dual; it needs the "
+             "consistent formulation and the correction.  Not the default: it diffuses shear "
+             "bands and slows the settling of a coarse slope (docs/design.md section 2.5)."},
     {"numerics.cfl", T(NUMBER), DEF("0.2"), GT(0), LE(0.5),
      .help = "Courant number C of dt = C h / max(c + \\|v\\|)."},
     {"numerics.dt", T(NUMBER), OPT, GT(0), .units = "s",

@@ -114,6 +114,27 @@ static void expect_string_error(const char *set_path, const char *value, const c
 
 /* ---------------------------------------------------------- basics */
 
+/* The quadratic correction: off by default, on when asked for, refused
+ * where its dual momentum equation is not used (docs/design.md 2.5). */
+START_TEST(correction_order)
+{
+  sphsoil_case *c = base();
+  ck_assert_int_eq(case_config(c)->correction_quadratic, 0);
+  ck_assert_int_eq(sphsoil_case_set_string(c, "numerics.correction_order", "quadratic"),
+                   SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_case_validate(c), SPHSOIL_OK);
+  ck_assert_int_eq(case_config(c)->correction_quadratic, 1);
+  ck_assert_int_eq(sphsoil_case_set_string(c, "numerics.formulation", "paper"), SPHSOIL_OK);
+  EXPECT_INVALID(c);
+  EXPECT_ERROR(c, "numerics.correction_order", "needs numerics.formulation \"consistent\"");
+  ck_assert_int_eq(sphsoil_case_set_string(c, "numerics.formulation", "consistent"), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_case_set_bool(c, "numerics.gradient_correction", 0), SPHSOIL_OK);
+  EXPECT_INVALID(c);
+  EXPECT_ERROR(c, "numerics.correction_order", "numerics.gradient_correction true");
+  sphsoil_case_destroy(c);
+}
+END_TEST
+
 START_TEST(base_is_valid)
 {
   sphsoil_case *c = base();
@@ -1316,6 +1337,7 @@ int main(void)
   TCase *defaults = tcase_create("defaults"), *cases = tcase_create("shipped");
 
   tcase_add_test(basics, base_is_valid);
+  tcase_add_test(basics, correction_order);
   tcase_add_test(basics, null_arguments);
   tcase_add_test(basics, malformed_json);
   tcase_add_test(basics, malformed_json_end);

@@ -84,6 +84,8 @@ START_TEST(oscillating_plate)
   ck_assert_double_eq_tol(T, 0.254, 0.001); /* the value Gray et al. quote */
   sphsoil_case *c = tu_case_file("cases/oscillating_plate.json");
   ck_assert_int_eq(sphsoil_case_set_number(c, "stages[0].duration", 0.56), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_case_set_string(c, "numerics.correction_order", "quadratic"),
+                   SPHSOIL_OK);
   ck_assert_int_eq(sphsoil_case_validate(c), SPHSOIL_OK);
   sphsoil_sim *s = tu_sim(c);
   sphsoil_case_destroy(c);
@@ -102,8 +104,9 @@ START_TEST(oscillating_plate)
   printf("oscillating plate: period %.4f s (theory %.4f s, error %+.2f %%), amplitude %.3g m, "
          "%ld steps\n",
          Tm, T, 100 * (Tm - T) / T, amp, sphsoil_sim_step(s));
-  /* 10 particles across the plate.  The quadratic correction (the default,
-   * docs/design.md section 2.5) gives +3.8 %; the linear one +8.6 %: its
+  /* 10 particles across the plate.  The quadratic correction
+   * (docs/design.md section 2.5) gives +3.7 %; the linear one (the
+   * default) +8.5 %, outside this bound: its
    * gradient at the one-sided neighbourhoods of the two free surfaces
    * sees the strain of a point inside the plate, so the outer layers,
    * which carry most of the bending stiffness, read 9 % less strain.  The
