@@ -199,6 +199,8 @@ static void compile_lattice(const cJSON *root, cfg_case *cfg)
   cfg->art_stress = num(as, "epsilon", 0.0);
   cfg->art_stress_n = num(as, "n", 4.0);
   cfg->gradient_correction = boolean(nm, "gradient_correction", 1);
+  /* linear unless asked for (docs/design.md section 2.5) */
+  cfg->correction_quadratic = enum_of(nm, "correction_order", "numerics.correction_order", 1) == 0;
   cfg->hourglass = num(nm, "hourglass", 1.0);
   cfg->cfl = num(nm, "cfl", 0.2);
   cfg->dt = num(nm, "dt", 0.0);
@@ -222,6 +224,11 @@ static void compile_lattice(const cJSON *root, cfg_case *cfg)
 
 static void check_domain(case_vctx *v, const cfg_case *cfg)
 {
+  if (cfg->correction_quadratic &&
+      (cfg->formulation != FORMULATION_CONSISTENT || !cfg->gradient_correction))
+    case_add_error(v, "numerics.correction_order",
+                   "\"quadratic\" needs numerics.formulation \"consistent\" and "
+                   "numerics.gradient_correction true (the momentum equation is its dual)");
   if (cfg->periodic_x && !(cfg->period[1] > cfg->period[0]))
     case_add_error(v, "domain.periodic_x",
                    "must be [xmin, xmax] with xmax > xmin, got [%.10g, %.10g]", cfg->period[0],
@@ -1001,6 +1008,23 @@ static int compile_stages(case_vctx *v, const cJSON *root, cfg_case *cfg)
   return 0;
 }
 
+/* The walls' ghost stresses (lib/walls.c) are the dual of the linear
+ * correction only: the quadratic one has no wall term. */
+static void check_walls_quadratic(case_vctx *v, const cfg_case *cfg)
+{
+  if (!cfg->correction_quadratic)
+    return;
+  for (size_t k = 0; k < cfg->nbodies; k++)
+    if (cfg->bodies[k].wall != WALL_MATERIAL) {
+      char p[CASE_PATH_LEN];
+      case_pathf(p, "bodies[%zu].wall", k);
+      case_add_error(v, p,
+                     "a wall (no_slip, free_slip, friction) needs numerics.correction_order "
+                     "\"linear\": the walls' ghost stresses are the dual of the linear "
+                     "correction only");
+    }
+}
+
 static int compile_monitors(case_vctx *v, const cJSON *root, cfg_case *cfg)
 {
   const cJSON *mons = get(root, "monitors");
@@ -1100,6 +1124,7 @@ cfg_case *case_compile(case_vctx *v, const cJSON *root, size_t *count)
   }
   if (!v->nomem)
     check_geometry(v, cfg, shape_ok, count);
+  check_walls_quadratic(v, cfg);
   check_dt(v, cfg);
   free(shape_ok);
   return cfg;

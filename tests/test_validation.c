@@ -84,6 +84,8 @@ START_TEST(oscillating_plate)
   ck_assert_double_eq_tol(T, 0.254, 0.001); /* the value Gray et al. quote */
   sphsoil_case *c = tu_case_file("cases/oscillating_plate.json");
   ck_assert_int_eq(sphsoil_case_set_number(c, "stages[0].duration", 0.56), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_case_set_string(c, "numerics.correction_order", "quadratic"),
+                   SPHSOIL_OK);
   ck_assert_int_eq(sphsoil_case_validate(c), SPHSOIL_OK);
   sphsoil_sim *s = tu_sim(c);
   sphsoil_case_destroy(c);
@@ -102,13 +104,15 @@ START_TEST(oscillating_plate)
   printf("oscillating plate: period %.4f s (theory %.4f s, error %+.2f %%), amplitude %.3g m, "
          "%ld steps\n",
          Tm, T, 100 * (Tm - T) / T, amp, sphsoil_sim_step(s));
-  /* 10 particles across the plate: with the particle volumes right (the
-   * consistent formulation, V0 det F) its bending is too soft, +8.5 %
-   * measured, the gradient at the outer layers being one-sided; the paper
-   * formulation's -1.7 % is that error cancelled by its summation density,
-   * which inflates the outer layers' volumes (with the continuity density
-   * the paper formulation gives +13.7 %).  docs/design.md section 4. */
-  ck_assert_msg(fabs(Tm - T) < 0.10 * T, "period %.4f s vs %.4f s", Tm, T);
+  /* 10 particles across the plate.  The quadratic correction
+   * (docs/design.md section 2.5) gives +3.7 %; the linear one (the
+   * default) +8.5 %, outside this bound: its
+   * gradient at the one-sided neighbourhoods of the two free surfaces
+   * sees the strain of a point inside the plate, so the outer layers,
+   * which carry most of the bending stiffness, read 9 % less strain.  The
+   * rest shrinks as (h / H)^2 towards about +1 %, the thick-plate
+   * (Timoshenko) lengthening the thin-plate reference leaves out. */
+  ck_assert_msg(fabs(Tm - T) < 0.05 * T, "period %.4f s vs %.4f s", Tm, T);
   free(t);
   free(d);
   sphsoil_sim_destroy(s);

@@ -381,6 +381,14 @@ START_TEST(wall_rules)
     ck_assert_int_eq(sphsoil_case_validate(cf), SPHSOIL_OK);
     sphsoil_case_destroy(cf);
   }
+  /* ... but not with the quadratic correction, which has no wall term */
+  sphsoil_case *cq = tu_case_file("cases/gravity_column_wall.json");
+  ck_assert_int_eq(sphsoil_case_set_string(cq, "numerics.correction_order", "quadratic"),
+                   SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_case_validate(cq), SPHSOIL_ERR_CASE);
+  ck_assert_ptr_nonnull(strstr(sphsoil_case_errmsg(cq), "bodies[1].wall: a wall"));
+  ck_assert_ptr_nonnull(strstr(sphsoil_case_errmsg(cq), "correction_order"));
+  sphsoil_case_destroy(cq);
   /* a wall's normal: not [0, 0], and only on a wall */
   sphsoil_case *cn = tu_case_file("cases/gravity_column_wall.json");
   const double zero[2] = {0, 0}, up[2] = {0, 2};
