@@ -26,9 +26,13 @@
  *   --reorder K: reorder every K steps (0 never); --skin S: Verlet skin in dx
  *   --omp-min H,L: the sizes below which heavy / light loops run on one
  *   thread; --lanes: SIMD level of the pair passes, 0 scalar, 1 AVX2, 2
- *   AVX-512 (defaults: the library's).
+ *   AVX-512 (defaults: the library's); --fixed-threads: every step on the
+ *   row's threads (default: at most that many, 1 when measured faster,
+ *   lib/parallel.h par_team); --formulation paper|consistent (default
+ *   consistent, the library's).
  *        sphsoil-bench --case FILE [--out OUT.h5] [--threads T] [--max-steps S]
  *                      [--omp-min H,L] [--lanes L] [--checkpoint-wall W]
+ *                      [--fixed-threads 0|1]
  *   runs a case file and prints its phase times and output share;
  *   --checkpoint-wall W (with --out): checkpoints every W s of wall time
  *   (60, the service's default), and their share of the run.
@@ -47,6 +51,8 @@
 static const char *const phase_names[PH_COUNT] = {"search",    "gradient", "stress", "forces",
                                                   "integrate", "output",   "reorder"};
 
+static const char *formulation = "consistent"; /* --formulation */
+
 static char *block_case(long n_target, double speed)
 {
   const double dx = 0.01;
@@ -61,7 +67,7 @@ static char *block_case(long n_target, double speed)
   const char *fmt =
       "{\"schema_version\": 1, \"name\": \"bench_block\","
       " \"lattice\": {\"dx\": %g, \"h_over_dx\": 1.5}, \"kernel\": \"cubic_spline\","
-      " \"numerics\": {\"density\": \"summation\"},"
+      " \"numerics\": {\"density\": \"summation\", \"formulation\": \"%s\"},"
       " \"initial_stress\": {\"type\": \"k0\"},"
       " \"materials\": [{\"name\": \"soil\", \"model\": \"mohr_coulomb\", \"density\": 1800,"
       "   \"young\": 1.0e7, \"poisson\": 0.3, \"cohesion\": 200, \"friction_angle\": 30,"
@@ -81,7 +87,7 @@ static char *block_case(long n_target, double speed)
   char *buf = malloc(4096);
   if (!buf)
     return NULL;
-  snprintf(buf, 4096, fmt, dx, speed, xl, xl, xr, yt, speed, xl, -3.5 * dx, xr, xl);
+  snprintf(buf, 4096, fmt, dx, formulation, speed, xl, xl, xr, yt, speed, xl, -3.5 * dx, xr, xl);
   return buf;
 }
 
@@ -96,6 +102,7 @@ static double cpu_now(void)
 
 static long omp_heavy = -1, omp_light = -1; /* thresholds; -1: the library's */
 static long lanes = -1;                     /* SIMD level; -1: the library's */
+static int fixed_threads;                   /* --fixed-threads: not the measured team */
 
 static void set_omp(sphsoil_sim *s)
 {
@@ -107,6 +114,15 @@ static void set_omp(sphsoil_sim *s)
     s->lanes = (int)lanes;
     calib_force(&s->calib, s->lanes);
   }
+  s->threads_fixed = fixed_threads;
+}
+
+/* The share of the steps since steps0 (par_team.steps) that ran on one
+ * thread, when more were allowed. */
+static double one_thread_share(const sphsoil_sim *s, const long steps0[2])
+{
+  const long one = s->team.steps[0] - steps0[0], more = s->team.steps[1] - steps0[1];
+  return one + more > 0 ? (double)one / (double)(one + more) : 0.0;
 }
 
 /* The machine and the pair passes' variant, printed before the rows: the
@@ -190,6 +206,7 @@ static int run_row(long n_target, int threads, long steps, long warmup, double s
     return 1;
   }
   memset(&s->timers, 0, sizeof s->timers);
+  const long team0[2] = {s->team.steps[0], s->team.steps[1]};
   const double t0 = timers_now(), c0 = cpu_now();
   sphsoil_status st = sphsoil_sim_advance(s, HUGE_VAL, steps);
   const double wall = timers_now() - t0, cpu = cpu_now() - c0;
@@ -214,6 +231,8 @@ static int run_row(long n_target, int threads, long steps, long warmup, double s
          n, threads, tm->steps, wall, cpu, ps / wall, (double)tm->pairs / wall,
          (double)tm->pairs / ps, (double)tm->list_pairs / ps, bytes, tm->rebuilds, tm->reorders,
          (double)plastic / (double)n, create_s);
+  printf(", \"formulation\": \"%s\", \"one_thread_share\": %.3f, \"team_switches\": %ld",
+         formulation, one_thread_share(s, team0), s->team.switches);
   printf(", \"variant\": \"%s\", \"variant_why\": \"%s\"", pair_lanes_name(s->lanes), s->calib.why);
   for (int lv = 1; lv < CALIB_LEVELS; lv++)
     if (s->calib.best[lv] > 0.0 && s->calib.best[lv] < HUGE_VAL)
@@ -260,6 +279,7 @@ static int run_case_file(const char *path, const char *out, int threads, long ma
     fprintf(stderr, "bench: %s\n", sphsoil_sim_errmsg(s));
     return 1;
   }
+  const long team0[2] = {s->team.steps[0], s->team.steps[1]};
   sphsoil_status st = sphsoil_sim_advance(s, HUGE_VAL, max_steps);
   if (st == SPHSOIL_OK && out)
     st = sphsoil_sim_close_output(s);
@@ -283,6 +303,9 @@ static int run_case_file(const char *path, const char *out, int threads, long ma
     sum += tm->sec[i];
   }
   printf("  %-10s %9.3f s  %5.1f %%\n", "other", wall - sum, 100.0 * (wall - sum) / wall);
+  printf("  threads: at most %d%s, %.1f %% of the steps on 1 (%ld switches of the measured team)\n",
+         s->team.max, s->threads_fixed ? " (fixed)" : "", 100.0 * one_thread_share(s, team0),
+         s->team.switches);
   printf("  output share (write_frame + record_series): %.2f %% of the run\n",
          100.0 * tm->sec[PH_OUTPUT] / wall);
   if (ckpt_wall > 0)
@@ -315,10 +338,12 @@ static int parse_list(const char *s, double *out, int max)
 
 int main(int argc, char **argv)
 {
-  if (argc >= 12 && !strcmp(argv[1], "--row")) {
+  if (argc >= 14 && !strcmp(argv[1], "--row")) {
     omp_heavy = atol(argv[9]);
     omp_light = atol(argv[10]);
     lanes = atol(argv[11]);
+    fixed_threads = atoi(argv[12]);
+    formulation = argv[13];
     return run_row(atol(argv[2]), atoi(argv[3]), atol(argv[4]), atol(argv[5]), atof(argv[6]),
                    atol(argv[7]), atof(argv[8]));
   }
@@ -339,6 +364,8 @@ int main(int argc, char **argv)
         lanes = atol(argv[i + 1]);
       else if (!strcmp(argv[i], "--checkpoint-wall"))
         ckpt_wall = atof(argv[i + 1]);
+      else if (!strcmp(argv[i], "--fixed-threads"))
+        fixed_threads = atoi(argv[i + 1]);
     }
     return run_case_file(argv[2], out, th, ms);
   }
@@ -365,11 +392,16 @@ int main(int argc, char **argv)
       sscanf(argv[++i], "%ld,%ld", &omp_heavy, &omp_light);
     else if (!strcmp(argv[i], "--lanes") && i + 1 < argc)
       lanes = atol(argv[++i]);
+    else if (!strcmp(argv[i], "--fixed-threads"))
+      fixed_threads = 1;
+    else if (!strcmp(argv[i], "--formulation") && i + 1 < argc &&
+             (!strcmp(argv[i + 1], "paper") || !strcmp(argv[i + 1], "consistent")))
+      formulation = argv[++i];
     else {
       fprintf(stderr,
               "usage: %s [--sizes 1e3,1e4,1e5,1e6] [--threads 1,2] [--steps S] "
               "[--budget PS] [--speed V] [--reorder K] [--skin S] [--omp-min H,L] "
-              "[--lanes 0|1|2]\n",
+              "[--lanes 0|1|2] [--fixed-threads] [--formulation paper|consistent]\n",
               argv[0]);
       return 1;
     }
@@ -388,6 +420,9 @@ int main(int argc, char **argv)
   if (!getenv("OMP_WAIT_POLICY") && !getenv("GOMP_SPINCOUNT") && sphsoil_machine_busy())
     setenv("OMP_WAIT_POLICY", "passive", 1);
   print_machine();
+  printf("formulation: %s; threads: %s\n", formulation,
+         fixed_threads ? "fixed (--fixed-threads)"
+                       : "at most the row's, 1 thread when measured faster (parallel.h)");
   printf("openmp waits: OMP_WAIT_POLICY=%s%s\n",
          getenv("OMP_WAIT_POLICY") ? getenv("OMP_WAIT_POLICY") : "(unset)",
          getenv("GOMP_SPINCOUNT") ? ", GOMP_SPINCOUNT set" : "");
@@ -405,9 +440,9 @@ int main(int argc, char **argv)
       }
       long warmup = steps / 10 < 5 ? 5 : steps / 10;
       char cmd[8192];
-      snprintf(cmd, sizeof cmd, "'%s' --row %ld %d %ld %ld %g %ld %g %ld %ld %ld", exe,
+      snprintf(cmd, sizeof cmd, "'%s' --row %ld %d %ld %ld %g %ld %g %ld %ld %ld %d %s", exe,
                lround(sizes[i]), (int)threads[k], steps, warmup, speed, reorder, skin, omp_heavy,
-               omp_light, lanes);
+               omp_light, lanes, fixed_threads, formulation);
       FILE *f = popen(cmd, "r");
       if (!f)
         return 1;
@@ -432,7 +467,11 @@ int main(int argc, char **argv)
         const char *v = strstr(line, "\"variant\": \"");
         if (v)
           sscanf(v + 12, "%63[^\"]", variant);
-        printf(" %7.1f  %s\n", json_num(line, "ns_other"), variant);
+        printf(" %7.1f  %s", json_num(line, "ns_other"), variant);
+        const double one = json_num(line, "one_thread_share");
+        if (json_num(line, "threads") > 1.0 && one > 0.0)
+          printf(" (%.0f %% of the steps on 1 thread)", 100.0 * one);
+        printf("\n");
         fflush(stdout);
       }
       if (pclose(f) != 0 || !got) {

@@ -174,7 +174,13 @@ SPHSOIL_API void sphsoil_sim_destroy(sphsoil_sim *sim);
 /** The message of the last failed call on this handle ("" if none). */
 SPHSOIL_API const char *sphsoil_sim_errmsg(const sphsoil_sim *sim);
 
-/** OpenMP threads used by this simulation (default 1; n >= 1). */
+/**
+ * OpenMP threads of this simulation: at most n (n >= 1), or n = 0 (the
+ * default) one per 2000 particles up to the online cores.  During a run the
+ * simulation times 1 thread against n now and then and runs the faster, so
+ * that threads on cores other processes hold do not slow it (results do not
+ * depend on the threads; docs/performance.md "Threads").
+ */
 SPHSOIL_API sphsoil_status sphsoil_sim_set_threads(sphsoil_sim *sim, int n);
 
 /**

@@ -56,6 +56,9 @@ enum { CK_SAVED, CK_ARRAY, CK_CASE, CK_REBUILT, CK_SCRATCH, CK_CONTROL };
   OTHER(errmsg, CK_CONTROL, "message of the last failed call")                                     \
   SAVED(stop_reason)                                                                               \
   OTHER(nthreads, CK_CONTROL, "results do not depend on it")                                       \
+  OTHER(threads_max, CK_CONTROL, "results do not depend on it")                                    \
+  OTHER(threads_fixed, CK_CONTROL, "results do not depend on it")                                  \
+  OTHER(team, CK_CONTROL, "measured again")                                                        \
   OTHER(omp_min_heavy, CK_CONTROL, "tuning; results do not depend on it")                          \
   OTHER(omp_min_light, CK_CONTROL, "tuning")                                                       \
   OTHER(dynamic_min, CK_CONTROL, "tuning")                                                         \

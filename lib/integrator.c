@@ -74,7 +74,17 @@ static double list_skin(const sphsoil_sim *s, double dt)
  * rows are summed in the order of a fresh cell search (neighbours.h), so
  * the result does not depend on when the list was built.  Leaves the viscous power m v . a_visc of each
  * particle in s->work[n .. 2n). */
+static int rates(sphsoil_sim *s, double dt, double *stress_work, long *bad, mech_then *then);
+
 int integ_rates(sphsoil_sim *s, double dt, double *stress_work, long *bad)
+{
+  return rates(s, dt, stress_work, bad, NULL);
+}
+
+/* integ_rates; with then (not NULL), then->fn (kick 2) runs in the forces'
+ * region when it can (mech_forces_then: the static split, no walls, a
+ * finite stress): then->fn is NULL on return when it ran. */
+static int rates(sphsoil_sim *s, double dt, double *stress_work, long *bad, mech_then *then)
 {
   sim_timers *tm = &s->timers;
   double t0 = timers_now();
@@ -155,6 +165,15 @@ int integ_rates(sphsoil_sim *s, double dt, double *stress_work, long *bad)
     double g[2];
     ext_accel(s, s->t - s->stage_t0, g);
     walls_stress(s, g);
+  }
+  if (then && !s->nwall && *bad < 0 && mech_forces_then(s, s->work + s->p.n, then)) {
+    /* one region did both: its wall time split as thread 0's */
+    const double t = timers_now(), wall = t - t0;
+    const double tf = then->t_forces < wall ? then->t_forces : wall;
+    tm->sec[PH_FORCES] += tf;
+    tm->sec[PH_INTEGRATE] += wall - tf;
+    then->fn = NULL;
+    return SPHSOIL_OK;
   }
   mech_forces(s, s->work + s->p.n);
   walls_restore(s);
@@ -361,28 +380,126 @@ typedef struct kick_check {
   size_t first_bad;
 } kick_check;
 
-/* Kick 2 at stage time ts1 (the total accelerations of integ_total_accel
- * formed on the way), the kick's energy sums booked; returns the kinetic
- * energy of the new velocities, and the checks in *chk. */
-static double kick_final(sphsoil_sim *s, const kick_ctx *kc, double ts1, const double g1[2],
-                         kick_check *chk)
+/* Kick 2 at stage time ts1: what every span of it shares. */
+typedef struct kick2 {
+  const kick_ctx *kc;
+  double ts1, g1[2], ga[2]; /* ga: the total acceleration's body part at ts1 */
+  double *ke;               /* per-particle kinetic energy of the new velocities */
+  int ext;
+  kick_sums ks;
+  double vlim;
+  int cbounds;
+  const double *cb;
+  double cvmax[PAR_SPLIT_MAX]; /* per thread: the checks (kick_check) */
+  size_t cfirst[PAR_SPLIT_MAX];
+} kick2;
+
+static void kick2_prepare(sphsoil_sim *s, const kick_ctx *kc, double ts1, const double g1[2],
+                          kick2 *k)
+{
+  const size_t n = s->p.n;
+  k->kc = kc;
+  k->ts1 = ts1;
+  k->g1[0] = g1[0];
+  k->g1[1] = g1[1];
+  ext_accel(s, ts1, k->ga);
+  k->ke = s->work + 3 * n;
+  k->ext = g1[0] != 0.0 || g1[1] != 0.0;
+  k->ks = kick_sums_of(kc->wk, k->ext, kc->dmp, k->ke);
+  k->vlim = s->cfg->max_speed_factor * s->c_max;
+  k->cbounds = s->cfg->has_bounds;
+  k->cb = s->cfg->bounds;
+  for (int t = 0; t < PAR_SPLIT_MAX; t++) {
+    k->cvmax[t] = 0.0;
+    k->cfirst[t] = SIZE_MAX;
+  }
+}
+
+/* What kick 2 needs formed once, just before it runs: the imposed
+ * velocities of the bodies at ts1. */
+static void kick2_table(sphsoil_sim *s, void *ctx)
+{
+  const kick2 *k = ctx;
+  loads_kick_table(s, s->t, k->ts1, k->kc->dt, 0);
+}
+
+/* Kick 2 of particles a0 .. a1 - 1 (the total accelerations of
+ * integ_total_accel formed on the way) and their block sums (a0 .. a1 a
+ * span of whole blocks); the checks into *cvmax and *cfirst. */
+static void kick2_span(sphsoil_sim *s, const kick2 *k, size_t a0, size_t a1, double *cvmax_out,
+                       size_t *cfirst_out)
 {
   particles *p = &s->p;
   const size_t n = p->n;
-  const double dt = kc->dt, hdt = kc->hdt, alpha = kc->alpha;
-  const int damped = kc->damped, dmp = kc->dmp;
+  const kick_ctx *kc = k->kc;
+  const double hdt = kc->hdt, alpha = kc->alpha;
+  const int damped = kc->damped, dmp = kc->dmp, ext = k->ext;
   double *const *wk = kc->wk;
-  double *parts = s->parts;
-  const size_t nb = par_nblocks(n);
-  double ga[2]; /* the total acceleration's body part at ts1 (integ_total_accel) */
-  ext_accel(s, ts1, ga);
-  loads_kick_table(s, s->t, ts1, dt, 0);
-  double *ke = s->work + 3 * n;
-  const int ext = g1[0] != 0.0 || g1[1] != 0.0;
-  const kick_sums ks = kick_sums_of(wk, ext, dmp, ke);
-  const double vlim = s->cfg->max_speed_factor * s->c_max;
-  const int cbounds = s->cfg->has_bounds;
-  const double *cb = s->cfg->bounds;
+  const double *ga = k->ga, *g1 = k->g1;
+  double *ke = k->ke;
+  const double ts1 = k->ts1, vlim = k->vlim;
+  const int cbounds = k->cbounds;
+  const double *cb = k->cb;
+  double cvmax = 0.0;
+  size_t cfirst = SIZE_MAX;
+  for (size_t a = a0; a < a1; a++) {
+    double *v = p->vel + 2 * a;
+    const double vx0 = v[0], vy0 = v[1];
+    const double m = p->mass[a];
+    const int soil = p->kind[a] == KIND_SOIL;
+    /* integ_total_accel(s, ts1), fused */
+    const double ax = p->acc[2 * a] = soil ? p->acc_int[2 * a] + ga[0] : p->acc_int[2 * a];
+    const double ay = p->acc[2 * a + 1] =
+        soil ? p->acc_int[2 * a + 1] + ga[1] : p->acc_int[2 * a + 1];
+    double vx, vy;
+    if (soil) {
+      const double id = 1.0 / (1.0 + alpha * hdt);
+      vx = (vx0 + hdt * ax) * id;
+      vy = (vy0 + hdt * ay) * id;
+      apply_constraint(p, a, &vx, &vy);
+      ke[a] = 0.5 * m * (vx * vx + vy * vy);
+    } else {
+      const int j = p->body[a];
+      const loads_vel vi =
+          s->body_uniform[j] ? s->body_vel[j] : loads_imposed_velocity(s, s->t, ts1, a);
+      vx = vi.x;
+      vy = vi.y;
+      ke[a] = 0.0;
+    }
+    kick_work(p, a, hdt, g1, ax, ay, vx0, vy0, vx, vy, ext, dmp, damped, wk);
+    v[0] = vx;
+    v[1] = vy;
+    if (check_bad(p, a, vlim, cbounds, cb))
+      cfirst = a < cfirst ? a : cfirst;
+    else
+      cvmax = check_v2(p, a) > cvmax ? check_v2(p, a) : cvmax;
+  }
+  par_block_sums(k->ks.v, k->ks.n, n, a0, a1, s->parts);
+  *cvmax_out = cvmax;
+  *cfirst_out = cfirst;
+}
+
+/* mech_then's function: kick 2 of thread t's span. */
+static void kick2_then(sphsoil_sim *s, size_t a0, size_t a1, int t, void *ctx)
+{
+  kick2 *k = ctx;
+  kick2_span(s, k, a0, a1, &k->cvmax[t], &k->cfirst[t]);
+}
+
+/* Kick 2's energy sums booked; returns the kinetic energy of the new
+ * velocities. */
+static double kick2_finish(sphsoil_sim *s, const kick2 *k)
+{
+  const size_t nb = par_nblocks(s->p.n);
+  kick_book(s, &k->ks, s->parts, nb);
+  return par_sum_parts(s->parts + (size_t)k->ks.ke * nb, nb);
+}
+
+/* Kick 2 in a region of its own (when it did not run in the forces'). */
+static void kick2_run(sphsoil_sim *s, kick2 *k, kick_check *chk)
+{
+  const size_t n = s->p.n;
+  kick2_table(s, k);
   double cvmax = 0.0;
   size_t cfirst = SIZE_MAX;
 #pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_light) reduction(max              \
@@ -393,44 +510,14 @@ static double kick_final(sphsoil_sim *s, const kick_ctx *kc, double ts1, const d
     size_t a0, a1;
     par_split_span(&s->split, n, (size_t)omp_get_num_threads(), (size_t)omp_get_thread_num(), &a0,
                    &a1);
-    for (size_t a = a0; a < a1; a++) {
-      double *v = p->vel + 2 * a;
-      const double vx0 = v[0], vy0 = v[1];
-      const double m = p->mass[a];
-      const int soil = p->kind[a] == KIND_SOIL;
-      /* integ_total_accel(s, ts1), fused */
-      const double ax = p->acc[2 * a] = soil ? p->acc_int[2 * a] + ga[0] : p->acc_int[2 * a];
-      const double ay = p->acc[2 * a + 1] =
-          soil ? p->acc_int[2 * a + 1] + ga[1] : p->acc_int[2 * a + 1];
-      double vx, vy;
-      if (soil) {
-        const double id = 1.0 / (1.0 + alpha * hdt);
-        vx = (vx0 + hdt * ax) * id;
-        vy = (vy0 + hdt * ay) * id;
-        apply_constraint(p, a, &vx, &vy);
-        ke[a] = 0.5 * m * (vx * vx + vy * vy);
-      } else {
-        const int j = p->body[a];
-        const loads_vel vi =
-            s->body_uniform[j] ? s->body_vel[j] : loads_imposed_velocity(s, s->t, ts1, a);
-        vx = vi.x;
-        vy = vi.y;
-        ke[a] = 0.0;
-      }
-      kick_work(p, a, hdt, g1, ax, ay, vx0, vy0, vx, vy, ext, dmp, damped, wk);
-      v[0] = vx;
-      v[1] = vy;
-      if (check_bad(p, a, vlim, cbounds, cb))
-        cfirst = a < cfirst ? a : cfirst;
-      else
-        cvmax = check_v2(p, a) > cvmax ? check_v2(p, a) : cvmax;
-    }
-    par_block_sums(ks.v, ks.n, n, a0, a1, parts);
+    double v2 = 0.0;
+    size_t first = SIZE_MAX;
+    kick2_span(s, k, a0, a1, &v2, &first);
+    cvmax = v2 > cvmax ? v2 : cvmax;
+    cfirst = first < cfirst ? first : cfirst;
   }
-  kick_book(s, &ks, parts, nb);
   chk->v2max = cvmax;
   chk->first_bad = cfirst;
-  return par_sum_parts(parts + (size_t)ks.ke * nb, nb);
 }
 
 /* After kick 2: kinetic damping when the stage asks for it and the
@@ -490,7 +577,13 @@ int integ_step(sphsoil_sim *s, double dt)
 
   double sw = 0.0;
   long bad = -1;
-  int rc = integ_rates(s, dt, &sw, &bad);
+  /* kick 2 in the forces' region where it can (rates) */
+  kick2 k2;
+  kick2_prepare(s, &kc, s->t - s->stage_t0, g1, &k2);
+  mech_then then = {kick2_table, kick2_then, &k2, 0.0};
+  const int nt = s->nthreads;
+  const int fuse = nt <= PAR_SPLIT_MAX;
+  int rc = rates(s, dt, &sw, &bad, fuse ? &then : NULL);
   t0 = timers_now();
   if (rc != SPHSOIL_OK)
     return rc;
@@ -506,7 +599,17 @@ int integ_step(sphsoil_sim *s, double dt)
   s->energy.viscous -= dt * s->visc_sum;
 
   kick_check chk;
-  const double kin = kick_final(s, &kc, s->t - s->stage_t0, g1, &chk);
+  if (fuse && !then.fn) { /* ran with the forces: the threads' checks */
+    chk.v2max = 0.0;
+    chk.first_bad = SIZE_MAX;
+    for (int t = 0; t < nt; t++) {
+      chk.v2max = k2.cvmax[t] > chk.v2max ? k2.cvmax[t] : chk.v2max;
+      chk.first_bad = k2.cfirst[t] < chk.first_bad ? k2.cfirst[t] : chk.first_bad;
+    }
+  } else {
+    kick2_run(s, &k2, &chk);
+  }
+  const double kin = kick2_finish(s, &k2);
   step_end(s, kin, &chk);
   timers_lap(&s->timers, PH_INTEGRATE, &t0);
   return SPHSOIL_OK;

@@ -383,6 +383,11 @@ void mech_stress_ratio(sphsoil_sim *s)
 /* Pair pass 2 (needs p->sr of this step). */
 void mech_forces(sphsoil_sim *s, double *visc_power)
 {
+  mech_forces_then(s, visc_power, NULL);
+}
+
+int mech_forces_then(sphsoil_sim *s, double *visc_power, mech_then *th)
+{
   const size_t n = s->p.n;
   const pair_in in = pair_input(s);
   const pair_force_out out = {s->p.acc_int, visc_power};
@@ -392,6 +397,12 @@ void mech_forces(sphsoil_sim *s, double *visc_power)
   const size_t ngroups = (n + W - 1) / W;
   const double *const wsum[1] = {visc_power};
   const size_t chunk = par_chunk(n, s->dynamic_min, ngroups, 4);
+  if (th && chunk)
+    return 0;
+  if (th && th->pre)
+    th->pre(s, th->ctx);
+  double *vparts = th ? s->parts + 4 * par_nblocks(n) : s->parts;
+  double tf = 0.0;
 #pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_heavy)
   {
     const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();
@@ -406,9 +417,18 @@ void mech_forces(sphsoil_sim *s, double *visc_power)
       const size_t g1 = a0 < a1 ? (a1 + W - 1) / W : 0;
       pair_force_groups(&in, nb, lv, a0 / W, g1, &out);
       par_split_time(&s->split, nt, t, t0);
+      if (th && t == 0)
+        tf = timers_now() - t0;
     }
     if (visc_power)
-      par_block_sums(wsum, 1, n, a0, a1, s->parts);
+      par_block_sums(wsum, 1, n, a0, a1, vparts);
+    if (th) {
+#pragma omp barrier
+      th->fn(s, a0, a1, (int)t, th->ctx);
+    }
   }
-  s->visc_sum = visc_power ? par_sum_parts(s->parts, par_nblocks(n)) : 0.0;
+  s->visc_sum = visc_power ? par_sum_parts(vparts, par_nblocks(n)) : 0.0;
+  if (th)
+    th->t_forces = tf;
+  return 1;
 }

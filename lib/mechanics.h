@@ -33,5 +33,21 @@ void mech_stress_ratio(sphsoil_sim *s);
 /* Accelerations; visc_power (may be NULL) gets m v . a_visc per particle
  * and s->visc_sum its fixed-order sum. */
 void mech_forces(sphsoil_sim *s, double *visc_power);
+/* What runs after pass 2 in the same parallel region (the kick of
+ * lib/integrator.c): fn over thread t's span a0 .. a1 - 1 of the static
+ * split, after a barrier (the pass reads the velocities of other threads'
+ * particles, which the kick writes).  t_forces: thread 0's seconds in the
+ * pass, for the phase timers. */
+typedef struct mech_then {
+  void (*pre)(sphsoil_sim *s, void *ctx); /* before the region, serially (NULL: none) */
+  void (*fn)(sphsoil_sim *s, size_t a0, size_t a1, int t, void *ctx);
+  void *ctx;
+  double t_forces;
+} mech_then;
+/* mech_forces, then th->fn, one parallel region: 1 when it ran both, 0
+ * when the heavy loops take dynamic chunks (no static split to follow)
+ * and nothing ran.  The viscous sum's block partials go to slot 4 of
+ * s->parts (the kick's sums take slots 0 .. 3). */
+int mech_forces_then(sphsoil_sim *s, double *visc_power, mech_then *th);
 
 #endif

@@ -2,6 +2,7 @@
  * parallel.c -- the fixed-order sums and the measured split of the
  * particle loops; see parallel.h.
  */
+#include <math.h>
 #include <stdio.h>
 #include <unistd.h>
 
@@ -106,7 +107,9 @@ void par_split_cuts(par_split *sp, size_t n, int nt)
 
 void par_split_update(par_split *sp, size_t n, int nt)
 {
-  if (nt < 2 || nt > PAR_SPLIT_MAX) {
+  if (nt < 2)
+    return; /* one thread (the team's probe, parallel.h): the shares kept for the team */
+  if (nt > PAR_SPLIT_MAX) {
     sp->nt = 0;
     return;
   }
@@ -176,4 +179,66 @@ int sphsoil_machine_busy(void)
   }
   const long cores = sysconf(_SC_NPROCESSORS_ONLN);
   return !(load >= 0.0 && cores > 0 && load < 0.5 * (double)cores);
+}
+
+void par_team_init(par_team *tm, int max, int fixed)
+{
+  *tm = (par_team){0};
+  tm->max = max < 1 ? 1 : max;
+  tm->fixed = fixed;
+  tm->cur = tm->max;
+  tm->last[0] = tm->last[1] = HUGE_VAL;
+  tm->period = PAR_TEAM_PERIOD_MIN / 2; /* the first probe soon */
+}
+
+void par_team_after(par_team *tm, double sec, int rebuilt)
+{
+  const int nt = par_team_threads(tm);
+  tm->steps[nt > 1]++;
+  if (tm->max <= 1 || tm->fixed)
+    return;
+  if (tm->step++ > 0 && !rebuilt) { /* the first step of a block untimed */
+    tm->sec += sec;
+    tm->timed++;
+  }
+  /* a block ends after PAR_TEAM_BLOCK steps with at least half of them
+   * timed, or after 4 times as many steps (every step rebuilding) */
+  if (tm->step < PAR_TEAM_BLOCK ||
+      (tm->timed < PAR_TEAM_BLOCK / 2 && tm->step < 4 * PAR_TEAM_BLOCK))
+    return;
+  if (tm->timed > 0)
+    tm->last[nt > 1] = tm->sec / tm->timed;
+  tm->step = tm->timed = 0;
+  tm->sec = 0.0;
+  if (!tm->probing) {
+    if (++tm->blocks >= tm->period)
+      tm->probing = 1;
+    return;
+  }
+  /* the probe's block against the last block of the current team */
+  const double t1 = tm->last[0], tn = tm->last[1];
+  const int pick = t1 < (1.0 - PAR_TEAM_MARGIN) * tn ? 1 : tm->max;
+  const double fast = t1 < tn ? t1 : tn, slow = t1 < tn ? tn : t1;
+  const int clear = slow > (1.0 + PAR_TEAM_CLEAR) * fast;
+  if (pick == tm->cur && clear) {
+    tm->period *= 4;
+    if (tm->period > PAR_TEAM_PERIOD_MAX)
+      tm->period = PAR_TEAM_PERIOD_MAX;
+  } else {
+    tm->period = PAR_TEAM_PERIOD_MIN;
+  }
+  if (pick != tm->cur)
+    tm->switches++;
+  tm->cur = pick;
+  tm->probing = 0;
+  tm->blocks = 0;
+}
+
+int par_threads_for(size_t n)
+{
+  long cores = sysconf(_SC_NPROCESSORS_ONLN);
+  if (cores < 1)
+    cores = 1;
+  const size_t want = 1 + n / PAR_PARTICLES_PER_THREAD;
+  return want < (size_t)cores ? (int)want : (int)cores;
 }

@@ -106,4 +106,56 @@ static inline size_t par_chunk(size_t n, size_t dynamic_min, size_t items, size_
 void par_block_sums(const double *const *v, int nv, size_t n, size_t a0, size_t a1, double *part);
 double par_sum_parts(const double *part, size_t nblocks);
 
+/* The team a run uses (lib/sim.c, each step): at most `max` threads,
+ * and between 1 and max the faster as measured now and then.  On a shared
+ * machine a thread on a core that another process holds runs a fraction
+ * of the time, and every barrier of the step waits for it: 2 threads can
+ * be slower than 1.  Results do not depend on the team (parallel.h head),
+ * so the run measures: blocks of PAR_TEAM_BLOCK steps, the first step of a
+ * block and steps that rebuilt the neighbour list untimed (a new team's
+ * first step fetches the other core's data; a rebuild is a spike), the mean
+ * of the rest per step.  After each PAR_TEAM_PERIOD_MIN .. _MAX blocks on
+ * the current team one block runs on the other, and the faster of the two
+ * last blocks is kept (1 thread only when faster by PAR_TEAM_MARGIN: more
+ * threads win ties).  A probe that lost by more than PAR_TEAM_CLEAR
+ * quadruples the period; a close one sets it back to the least. */
+#define PAR_TEAM_BLOCK 6
+#define PAR_TEAM_PERIOD_MIN 4
+#define PAR_TEAM_PERIOD_MAX 64
+#define PAR_TEAM_MARGIN 0.03
+#define PAR_TEAM_CLEAR 0.25
+typedef struct par_team {
+  int max;         /* threads at most (1: nothing to choose) */
+  int fixed;       /* 1: always max (tests of a thread count; sphsoil-bench --fixed-threads) */
+  int cur;         /* the team between probes: 1 or max */
+  int probing;     /* this block runs the other team */
+  int step, timed; /* steps in the block; timed ones */
+  double sec;      /* seconds of the timed ones */
+  double last[2];  /* s per step of the last block on 1 thread [0] and on max [1] */
+  int period;      /* blocks between probes */
+  int blocks;      /* blocks since the last probe */
+  long steps[2];   /* steps run on 1 thread [0] and on max [1] */
+  long switches;   /* times the team between probes changed */
+} par_team;
+
+/* A new measurement for at most max threads (or fixed at max). */
+void par_team_init(par_team *tm, int max, int fixed);
+/* The threads of the next step. */
+static inline int par_team_threads(const par_team *tm)
+{
+  if (tm->max <= 1 || tm->fixed)
+    return tm->max < 1 ? 1 : tm->max;
+  const int other = tm->cur == 1 ? tm->max : 1;
+  return tm->probing ? other : tm->cur;
+}
+/* After a step on par_team_threads: its seconds, and whether it rebuilt
+ * the neighbour list (untimed). */
+void par_team_after(par_team *tm, double sec, int rebuilt);
+
+/* The threads for n particles when the caller gives none: 1 per
+ * PAR_PARTICLES_PER_THREAD particles, at least 1, at most the online
+ * cores (docs/performance.md "Threads"). */
+#define PAR_PARTICLES_PER_THREAD 2000
+int par_threads_for(size_t n);
+
 #endif

@@ -165,7 +165,7 @@ sphsoil_status sphsoil_sim_create(const sphsoil_case *c, sphsoil_sim **out, char
   if (!s)
     FAIL(SPHSOIL_ERR_NOMEM, "out of memory");
   nbr_init(&s->nbr);
-  s->nthreads = 1;
+  s->nthreads = 1; /* par_threads_for the particles, below */
   s->omp_min_heavy = SIM_OMP_MIN_HEAVY;
   s->omp_min_light = SIM_OMP_MIN_LIGHT;
   s->dynamic_min = SIM_DYNAMIC_MIN;
@@ -206,7 +206,7 @@ sphsoil_status sphsoil_sim_create(const sphsoil_case *c, sphsoil_sim **out, char
     FAIL(SPHSOIL_ERR_NOMEM, "out of memory for %zu particles", g.n);
   const size_t n = g.n;
   s->work = calloc(4 * (n ? n : 1), sizeof *s->work);
-  s->parts = calloc(4 * par_nblocks(n) + 1, sizeof *s->parts);
+  s->parts = calloc(5 * par_nblocks(n) + 1, sizeof *s->parts); /* mech_forces_then: 5 */
   s->inv_id = calloc(n ? n : 1, sizeof *s->inv_id);
   s->body_vel = calloc(cf->nbodies ? cf->nbodies : 1, sizeof *s->body_vel);
   s->body_uniform = calloc(cf->nbodies ? cf->nbodies : 1, sizeof *s->body_uniform);
@@ -280,6 +280,7 @@ sphsoil_status sphsoil_sim_create(const sphsoil_case *c, sphsoil_sim **out, char
     FAIL(SPHSOIL_ERR_NOMEM, "out of memory");
   double sw;
   long bad;
+  s->nthreads = par_threads_for(s->p.n);
   int rc = integ_rates(s, 0.0, &sw, &bad);
   if (rc != SPHSOIL_OK)
     FAIL((sphsoil_status)rc, "%s", s->errmsg);
@@ -869,10 +870,19 @@ sphsoil_status sphsoil_sim_advance(sphsoil_sim *s, double t_target, long max_ste
     if (s->t + dt > t_end_stage - TIME_EPS * dt)
       dt = t_end_stage - s->t;
     s->dt = dt;
+    /* the team: at most the caller's threads, measured (parallel.h) */
+    const int tmax = s->threads_max > 0 ? s->threads_max : par_threads_for(s->p.n);
+    if (s->team.max != tmax || s->team.fixed != s->threads_fixed)
+      par_team_init(&s->team, tmax, s->threads_fixed);
+    s->nthreads = s->calib.on ? tmax : par_team_threads(&s->team);
     if (!s->calib.ready) /* the variant measured on this problem (calibrate.h) */
       calib_init(&s->calib, s->lanes, s->p.n, s->nthreads);
     s->lanes = calib_level(&s->calib);
+    const double ts0 = wall_now();
+    const long rebuilds0 = s->timers.rebuilds;
     rc = integ_step(s, dt);
+    if (!s->calib.on) /* the team is measured once the variant is chosen */
+      par_team_after(&s->team, wall_now() - ts0, s->timers.rebuilds != rebuilds0);
     calib_after_step(&s->calib, &s->timers);
     taken++;
     if (rc == SPHSOIL_OK)
@@ -1010,11 +1020,12 @@ sphsoil_status sphsoil_sim_set_threads(sphsoil_sim *s, int n)
 {
   if (!s)
     return SPHSOIL_ERR_ARG;
-  if (n < 1) {
-    sim_set_error(s, "threads: must be >= 1, got %d", n);
+  if (n < 0) {
+    sim_set_error(s, "threads: must be >= 1 (or 0: by the particle count), got %d", n);
     return SPHSOIL_ERR_ARG;
   }
-  s->nthreads = n;
+  s->threads_max = n;
+  s->nthreads = n > 0 ? n : par_threads_for(s->p.n);
   return SPHSOIL_OK;
 }
 

@@ -89,7 +89,10 @@ struct sphsoil_sim {
   cfg_case *cfg;
   char errmsg[SIM_ERRMSG_MAX];
   char stop_reason[SIM_ERRMSG_MAX];
-  int nthreads;
+  int nthreads;      /* threads of the step running now (par_team_threads) */
+  int threads_max;   /* the caller's: at most this many (0: par_threads_for the particles) */
+  int threads_fixed; /* 1: always threads_max (tests of a thread count, the bench) */
+  par_team team;     /* the team measured during the run (parallel.h) */
   size_t omp_min_heavy, omp_min_light; /* SIM_OMP_MIN_* (the bench varies them) */
   size_t dynamic_min;                  /* SIM_DYNAMIC_MIN (par_chunk) */
   int lanes;                           /* SIMD level of the pair passes (pairs.h); 0: one lane */
@@ -131,7 +134,7 @@ struct sphsoil_sim {
   energy_book energy;
   sim_timers timers;          /* phase times and counters (bench/bench.c reads them) */
   double *work;               /* 4n doubles of scratch for fixed-order sums */
-  double *parts;              /* 4 x par_nblocks(n) block partials of those sums */
+  double *parts;              /* 5 x par_nblocks(n) block partials of those sums */
   double visc_sum;            /* sum of the viscous power of the last mech_forces */
   par_split split;            /* the particle loops' static split (par_split_span) */
   uint32_t *inv_id;           /* case-order index -> solver index */

@@ -92,8 +92,12 @@ START_TEST(status_codes)
   sphsoil_case_destroy(c);
 
   sphsoil_sim *s = column(0.01);
-  ck_assert_int_eq(sphsoil_sim_set_threads(s, 0), SPHSOIL_ERR_ARG);
+  ck_assert_int_eq(sphsoil_sim_set_threads(s, -1), SPHSOIL_ERR_ARG);
   ck_assert_ptr_nonnull(strstr(sphsoil_sim_errmsg(s), "threads"));
+  /* 0: by the particle count (parallel.h), one thread for this small column */
+  ck_assert_int_eq(sphsoil_sim_set_threads(s, 0), SPHSOIL_OK);
+  ck_assert_int_eq(s->nthreads, par_threads_for(sphsoil_sim_particle_count(s)));
+  ck_assert_int_eq(par_threads_for(PAR_PARTICLES_PER_THREAD - 1), 1);
   double buf[4];
   ck_assert_int_eq(sphsoil_sim_get_field(s, "velocity", buf, 4), SPHSOIL_ERR_RANGE);
   ck_assert_int_eq(sphsoil_sim_get_field(s, "nonsense", buf, 4), SPHSOIL_ERR_NOTFOUND);

@@ -80,7 +80,9 @@ static void run_case(int variant, int threads, double skin_over_dx, int lanes, r
   sphsoil_sim *s = tu_sim(c);
   sphsoil_case_destroy(c);
   /* threads 3: 2 threads with the heavy loops scheduled dynamically */
-  ck_assert_int_eq(sphsoil_sim_set_threads(s, threads == 3 ? 2 : threads), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_sim_set_threads(s, threads == 3 || threads == 4 ? 2 : threads),
+                   SPHSOIL_OK);
+  s->threads_fixed = 1; /* that many threads every step (not the measured team) */
   if (skin_over_dx >= 0.0) {
     s->nbr_skin = skin_over_dx * s->cfg->dx;
     s->nbr.valid = 0; /* drop the list built at creation */
@@ -91,7 +93,17 @@ static void run_case(int variant, int threads, double skin_over_dx, int lanes, r
     calib_force(&s->calib, s->lanes);
   if (threads == 3)
     s->dynamic_min = 0;
-  ck_assert_msg(sphsoil_sim_run(s) == SPHSOIL_OK, "run: %s", sphsoil_sim_errmsg(s));
+  if (threads == 4) {
+    /* threads 4: the team changes during the run, 2 threads for 3 steps,
+     * then 1 for 2 steps, ... (what the measured team does, parallel.h) */
+    for (long k = 0; !sphsoil_sim_finished(s); k++) {
+      ck_assert_int_eq(sphsoil_sim_set_threads(s, k % 5 < 3 ? 2 : 1), SPHSOIL_OK);
+      const sphsoil_status st = sphsoil_sim_advance(s, HUGE_VAL, 1);
+      ck_assert_msg(st == SPHSOIL_OK, "step: %s", sphsoil_sim_errmsg(s));
+    }
+  } else {
+    ck_assert_msg(sphsoil_sim_run(s) == SPHSOIL_OK, "run: %s", sphsoil_sim_errmsg(s));
+  }
   /* every variant of the case ran on the lanes asked for (the list laid out for them) */
   ck_assert_int_eq(s->nbr.lw, s->lanes > 0 ? pair_lanes_width(s->lanes) : 0);
   if (lanes == -2 && pair_lanes_level() >= 2) /* two SIMD variants: one was chosen by timing */
@@ -168,6 +180,10 @@ static void threads_variant(int variant)
   run_case(variant, 3, -1.0, -1, &dyn);
   assert_same_bits(&one, &dyn, "1 thread vs 2 with dynamic scheduling");
   free_run(&dyn);
+  run alt;
+  run_case(variant, 4, -1.0, -1, &alt);
+  assert_same_bits(&one, &alt, "1 thread vs a team changing between 2 and 1 threads");
+  free_run(&alt);
   /* the Verlet list was rebuilt only now and then ... */
   ck_assert_int_lt(one.rebuilds, one.steps);
   ck_assert_int_gt(one.rebuilds, 1);
@@ -382,6 +398,69 @@ START_TEST(split_follows_speed)
 }
 END_TEST
 
+/* Feed the team a block of PAR_TEAM_BLOCK steps of sec1 s per step on 1
+ * thread or secn on 2 (the team it asks for), one step of each block a
+ * rebuild of twice the time (untimed); returns the threads asked for. */
+static int team_block(par_team *tm, double sec1, double secn)
+{
+  int nt = par_team_threads(tm);
+  for (int k = 0; k < PAR_TEAM_BLOCK; k++) {
+    nt = par_team_threads(tm);
+    const double sec = nt == 1 ? sec1 : secn;
+    par_team_after(tm, k == 2 ? 2.0 * sec : sec, k == 2);
+  }
+  return nt;
+}
+
+/* The measured team: 2 threads slower than 1 (a busy core) -> 1 thread
+ * after the first probe; the core free again -> 2 threads after the next
+ * probe; a clear win of 2 threads makes the probes rarer (the period
+ * quadruples); fixed or 1 thread at most: no probes. */
+START_TEST(team_follows_speed)
+{
+  par_team tm;
+  par_team_init(&tm, 2, 0);
+  ck_assert_int_eq(par_team_threads(&tm), 2);
+  int ran1 = 0, blocks = 0;
+  while (tm.cur == 2 && blocks < 10) {
+    ran1 += team_block(&tm, 1.0e-3, 1.6e-3) == 1;
+    blocks++;
+  }
+  ck_assert_int_eq(tm.cur, 1);
+  ck_assert_int_eq(ran1, 1); /* one probe block, then the switch */
+  ck_assert_int_le(blocks, PAR_TEAM_PERIOD_MIN);
+  ck_assert_int_eq(par_team_threads(&tm), 1);
+  /* the core comes free: 2 threads at 0.55 of the time */
+  blocks = 0;
+  while (tm.cur == 1 && blocks < 2 * PAR_TEAM_PERIOD_MIN + 2) {
+    team_block(&tm, 1.0e-3, 0.55e-3);
+    blocks++;
+  }
+  ck_assert_int_eq(tm.cur, 2);
+  ck_assert_int_eq(tm.switches, 2);
+  /* clear wins of 2 threads: the probes thin out to one per PAR_TEAM_PERIOD_MAX blocks */
+  long probes = 0;
+  for (int b = 0; b < 4 * PAR_TEAM_PERIOD_MAX; b++)
+    probes += team_block(&tm, 1.0e-3, 0.55e-3) == 1;
+  ck_assert_int_eq(tm.cur, 2);
+  ck_assert_int_eq(tm.period, PAR_TEAM_PERIOD_MAX);
+  ck_assert_int_le(probes, 4 + 3);
+  ck_assert_int_gt(tm.steps[0], 0);
+  /* a tie keeps 2 threads */
+  par_team_init(&tm, 2, 0);
+  for (int b = 0; b < 3 * PAR_TEAM_PERIOD_MIN; b++)
+    team_block(&tm, 1.0e-3, 1.01e-3);
+  ck_assert_int_eq(tm.cur, 2);
+  /* fixed, or one thread at most: never another team */
+  par_team_init(&tm, 2, 1);
+  for (int b = 0; b < 3 * PAR_TEAM_PERIOD_MIN; b++)
+    ck_assert_int_eq(team_block(&tm, 1.0e-3, 9.0e-3), 2);
+  par_team_init(&tm, 1, 0);
+  for (int b = 0; b < 3 * PAR_TEAM_PERIOD_MIN; b++)
+    ck_assert_int_eq(team_block(&tm, 9.0e-3, 1.0e-3), 1);
+}
+END_TEST
+
 int main(void)
 {
   Suite *s = suite_create("threads");
@@ -393,6 +472,7 @@ int main(void)
   tcase_add_test(tc, slow_loading_small_skin);
   tcase_add_test(tc, span_block_sums);
   tcase_add_test(tc, split_follows_speed);
+  tcase_add_test(tc, team_follows_speed);
   suite_add_tcase(s, tc);
   return tu_run_suite(s) ? EXIT_FAILURE : EXIT_SUCCESS;
 }
