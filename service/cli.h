@@ -13,4 +13,9 @@ int fos_main(int argc, char **argv, int yield_acceleration);
 /* `sphsoil newmark RESULT.h5 --ky K`: service/fos.c */
 int newmark_main(int argc, char **argv);
 
+/* SIGINT and SIGTERM to handler from now on (sigaction, no flags): run,
+ * resume, fos and ky stop their search or run cleanly on either
+ * (service/main.c). */
+void cli_catch_stop_signals(void (*handler)(int));
+
 #endif

@@ -131,11 +131,7 @@ int fos_main(int argc, char **argv, int yield_acceleration)
   }
   sphsoil_fos_set_threads(f, (int)threads);
   g_search = f;
-  struct sigaction sa;
-  memset(&sa, 0, sizeof sa);
-  sa.sa_handler = on_signal;
-  sigaction(SIGINT, &sa, NULL);
-  sigaction(SIGTERM, &sa, NULL);
+  cli_catch_stop_signals(on_signal);
   const char *pname = yield_acceleration ? "k" : "F";
   double total = 0.0;
   while (!sphsoil_fos_done(f)) {

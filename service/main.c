@@ -34,7 +34,9 @@ static const char usage_text[] =
     "      [--checkpoint-wall W]\n"
     "        run a case; writes OUT.h5 (default: <case name>.h5) and OUT.xmf,\n"
     "        shows progress and prints a summary; checkpoints to OUT.ckpt every\n"
-    "        T s of simulated time or W s of wall time\n"
+    "        T s of simulated time or W s of wall time; --threads N: at most N\n"
+    "        threads (1 when measured faster), default one per 2000 particles\n"
+    "        up to the cores\n"
     "  resume OUT.h5 [-o NEW.h5] [options of run]\n"
     "        continue an interrupted run exactly from its checkpoint OUT.ckpt\n"
     "  check CASE.json     validate a case and print what would run\n"
@@ -53,6 +55,15 @@ static const char usage_text[] =
     "            7 (fos, ky) the value lies outside the searched range\n";
 
 static sphsoil_sim *volatile g_running_sim;
+
+void cli_catch_stop_signals(void (*handler)(int))
+{
+  struct sigaction sa;
+  memset(&sa, 0, sizeof sa);
+  sa.sa_handler = handler;
+  sigaction(SIGINT, &sa, NULL);
+  sigaction(SIGTERM, &sa, NULL);
+}
 
 static void on_signal(int sig)
 {
@@ -154,14 +165,16 @@ static char *default_output(const sphsoil_case *c, const char *case_path)
   return out;
 }
 
-static int default_threads(void)
+/* What --threads n means, for the start line: at most n threads (1 when
+ * measured faster), or 0 (the default) one per 2000 particles up to the
+ * cores (sphsoil_sim_set_threads). */
+static const char *threads_text(int n)
 {
-  long n = sysconf(_SC_NPROCESSORS_ONLN);
-  if (n < 1)
-    n = 1;
-  if (n > 64)
-    n = 64;
-  return (int)n;
+  static char buf[64];
+  if (n == 0)
+    return "threads by the particle count";
+  snprintf(buf, sizeof buf, "at most %d thread%s", n, n == 1 ? "" : "s");
+  return buf;
 }
 
 static void print_summary(const sphsoil_sim *sim, const char *out, double wall, sphsoil_status st)
@@ -228,11 +241,7 @@ static int run_to_end(sphsoil_sim *sim, const char *out_path, int quiet)
   progress_state ps = {isatty(STDERR_FILENO), quiet, 0.0};
   sphsoil_sim_set_progress_callback(sim, on_progress, &ps, ps.tty ? 0.2 : 2.0);
   g_running_sim = sim;
-  struct sigaction sa;
-  memset(&sa, 0, sizeof sa);
-  sa.sa_handler = on_signal;
-  sigaction(SIGINT, &sa, NULL);
-  sigaction(SIGTERM, &sa, NULL);
+  cli_catch_stop_signals(on_signal);
   const double w0 = wall_now();
   sphsoil_status st = sphsoil_sim_run(sim);
   const double wall = wall_now() - w0;
@@ -298,8 +307,8 @@ static int run_option(const char *cmd, int argc, char **argv, int *i, run_opts *
   } else if (!strcmp(a, "--threads") && *i + 1 < argc) {
     char *end;
     long t = strtol(argv[++*i], &end, 10);
-    if (*end || t < 1 || t > 1024) {
-      fprintf(stderr, "sphsoil %s: --threads must be an integer >= 1, got '%s'\n", cmd, argv[*i]);
+    if (*end || t < 0 || t > 1024) {
+      fprintf(stderr, "sphsoil %s: --threads must be an integer >= 0, got '%s'\n", cmd, argv[*i]);
       return EXIT_USAGE;
     }
     o->threads = (int)t;
@@ -320,7 +329,7 @@ static int run_option(const char *cmd, int argc, char **argv, int *i, run_opts *
 static int cmd_run(int argc, char **argv)
 {
   const char *case_path = NULL;
-  run_opts o = {NULL, default_threads(), 0, 0.0, 0.0};
+  run_opts o = {NULL, 0, 0, 0.0, 0.0}; /* threads 0: by the particle count */
   for (int i = 0; i < argc; i++) {
     const int r = run_option("run", argc, argv, &i, &o);
     if (r > 0)
@@ -346,9 +355,9 @@ static int cmd_run(int argc, char **argv)
   char *def_out = o.out ? NULL : default_output(c, case_path);
   const char *out_path = o.out ? o.out : def_out;
   if (!o.quiet)
-    fprintf(stderr, "%s: %zu particles, %.4g s simulated, ~%.3g steps, %d thread%s -> %s\n",
-            case_path, sphsoil_case_particle_count(c), sphsoil_case_end_time(c),
-            sphsoil_case_estimated_steps(c), o.threads, o.threads == 1 ? "" : "s", out_path);
+    fprintf(stderr, "%s: %zu particles, %.4g s simulated, ~%.3g steps, %s -> %s\n", case_path,
+            sphsoil_case_particle_count(c), sphsoil_case_end_time(c),
+            sphsoil_case_estimated_steps(c), threads_text(o.threads), out_path);
   char err[1024];
   sphsoil_sim *sim = NULL;
   sphsoil_status st = sphsoil_sim_create(c, &sim, err, sizeof err);
@@ -377,7 +386,7 @@ static int cmd_run(int argc, char **argv)
 static int cmd_resume(int argc, char **argv)
 {
   const char *result = NULL;
-  run_opts o = {NULL, default_threads(), 0, 0.0, 0.0};
+  run_opts o = {NULL, 0, 0, 0.0, 0.0}; /* threads 0: by the particle count */
   for (int i = 0; i < argc; i++) {
     const int r = run_option("resume", argc, argv, &i, &o);
     if (r > 0)
@@ -435,9 +444,8 @@ static int cmd_resume(int argc, char **argv)
     sphsoil_sim_set_checkpoint(sim, np, o.ckpt_every, o.ckpt_wall);
   }
   if (!o.quiet)
-    fprintf(stderr, "%s: resumed from %s at t = %.6g s (step %ld), %d thread%s -> %s\n", result,
-            ckpt, sphsoil_sim_time(sim), sphsoil_sim_step(sim), o.threads,
-            o.threads == 1 ? "" : "s", out_path);
+    fprintf(stderr, "%s: resumed from %s at t = %.6g s (step %ld), %s -> %s\n", result, ckpt,
+            sphsoil_sim_time(sim), sphsoil_sim_step(sim), threads_text(o.threads), out_path);
   return run_to_end(sim, out_path, o.quiet);
 }
 

@@ -62,7 +62,9 @@ class Simulation(Handle):
     """A running simulation of a case.
 
     ``Simulation(case, threads=2, output="out.h5")``: case is a Case, a dict
-    or a path; the library copies it.  ``output`` opens an HDF5 result file
+    or a path; the library copies it.  ``threads``: at most that many OpenMP
+    threads (the run times 1 thread against them now and then and runs the
+    faster); 0, the default, one per 2000 particles up to the cores.  ``output`` opens an HDF5 result file
     (frames at the case's output interval, the series, the effective case)
     before the first step.  ``progress`` is a callable given a ProgressInfo
     at most every ``progress_interval`` wall seconds during advance; a true
@@ -71,7 +73,7 @@ class Simulation(Handle):
 
     _what, _destroy = "simulation", "sphsoil_sim_destroy"
 
-    def __init__(self, case, threads=1, output=None, progress=None, progress_interval=1.0):
+    def __init__(self, case, threads=0, output=None, progress=None, progress_interval=1.0):
         case = as_case(case)
         if not case.is_valid:
             case.validate()
@@ -99,7 +101,7 @@ class Simulation(Handle):
         self.case_name = case.name
         self.output = None
         self._particles = int(lib.sphsoil_sim_particle_count(self._h))
-        self.threads = 1
+        self.threads = 0
         self.set_threads(threads)
         if output is not None:
             self.open_output(output)

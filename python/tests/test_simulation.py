@@ -184,7 +184,9 @@ def test_threads_and_lifetime():
     sim = sphsoil.Simulation(compression_case(0.1), threads=2)
     assert sim.threads == 2
     with pytest.raises(sphsoil.SphsoilError, match="threads"):
-        sim.set_threads(0)
+        sim.set_threads(-1)
+    sim.set_threads(0)  # by the particle count
+    assert sim.threads == 0
     sim.close()
     sim.request_stop()  # harmless once closed
     with pytest.raises(ValueError, match="closed"):
