@@ -4,6 +4,8 @@
 #                   package's pytest suite (what CI runs)
 #   make asan       the test suites under AddressSanitizer + UBSan (build-asan/)
 #   make bench      the benchmark program (not part of check)
+#   make bench-loaded   issue 20's figures: threads beside a busy core,
+#                   variants, service jobs (scripts/bench_loaded.sh; not in check)
 #   make validate   long validation runs (not part of check)
 #   make validate-restart   runs killed and resumed against uninterrupted
 #                   ones (docs/restart.md; long, not part of check)
@@ -73,7 +75,7 @@ STATIC := $(BUILD)/libsphsoil.a
 SHARED := $(BUILD)/libsphsoil.so
 PROGRAM := $(BUILD)/sphsoil
 
-.PHONY: case-reference all check check-python check-scalar asan bench validate validate-restart \
+.PHONY: case-reference all check check-python check-scalar asan bench bench-loaded validate validate-restart \
 	install clean format \
 	format-check tests test-paraview test-web
 
@@ -173,6 +175,13 @@ $(BENCH_BIN): $(BENCH_SRC:%.c=$(BUILD)/obj/%.o) $(STATIC)
 
 bench: $(BENCH_BIN)
 	$(BENCH_BIN)
+
+# The figures of issue 20 on this machine: 1 thread against 2 with a
+# CPU-bound process pinned beside the run, the pair variants at 1e5
+# particles, compression case 1 with the default threads, two service jobs
+# concurrent against sequential (scripts/bench_loaded.sh; not in check).
+bench-loaded: $(BENCH_BIN) $(PROGRAM)
+	SPHSOIL_BUILD_DIR=$(BUILD) ./scripts/bench_loaded.sh
 
 # Compression case 1 and the periodic gravity column with this build and
 # with SIMD=0 (in $(BUILD)-scalar/): every dataset of the two result files
