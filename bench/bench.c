@@ -306,6 +306,15 @@ static int run_case_file(const char *path, const char *out, int threads, long ma
   printf("  threads: at most %d%s, %.1f %% of the steps on 1 (%ld switches of the measured team)\n",
          s->team.max, s->threads_fixed ? " (fixed)" : "", 100.0 * one_thread_share(s, team0),
          s->team.switches);
+  if (s->split.nt > 1) {
+    printf("  measured split (lib/parallel.h): particles per thread");
+    for (int t = 0; t < s->split.nt; t++)
+      printf(" %zu", s->split.cut[t + 1] - s->split.cut[t]);
+    printf(" (shares");
+    for (int t = 0; t < s->split.nt; t++)
+      printf(" %.3f", s->split.share[t]);
+    printf(")\n");
+  }
   printf("  output share (write_frame + record_series): %.2f %% of the run\n",
          100.0 * tm->sec[PH_OUTPUT] / wall);
   if (ckpt_wall > 0)

@@ -201,15 +201,16 @@ void par_team_after(par_team *tm, double sec, int rebuilt)
     tm->sec += sec;
     tm->timed++;
   }
-  /* a block ends after PAR_TEAM_BLOCK steps with at least half of them
-   * timed, or after 4 times as many steps (every step rebuilding) */
-  if (tm->step < PAR_TEAM_BLOCK ||
-      (tm->timed < PAR_TEAM_BLOCK / 2 && tm->step < 4 * PAR_TEAM_BLOCK))
+  tm->wall += sec;
+  /* a block ends after PAR_TEAM_BLOCK steps and PAR_TEAM_BLOCK_SEC with at
+   * least half of its steps timed, or after 4 times as many steps (every
+   * step rebuilding) */
+  if (tm->step < PAR_TEAM_BLOCK || tm->wall < PAR_TEAM_BLOCK_SEC ||
+      (tm->timed < tm->step / 2 && tm->step < 4 * PAR_TEAM_BLOCK))
     return;
-  if (tm->timed > 0)
-    tm->last[nt > 1] = tm->sec / tm->timed;
+  tm->last[nt > 1] = tm->timed > 0 ? tm->sec / tm->timed : tm->wall / tm->step;
   tm->step = tm->timed = 0;
-  tm->sec = 0.0;
+  tm->sec = tm->wall = 0.0;
   if (!tm->probing) {
     if (++tm->blocks >= tm->period)
       tm->probing = 1;

@@ -111,7 +111,9 @@ double par_sum_parts(const double *part, size_t nblocks);
  * machine a thread on a core that another process holds runs a fraction
  * of the time, and every barrier of the step waits for it: 2 threads can
  * be slower than 1.  Results do not depend on the team (parallel.h head),
- * so the run measures: blocks of PAR_TEAM_BLOCK steps, the first step of a
+ * so the run measures: blocks of PAR_TEAM_BLOCK steps and at least
+ * PAR_TEAM_BLOCK_SEC of wall time (longer than the time slices of a loaded
+ * scheduler, so that a block averages over them), the first step of a
  * block and steps that rebuilt the neighbour list untimed (a new team's
  * first step fetches the other core's data; a rebuild is a spike), the mean
  * of the rest per step.  After each PAR_TEAM_PERIOD_MIN .. _MAX blocks on
@@ -120,6 +122,7 @@ double par_sum_parts(const double *part, size_t nblocks);
  * threads win ties).  A probe that lost by more than PAR_TEAM_CLEAR
  * quadruples the period; a close one sets it back to the least. */
 #define PAR_TEAM_BLOCK 6
+#define PAR_TEAM_BLOCK_SEC 0.05
 #define PAR_TEAM_PERIOD_MIN 4
 #define PAR_TEAM_PERIOD_MAX 64
 #define PAR_TEAM_MARGIN 0.03
@@ -131,6 +134,7 @@ typedef struct par_team {
   int probing;     /* this block runs the other team */
   int step, timed; /* steps in the block; timed ones */
   double sec;      /* seconds of the timed ones */
+  double wall;     /* seconds of all the block's steps */
   double last[2];  /* s per step of the last block on 1 thread [0] and on max [1] */
   int period;      /* blocks between probes */
   int blocks;      /* blocks since the last probe */

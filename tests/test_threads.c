@@ -398,16 +398,24 @@ START_TEST(split_follows_speed)
 }
 END_TEST
 
-/* Feed the team a block of PAR_TEAM_BLOCK steps of sec1 s per step on 1
- * thread or secn on 2 (the team it asks for), one step of each block a
- * rebuild of twice the time (untimed); returns the threads asked for. */
+/* Feed the team one block of steps of sec1 s per step on 1 thread or
+ * secn on 2 (the team it asks for), the third step of each block a rebuild
+ * of twice the time (untimed); returns the threads asked for.  A block
+ * ends after PAR_TEAM_BLOCK steps and PAR_TEAM_BLOCK_SEC: with 1 ms steps
+ * about 50. */
 static int team_block(par_team *tm, double sec1, double secn)
 {
-  int nt = par_team_threads(tm);
-  for (int k = 0; k < PAR_TEAM_BLOCK; k++) {
-    nt = par_team_threads(tm);
+  const int nt = par_team_threads(tm);
+  int k = 0;
+  do {
+    ck_assert_int_eq(par_team_threads(tm), nt); /* one team through a block */
     const double sec = nt == 1 ? sec1 : secn;
     par_team_after(tm, k == 2 ? 2.0 * sec : sec, k == 2);
+    k++;
+  } while (tm->step > 0 && k < 10000);
+  if (tm->max > 1 && !tm->fixed) {
+    ck_assert_int_ge(k, PAR_TEAM_BLOCK);
+    ck_assert_double_ge((k + 1) * (nt == 1 ? sec1 : secn), PAR_TEAM_BLOCK_SEC);
   }
   return nt;
 }
