@@ -70,6 +70,10 @@ static pair_in pair_input(const sphsoil_sim *s)
 
 static size_t stress_span(sphsoil_sim *s, size_t a0, size_t a1, double dt);
 
+/* Particles of the stress update fused into pass 1 that follow each
+ * stretch of its gradient (mech_gradient). */
+#define MECH_STRESS_CHUNK 128
+
 int mech_gradient(sphsoil_sim *s, uint64_t *pairs, mech_fused_stress *fs)
 {
   const size_t n = s->p.n;
@@ -100,23 +104,36 @@ int mech_gradient(sphsoil_sim *s, uint64_t *pairs, mech_fused_stress *fs)
       size_t a0, a1; /* the particles' static split: whole groups */
       par_split_span(&s->split, n, nt, t, &a0, &a1);
       const double t0 = timers_now();
-      const size_t g1 = a0 < a1 ? (a1 + W - 1) / W : 0;
-      total += pair_grad_groups(&in, nb, lv, a0 / W, g1, &out);
+      const size_t g0 = a0 / W, g1 = a0 < a1 ? (a1 + W - 1) / W : 0;
       if (fs) {
         /* the stress update of the same span, no barrier: it reads only
          * the particle's own L, rho and stress, which no other thread's
-         * gradient reads (they read positions, velocities, masses) */
-        const double t1 = timers_now();
-        const size_t b = stress_span(s, a0, a1, fs->dt);
-        first_bad = b < first_bad ? b : first_bad;
+         * gradient reads (they read positions, velocities, masses), nor
+         * this thread's gradient of the next groups; so it follows the
+         * gradient group by group, MECH_STRESS_CHUNK particles at a time,
+         * while what the gradient wrote (L, Mh^-1, rho) is in cache */
+        const size_t cg = MECH_STRESS_CHUNK / W > 0 ? MECH_STRESS_CHUNK / W : 1;
+        double sg = 0.0, ss = 0.0;
+        for (size_t c0 = g0; c0 < g1; c0 += cg) {
+          const size_t c1 = c0 + cg < g1 ? c0 + cg : g1;
+          const double u0 = timers_now();
+          total += pair_grad_groups(&in, nb, lv, c0, c1, &out);
+          const double u1 = timers_now();
+          const size_t p1 = c1 * W < a1 ? c1 * W : a1;
+          const size_t b = stress_span(s, c0 * W, p1, fs->dt);
+          first_bad = b < first_bad ? b : first_bad;
+          sg += u1 - u0;
+          ss += timers_now() - u1;
+        }
         const double *const wsum[1] = {s->work};
         par_block_sums(wsum, 1, n, a0, a1, s->parts);
         par_split_time(&s->split, nt, t, t0);
         if (t == 0) {
-          tg = t1 - t0;
-          ts = timers_now() - t1;
+          tg = sg;
+          ts = ss;
         }
       } else {
+        total += pair_grad_groups(&in, nb, lv, g0, g1, &out);
         par_split_time(&s->split, nt, t, t0);
       }
     }

@@ -274,15 +274,18 @@ static int run_to_end(sphsoil_sim *sim, const char *out_path, int quiet)
  * "Loaded machines").  The wait policy is read once, when libgomp is loaded,
  * before main: so, unless the user chose one, the program runs itself again
  * with OMP_WAIT_POLICY=passive when the machine is busy (a load average of
- * half the cores or more).  SPHSOIL_KEEP_OMP_ENV=1 keeps the environment
+ * half the cores or more), and always for `serve`.  SPHSOIL_KEEP_OMP_ENV=1 keeps the environment
  * as it is. */
-static void passive_waits(char **argv)
+static void passive_waits(int argc, char **argv)
 {
   if (getenv("OMP_WAIT_POLICY") || getenv("GOMP_SPINCOUNT") || getenv("SPHSOIL_KEEP_OMP_ENV"))
     return;
   /* on a quiet machine the spin is faster (992 particles on 2 threads:
-   * 5.1e6 particle-steps/s spinning, 2.3e6 passive) */
-  if (!sphsoil_machine_busy())
+   * 5.1e6 particle-steps/s spinning, 2.3e6 passive); the service always
+   * waits passively: its jobs share the machine with each other by design,
+   * and it runs for days through busy and quiet times */
+  const int serve = argc >= 2 && !strcmp(argv[1], "serve");
+  if (!serve && !sphsoil_machine_busy())
     return;
   if (setenv("OMP_WAIT_POLICY", "passive", 1) != 0)
     return;
@@ -451,7 +454,7 @@ static int cmd_resume(int argc, char **argv)
 
 int main(int argc, char **argv)
 {
-  passive_waits(argv);
+  passive_waits(argc, argv);
   if (argc < 2) {
     fputs(usage_text, stderr);
     return EXIT_USAGE;
