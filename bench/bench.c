@@ -26,7 +26,7 @@
  *   --reorder K: reorder every K steps (0 never); --skin S: Verlet skin in dx
  *   --omp-min H,L: the sizes below which heavy / light loops run on one
  *   thread; --lanes: SIMD level of the pair passes, 0 scalar, 1 AVX2, 2
- *   AVX-512 (defaults: the library's); --fixed-threads: every step on the
+ *   AVX-512 gathers, 3 AVX-512 element loads (defaults: the library's); --fixed-threads: every step on the
  *   row's threads (default: at most that many, 1 when measured faster,
  *   lib/parallel.h par_team); --formulation paper|consistent (default
  *   consistent, the library's).
@@ -410,7 +410,7 @@ int main(int argc, char **argv)
       fprintf(stderr,
               "usage: %s [--sizes 1e3,1e4,1e5,1e6] [--threads 1,2] [--steps S] "
               "[--budget PS] [--speed V] [--reorder K] [--skin S] [--omp-min H,L] "
-              "[--lanes 0|1|2] [--fixed-threads] [--formulation paper|consistent]\n",
+              "[--lanes 0|1|2|3] [--fixed-threads] [--formulation paper|consistent]\n",
               argv[0]);
       return 1;
     }

@@ -176,7 +176,7 @@ SPHSOIL_API const char *sphsoil_sim_errmsg(const sphsoil_sim *sim);
 
 /**
  * OpenMP threads of this simulation: at most n (n >= 1), or n = 0 (the
- * default) one per 2000 particles up to the online cores.  During a run the
+ * default) one per 500 particles up to the online cores.  During a run the
  * simulation times 1 thread against n now and then and runs the faster, so
  * that threads on cores other processes hold do not slow it (results do not
  * depend on the threads; docs/performance.md "Threads").

@@ -17,7 +17,7 @@
 
 #include "timers.h"
 
-#define CALIB_LEVELS 3 /* pair variant levels: 0 one lane, 1 AVX2, 2 AVX-512 */
+#define CALIB_LEVELS 4 /* levels: 0 one lane, 1 AVX2, 2 AVX-512 gathers, 3 AVX-512 loads */
 #define CALIB_BLOCK 6  /* steps per variant and round; the first is not timed */
 #define CALIB_ROUNDS 3 /* rounds over the variants; each keeps its best block */
 

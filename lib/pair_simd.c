@@ -67,10 +67,36 @@ typedef long long vl8 __attribute__((vector_size(64)));
 #define FN(name) lanes8_##name
 #include "pair_sweep.h"
 #undef FN
+
+/* The same 8 lanes with element loads instead of the gathers: on the AMD
+ * EPYC (family 26) measured, 8 to 11 % less time in a step
+ * (docs/performance.md); the calibration (calibrate.h) picks per CPU. */
+#define LW 8
+#define vd vd8
+#define vm vl8
+#define vi vl8
+#include "pair_vector.h"
+#define SPLAT(x) ((vd8)_mm512_set1_pd(x))
+static inline vd8 gather8(const double *b, vl8 i)
+{
+  return (vd8){b[i[0]], b[i[1]], b[i[2]], b[i[3]], b[i[4]], b[i[5]], b[i[6]], b[i[7]]};
+}
+#define GATHER(base, idx, k) gather8((base) + (k), (idx))
+#define LOAD_J(p)                                                                                  \
+  ((vl8)_mm512_cvtepu32_epi64(_mm256_loadu_si256((const __m256i *)(const void *)(p))))
+#define LOAD_D(p) ((vd8)_mm512_loadu_pd(p))
+#define STORE_D(p, v) _mm512_storeu_pd((p), (__m512d)(v))
+#define VSQRT(x) ((vd8)_mm512_sqrt_pd((__m512d)(x)))
+#define FMADD(a, b, c) ((vd8)_mm512_fmadd_pd((__m512d)(a), (__m512d)(b), (__m512d)(c)))
+#define FNMADD(a, b, c) ((vd8)_mm512_fnmadd_pd((__m512d)(a), (__m512d)(b), (__m512d)(c)))
+#define FN(name) loads8_##name
+#include "pair_sweep.h"
+#undef FN
 #pragma GCC pop_options
 
 const pair_variant pair_simd_avx2 = {"avx2", 4, lanes4_grad, lanes4_forces};
 const pair_variant pair_simd_avx512 = {"avx512", 8, lanes8_grad, lanes8_forces};
+const pair_variant pair_simd_avx512l = {"avx512l", 8, loads8_grad, loads8_forces};
 
 int pair_simd_level(void)
 {
@@ -78,7 +104,7 @@ int pair_simd_level(void)
   if (!__builtin_cpu_supports("fma")) /* the lanes use fused multiply-adds */
     return 0;
   if (__builtin_cpu_supports("avx512f"))
-    return 2;
+    return 3;
   if (__builtin_cpu_supports("avx2"))
     return 1;
   return 0;

@@ -19,10 +19,12 @@
 #endif
 
 #if PAIR_SIMD
-extern const pair_variant pair_simd_avx2;   /* 4 lanes, element loads */
-extern const pair_variant pair_simd_avx512; /* 8 lanes, hardware gathers */
+extern const pair_variant pair_simd_avx2;    /* 4 lanes, element loads */
+extern const pair_variant pair_simd_avx512;  /* 8 lanes, hardware gathers */
+extern const pair_variant pair_simd_avx512l; /* 8 lanes, element loads */
 
-/* 0: neither runs on this CPU; 1: AVX2 and FMA; 2: AVX-512 too. */
+/* 0: neither runs on this CPU; 1: AVX2 and FMA; 3: AVX-512 too (levels 2,
+ * the gathers, and 3, the element loads). */
 int pair_simd_level(void);
 #endif
 

@@ -34,6 +34,8 @@ int pair_lanes_level(void)
 static const pair_variant *variant_of(int level)
 {
 #if PAIR_SIMD
+  if (level == 3)
+    return &pair_simd_avx512l;
   if (level == 2)
     return &pair_simd_avx512;
   if (level == 1)

@@ -17,13 +17,15 @@
 #include "neighbours.h"
 #include "pair_pass.h"
 
-/* The widest variant this CPU runs: 0 one lane (portable C), 1 AVX2 and
- * FMA (4 lanes), 2 AVX-512 (8 lanes); 0 in a build without SIMD. */
+/* The highest variant level this CPU runs: 0 one lane (portable C), 1
+ * AVX2 and FMA (4 lanes), 3 AVX-512 (8 lanes; level 2 the same with
+ * hardware gathers, 3 with element loads); 0 in a build without SIMD. */
 int pair_lanes_level(void);
 
 /* Lanes of the variant of a level (1 for level 0). */
 int pair_lanes_width(int level);
-/* The name of the variant run at a level ("scalar", "avx2", "avx512"). */
+/* The name of the variant run at a level ("scalar", "avx2", "avx512",
+ * "avx512l"). */
 const char *pair_lanes_name(int level);
 
 /* The level the passes take for n particles at most `level` (the lane

@@ -240,6 +240,6 @@ int par_threads_for(size_t n)
   long cores = sysconf(_SC_NPROCESSORS_ONLN);
   if (cores < 1)
     cores = 1;
-  const size_t want = 1 + n / PAR_PARTICLES_PER_THREAD;
+  const size_t want = n / PAR_PARTICLES_PER_THREAD > 0 ? n / PAR_PARTICLES_PER_THREAD : 1;
   return want < (size_t)cores ? (int)want : (int)cores;
 }

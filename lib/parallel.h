@@ -157,9 +157,10 @@ static inline int par_team_threads(const par_team *tm)
 void par_team_after(par_team *tm, double sec, int rebuilt);
 
 /* The threads for n particles when the caller gives none: 1 per
- * PAR_PARTICLES_PER_THREAD particles, at least 1, at most the online
- * cores (docs/performance.md "Threads"). */
-#define PAR_PARTICLES_PER_THREAD 2000
+ * PAR_PARTICLES_PER_THREAD whole particles, at least 1, at most the online
+ * cores (docs/performance.md "Threads"): compression case 1 (297
+ * particles) on 1, case 2 (1113) on 2. */
+#define PAR_PARTICLES_PER_THREAD 500
 int par_threads_for(size_t n);
 
 #endif

@@ -35,7 +35,7 @@ static const char usage_text[] =
     "        run a case; writes OUT.h5 (default: <case name>.h5) and OUT.xmf,\n"
     "        shows progress and prints a summary; checkpoints to OUT.ckpt every\n"
     "        T s of simulated time or W s of wall time; --threads N: at most N\n"
-    "        threads (1 when measured faster), default one per 2000 particles\n"
+    "        threads (1 when measured faster), default one per 500 particles\n"
     "        up to the cores\n"
     "  resume OUT.h5 [-o NEW.h5] [options of run]\n"
     "        continue an interrupted run exactly from its checkpoint OUT.ckpt\n"
@@ -166,7 +166,7 @@ static char *default_output(const sphsoil_case *c, const char *case_path)
 }
 
 /* What --threads n means, for the start line: at most n threads (1 when
- * measured faster), or 0 (the default) one per 2000 particles up to the
+ * measured faster), or 0 (the default) one per 500 particles up to the
  * cores (sphsoil_sim_set_threads). */
 static const char *threads_text(int n)
 {

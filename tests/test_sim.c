@@ -98,6 +98,8 @@ START_TEST(status_codes)
   ck_assert_int_eq(sphsoil_sim_set_threads(s, 0), SPHSOIL_OK);
   ck_assert_int_eq(s->nthreads, par_threads_for(sphsoil_sim_particle_count(s)));
   ck_assert_int_eq(par_threads_for(PAR_PARTICLES_PER_THREAD - 1), 1);
+  ck_assert_int_eq(par_threads_for(0), 1);
+  ck_assert_int_eq(par_threads_for(1000000), (int)sysconf(_SC_NPROCESSORS_ONLN));
   double buf[4];
   ck_assert_int_eq(sphsoil_sim_get_field(s, "velocity", buf, 4), SPHSOIL_ERR_RANGE);
   ck_assert_int_eq(sphsoil_sim_get_field(s, "nonsense", buf, 4), SPHSOIL_ERR_NOTFOUND);

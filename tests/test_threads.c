@@ -106,7 +106,7 @@ static void run_case(int variant, int threads, double skin_over_dx, int lanes, r
   }
   /* every variant of the case ran on the lanes asked for (the list laid out for them) */
   ck_assert_int_eq(s->nbr.lw, s->lanes > 0 ? pair_lanes_width(s->lanes) : 0);
-  if (lanes == -2 && pair_lanes_level() >= 2) /* two SIMD variants: one was chosen by timing */
+  if (lanes == -2 && pair_lanes_level() >= 2) /* two SIMD variants or more: chosen by timing */
     ck_assert_msg(!s->calib.on && !strncmp(s->calib.why, "measured", 8), "calibration: %s",
                   s->calib.why);
   r->n = sphsoil_sim_particle_count(s);
@@ -200,6 +200,12 @@ static void threads_variant(int variant)
   ck_assert_uint_ne(one.n % 4, 0);
   run_case(variant, 2, -1.0, 1, &avx2);
   assert_same_bits(&one, &avx2, "AVX2 lanes vs scalar");
+  if (pair_lanes_level() >= 3) { /* AVX-512 with gathers (the widest ran with element loads) */
+    run gathers;
+    run_case(variant, 2, -1.0, 2, &gathers);
+    assert_same_bits(&one, &gathers, "AVX-512 gathers vs scalar");
+    free_run(&gathers);
+  }
   /* the library's own choice: the variants timed in turn over the first
    * steps, then the fastest (calibrate.h) */
   run_case(variant, 2, -1.0, -2, &calibrated);

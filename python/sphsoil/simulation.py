@@ -64,7 +64,7 @@ class Simulation(Handle):
     ``Simulation(case, threads=2, output="out.h5")``: case is a Case, a dict
     or a path; the library copies it.  ``threads``: at most that many OpenMP
     threads (the run times 1 thread against them now and then and runs the
-    faster); 0, the default, one per 2000 particles up to the cores.  ``output`` opens an HDF5 result file
+    faster); 0, the default, one per 500 particles up to the cores.  ``output`` opens an HDF5 result file
     (frames at the case's output interval, the series, the effective case)
     before the first step.  ``progress`` is a callable given a ProgressInfo
     at most every ``progress_interval`` wall seconds during advance; a true
