@@ -24,6 +24,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "bigmem.h"
 #include "kernel.h"
 
 void nbr_init(nbr_list *l)
@@ -66,7 +67,7 @@ void nbr_free(nbr_list *l)
 static int renew(void **p, size_t n, size_t elem)
 {
   free(*p);
-  *p = malloc((n ? n : 1) * elem);
+  *p = bigmem_malloc(n ? n : 1, elem);
   return *p ? 0 : -1;
 }
 

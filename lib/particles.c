@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "bigmem.h"
 #include "particles.h"
 
 /* clang-format off */
@@ -24,7 +25,7 @@ int particles_alloc(particles *p, size_t n, int art_stress)
   p->n = n;
   const size_t m = n ? n : 1;
 #define ALLOC(name, type, k)                                                                       \
-  p->name = calloc(m * (k), sizeof(type));                                                         \
+  p->name = bigmem_calloc(m * (k), sizeof(type));                                                  \
   if (!p->name) {                                                                                  \
     particles_free(p);                                                                             \
     return -1;                                                                                     \

@@ -17,6 +17,7 @@
 #include "series.h"
 #include "sim.h"
 #include "walls.h"
+#include "bigmem.h"
 #include "xdmf.h"
 
 #define TIME_EPS 1e-9 /* relative to dt: times closer than this coincide */
@@ -205,7 +206,7 @@ sphsoil_status sphsoil_sim_create(const sphsoil_case *c, sphsoil_sim **out, char
   if (particles_alloc(&s->p, g.n, cf->art_stress > 0.0))
     FAIL(SPHSOIL_ERR_NOMEM, "out of memory for %zu particles", g.n);
   const size_t n = g.n;
-  s->work = calloc(4 * (n ? n : 1), sizeof *s->work);
+  s->work = bigmem_calloc(4 * (n ? n : 1), sizeof *s->work);
   s->parts = calloc(5 * par_nblocks(n) + 1, sizeof *s->parts); /* mech_forces_then: 5 */
   s->inv_id = calloc(n ? n : 1, sizeof *s->inv_id);
   s->body_vel = calloc(cf->nbodies ? cf->nbodies : 1, sizeof *s->body_vel);
