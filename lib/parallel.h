@@ -121,7 +121,7 @@ double par_sum_parts(const double *part, size_t nblocks);
  * last blocks is kept (1 thread only when faster by PAR_TEAM_MARGIN: more
  * threads win ties).  A probe that lost by more than PAR_TEAM_CLEAR
  * quadruples the period; a close one sets it back to the least. */
-#define PAR_TEAM_BLOCK 6
+#define PAR_TEAM_BLOCK 3
 #define PAR_TEAM_BLOCK_SEC 0.05
 #define PAR_TEAM_PERIOD_MIN 4
 #define PAR_TEAM_PERIOD_MAX 64
