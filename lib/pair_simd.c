@@ -48,22 +48,10 @@ static inline vd4 gather4(const double *b, vl4 i)
 #pragma GCC target("avx512f")
 typedef double vd8 __attribute__((vector_size(64)));
 typedef long long vl8 __attribute__((vector_size(64)));
-#define LW 8
-#define vd vd8
-#define vm vl8
-#define vi vl8
-#include "pair_vector.h"
-#define SPLAT(x) ((vd8)_mm512_set1_pd(x))
+#include "pair_avx512.h"
 /* hardware gathers; the offset k in the indices, not in the base (a base
  * pointer per offset would hold a register each through the sweep) */
 #define GATHER(base, idx, k) ((vd8)_mm512_i64gather_pd((__m512i)((idx) + (k)), (base), 8))
-#define LOAD_J(p)                                                                                  \
-  ((vl8)_mm512_cvtepu32_epi64(_mm256_loadu_si256((const __m256i *)(const void *)(p))))
-#define LOAD_D(p) ((vd8)_mm512_loadu_pd(p))
-#define STORE_D(p, v) _mm512_storeu_pd((p), (__m512d)(v))
-#define VSQRT(x) ((vd8)_mm512_sqrt_pd((__m512d)(x)))
-#define FMADD(a, b, c) ((vd8)_mm512_fmadd_pd((__m512d)(a), (__m512d)(b), (__m512d)(c)))
-#define FNMADD(a, b, c) ((vd8)_mm512_fnmadd_pd((__m512d)(a), (__m512d)(b), (__m512d)(c)))
 #define FN(name) lanes8_##name
 #include "pair_sweep.h"
 #undef FN
@@ -71,24 +59,12 @@ typedef long long vl8 __attribute__((vector_size(64)));
 /* The same 8 lanes with element loads instead of the gathers: on the AMD
  * EPYC (family 26) measured, 8 to 11 % less time in a step
  * (docs/performance.md); the calibration (calibrate.h) picks per CPU. */
-#define LW 8
-#define vd vd8
-#define vm vl8
-#define vi vl8
-#include "pair_vector.h"
-#define SPLAT(x) ((vd8)_mm512_set1_pd(x))
+#include "pair_avx512.h"
 static inline vd8 gather8(const double *b, vl8 i)
 {
   return (vd8){b[i[0]], b[i[1]], b[i[2]], b[i[3]], b[i[4]], b[i[5]], b[i[6]], b[i[7]]};
 }
 #define GATHER(base, idx, k) gather8((base) + (k), (idx))
-#define LOAD_J(p)                                                                                  \
-  ((vl8)_mm512_cvtepu32_epi64(_mm256_loadu_si256((const __m256i *)(const void *)(p))))
-#define LOAD_D(p) ((vd8)_mm512_loadu_pd(p))
-#define STORE_D(p, v) _mm512_storeu_pd((p), (__m512d)(v))
-#define VSQRT(x) ((vd8)_mm512_sqrt_pd((__m512d)(x)))
-#define FMADD(a, b, c) ((vd8)_mm512_fmadd_pd((__m512d)(a), (__m512d)(b), (__m512d)(c)))
-#define FNMADD(a, b, c) ((vd8)_mm512_fnmadd_pd((__m512d)(a), (__m512d)(b), (__m512d)(c)))
 #define FN(name) loads8_##name
 #include "pair_sweep.h"
 #undef FN

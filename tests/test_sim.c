@@ -609,7 +609,8 @@ START_TEST(program_exit_codes)
   ck_assert_ptr_nonnull(strstr(out, "bogus"));
   snprintf(args, sizeof args, "run %s -o %s", bad, h5);
   ck_assert_int_eq(run_cli(args, out, sizeof out), 2);
-  ck_assert_int_eq(run_cli("run cases/gravity_column.json --threads 0", out, sizeof out), 1);
+  ck_assert_int_eq(run_cli("run cases/gravity_column.json --threads -1", out, sizeof out), 1);
+  ck_assert_ptr_nonnull(strstr(out, "--threads must be an integer >= 0"));
   snprintf(args, sizeof args, "run cases/gravity_column.json -o %s --threads 2", h5);
   ck_assert_int_eq(run_cli(args, out, sizeof out), 0);
   ck_assert_ptr_nonnull(strstr(out, "particles          430"));
