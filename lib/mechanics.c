@@ -72,6 +72,10 @@ static pair_in pair_input(const sphsoil_sim *s)
 
 static size_t stress_span(sphsoil_sim *s, size_t a0, size_t a1, double dt);
 
+/* Particles of the stress update fused into pass 1 that follow each
+ * stretch of its gradient (mech_gradient). */
+#define MECH_STRESS_CHUNK 128
+
 int mech_gradient(sphsoil_sim *s, uint64_t *pairs, mech_fused_stress *fs)
 {
   const size_t n = s->p.n;
@@ -108,23 +112,36 @@ int mech_gradient(sphsoil_sim *s, uint64_t *pairs, mech_fused_stress *fs)
       size_t a0, a1; /* the particles' static split: whole groups */
       par_split_span(&s->split, n, nt, t, &a0, &a1);
       const double t0 = timers_now();
-      const size_t g1 = a0 < a1 ? (a1 + W - 1) / W : 0;
-      total += pair_grad_groups(&in, nb, lv, a0 / W, g1, &out);
+      const size_t g0 = a0 / W, g1 = a0 < a1 ? (a1 + W - 1) / W : 0;
       if (fs) {
         /* the stress update of the same span, no barrier: it reads only
          * the particle's own L, rho and stress, which no other thread's
-         * gradient reads (they read positions, velocities, masses) */
-        const double t1 = timers_now();
-        const size_t b = stress_span(s, a0, a1, fs->dt);
-        first_bad = b < first_bad ? b : first_bad;
+         * gradient reads (they read positions, velocities, masses), nor
+         * this thread's gradient of the next groups; so it follows the
+         * gradient group by group, MECH_STRESS_CHUNK particles at a time,
+         * while what the gradient wrote (L, Mh^-1, rho) is in cache */
+        const size_t cg = MECH_STRESS_CHUNK / W > 0 ? MECH_STRESS_CHUNK / W : 1;
+        double sg = 0.0, ss = 0.0;
+        for (size_t c0 = g0; c0 < g1; c0 += cg) {
+          const size_t c1 = c0 + cg < g1 ? c0 + cg : g1;
+          const double u0 = timers_now();
+          total += pair_grad_groups(&in, nb, lv, c0, c1, &out);
+          const double u1 = timers_now();
+          const size_t p1 = c1 * W < a1 ? c1 * W : a1;
+          const size_t b = stress_span(s, c0 * W, p1, fs->dt);
+          first_bad = b < first_bad ? b : first_bad;
+          sg += u1 - u0;
+          ss += timers_now() - u1;
+        }
         const double *const wsum[1] = {s->work};
         par_block_sums(wsum, 1, n, a0, a1, s->parts);
         par_split_time(&s->split, nt, t, t0);
         if (t == 0) {
-          tg = t1 - t0;
-          ts = timers_now() - t1;
+          tg = sg;
+          ts = ss;
         }
       } else {
+        total += pair_grad_groups(&in, nb, lv, g0, g1, &out);
         par_split_time(&s->split, nt, t, t0);
       }
     }
@@ -400,6 +417,11 @@ void mech_stress_ratio(sphsoil_sim *s)
 /* Pair pass 2 (needs p->sr of this step). */
 void mech_forces(sphsoil_sim *s, double *visc_power)
 {
+  mech_forces_then(s, visc_power, NULL);
+}
+
+int mech_forces_then(sphsoil_sim *s, double *visc_power, mech_then *th)
+{
   const size_t n = s->p.n;
   const pair_in in = pair_input(s);
   const pair_force_out out = {s->p.acc_int, visc_power};
@@ -409,6 +431,12 @@ void mech_forces(sphsoil_sim *s, double *visc_power)
   const size_t ngroups = (n + W - 1) / W;
   const double *const wsum[1] = {visc_power};
   const size_t chunk = par_chunk(n, s->dynamic_min, ngroups, 4);
+  if (th && chunk)
+    return 0;
+  if (th && th->pre)
+    th->pre(s, th->ctx);
+  double *vparts = th ? s->parts + 4 * par_nblocks(n) : s->parts;
+  double tf = 0.0;
 #pragma omp parallel num_threads(s->nthreads) if (n > s->omp_min_heavy)
   {
     const size_t nt = (size_t)omp_get_num_threads(), t = (size_t)omp_get_thread_num();
@@ -423,9 +451,18 @@ void mech_forces(sphsoil_sim *s, double *visc_power)
       const size_t g1 = a0 < a1 ? (a1 + W - 1) / W : 0;
       pair_force_groups(&in, nb, lv, a0 / W, g1, &out);
       par_split_time(&s->split, nt, t, t0);
+      if (th && t == 0)
+        tf = timers_now() - t0;
     }
     if (visc_power)
-      par_block_sums(wsum, 1, n, a0, a1, s->parts);
+      par_block_sums(wsum, 1, n, a0, a1, vparts);
+    if (th) {
+#pragma omp barrier
+      th->fn(s, a0, a1, (int)t, th->ctx);
+    }
   }
-  s->visc_sum = visc_power ? par_sum_parts(s->parts, par_nblocks(n)) : 0.0;
+  s->visc_sum = visc_power ? par_sum_parts(vparts, par_nblocks(n)) : 0.0;
+  if (th)
+    th->t_forces = tf;
+  return 1;
 }

@@ -165,11 +165,7 @@ static int search_loop(sphsoil_fos *f, const char *cmd, const char *out, int qui
 {
   sphsoil_status st = SPHSOIL_OK;
   g_search = f;
-  struct sigaction sa;
-  memset(&sa, 0, sizeof sa);
-  sa.sa_handler = on_signal;
-  sigaction(SIGINT, &sa, NULL);
-  sigaction(SIGTERM, &sa, NULL);
+  cli_catch_stop_signals(on_signal);
   const char *pname = yield_acceleration ? "k" : "F";
   double total = 0.0;
   while (!sphsoil_fos_done(f)) {

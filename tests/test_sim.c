@@ -92,8 +92,14 @@ START_TEST(status_codes)
   sphsoil_case_destroy(c);
 
   sphsoil_sim *s = column(0.01);
-  ck_assert_int_eq(sphsoil_sim_set_threads(s, 0), SPHSOIL_ERR_ARG);
+  ck_assert_int_eq(sphsoil_sim_set_threads(s, -1), SPHSOIL_ERR_ARG);
   ck_assert_ptr_nonnull(strstr(sphsoil_sim_errmsg(s), "threads"));
+  /* 0: by the particle count (parallel.h), one thread for this small column */
+  ck_assert_int_eq(sphsoil_sim_set_threads(s, 0), SPHSOIL_OK);
+  ck_assert_int_eq(s->nthreads, par_threads_for(sphsoil_sim_particle_count(s)));
+  ck_assert_int_eq(par_threads_for(PAR_PARTICLES_PER_THREAD - 1), 1);
+  ck_assert_int_eq(par_threads_for(0), 1);
+  ck_assert_int_eq(par_threads_for(1000000), (int)sysconf(_SC_NPROCESSORS_ONLN));
   double buf[4];
   ck_assert_int_eq(sphsoil_sim_get_field(s, "velocity", buf, 4), SPHSOIL_ERR_RANGE);
   ck_assert_int_eq(sphsoil_sim_get_field(s, "nonsense", buf, 4), SPHSOIL_ERR_NOTFOUND);
@@ -603,7 +609,8 @@ START_TEST(program_exit_codes)
   ck_assert_ptr_nonnull(strstr(out, "bogus"));
   snprintf(args, sizeof args, "run %s -o %s", bad, h5);
   ck_assert_int_eq(run_cli(args, out, sizeof out), 2);
-  ck_assert_int_eq(run_cli("run cases/gravity_column.json --threads 0", out, sizeof out), 1);
+  ck_assert_int_eq(run_cli("run cases/gravity_column.json --threads -1", out, sizeof out), 1);
+  ck_assert_ptr_nonnull(strstr(out, "--threads must be an integer >= 0"));
   snprintf(args, sizeof args, "run cases/gravity_column.json -o %s --threads 2", h5);
   ck_assert_int_eq(run_cli(args, out, sizeof out), 0);
   ck_assert_ptr_nonnull(strstr(out, "particles          430"));
