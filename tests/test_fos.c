@@ -23,8 +23,10 @@
 
 /* cases/vertical_cut.json at dx = 0.1 m (10 particles over the height):
  * c = 6800 Pa, phi = 0, rho = 2000 kg/m^3, H = 1 m; the paper formulation,
- * as the case (under the consistent one this cut reads gamma H / c = 4.00,
- * +5.9 %: not yet explained). */
+ * whose coarse search settles in few trials: the search's mechanics.  The
+ * critical height itself is tested on the case file (dx 0.05 m, the
+ * default formulation: at dx 0.1 m it reads gamma H / c = 4.00, +5.9 %, at
+ * 0.05 m 3.90, +3.3 %). */
 static const char cut_json[] =
     "{\"schema_version\": 1, \"name\": \"cut_coarse\", \"description\": \"coarse vertical cut\","
     " \"lattice\": {\"dx\": 0.1, \"offset\": [0.05, 0.05], \"h_over_dx\": 1.5},"
@@ -137,14 +139,14 @@ END_TEST
 
 START_TEST(vertical_cut_critical_height)
 {
-  sphsoil_case *c = tu_case_json(cut_json);
+  sphsoil_case *c = tu_case_file("cases/vertical_cut.json");
   sphsoil_fos *f = NULL;
   char err[512];
   ck_assert_int_eq(sphsoil_fos_create(c, SPHSOIL_SEARCH_STRENGTH, &f, err, sizeof err), SPHSOIL_OK);
   sphsoil_case_destroy(c); /* the search keeps its own copy */
   char *out = tu_tmpname(".h5");
   ck_assert_int_eq(sphsoil_fos_set_range(f, 1.0, 1.8), SPHSOIL_OK);
-  ck_assert_int_eq(sphsoil_fos_set_tolerance(f, 0.05), SPHSOIL_OK);
+  ck_assert_int_eq(sphsoil_fos_set_tolerance(f, 0.02), SPHSOIL_OK);
   ck_assert_int_eq(sphsoil_fos_set_output(f, out), SPHSOIL_OK);
   ck_assert_int_eq(sphsoil_fos_set_threads(f, 1), SPHSOIL_OK);
   double v;
@@ -155,7 +157,9 @@ START_TEST(vertical_cut_critical_height)
   ck_assert(sphsoil_fos_done(f));
   double lo, hi;
   ck_assert_int_eq(sphsoil_fos_result(f, &v, &lo, &hi), SPHSOIL_OK);
-  ck_assert(hi - lo <= 0.05 && lo < hi);
+  ck_assert(hi - lo <= 0.02 && lo < hi);
+  printf("vertical cut, dx 0.05 m: F in [%g, %g], gamma H / (c / F) = %.4f\n", lo, hi,
+         2000 * 9.81 * 1.0 / (6800 / v));
   /* gamma H / (c / F) within 5 % of 3.78 (limit-analysis bounds of about
    * 3.77-3.79, e.g. Pastor, Thai & Francescato 2000) */
   const double n_crit = 2000 * 9.81 * 1.0 / (6800 / v);
