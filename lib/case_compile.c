@@ -1078,6 +1078,54 @@ static int compile_monitors(case_vctx *v, const cJSON *root, cfg_case *cfg)
   return 0;
 }
 
+/* The interfaces between soil bodies (docs/design.md section 2.11). */
+static void compile_interfaces(case_vctx *v, const cJSON *root, cfg_case *cfg)
+{
+  const cJSON *arr = get(root, "interfaces");
+  const size_t n = cJSON_IsArray(arr) ? (size_t)cJSON_GetArraySize(arr) : 0;
+  char path[CASE_PATH_LEN], p[CASE_PATH_LEN];
+  if (n > CFG_MAX_INTERFACES) {
+    case_add_error(v, "interfaces", "at most %d interfaces", CFG_MAX_INTERFACES);
+    return;
+  }
+  cfg->ninterfaces = n;
+  for (size_t i = 0; i < n; i++) {
+    const cJSON *e = array_item(arr, i);
+    cfg_interface *out = &cfg->interfaces[i];
+    const char *key[2] = {"body", "on"};
+    int idx[2] = {-1, -1};
+    case_pathf(path, "interfaces[%zu]", i);
+    for (int k = 0; k < 2; k++) {
+      const char *name = str(e, key[k]);
+      size_t ib;
+      sub_path(p, path, key[k]);
+      if (!name)
+        continue;
+      if (!find_name_in(get(root, "bodies"), name, &ib)) {
+        missing_reference(v, p, "body", name, get(root, "bodies"));
+        continue;
+      }
+      idx[k] = (int)ib;
+      if (ib < cfg->nbodies && cfg->bodies[ib].kind != KIND_SOIL)
+        case_add_error(v, p, "'%s' is not a soil body: an interface joins two soil bodies", name);
+    }
+    if (idx[0] >= 0 && idx[0] == idx[1]) {
+      sub_path(p, path, "on");
+      case_add_error(v, p, "an interface joins two different bodies");
+    }
+    for (size_t j = 0; j < i; j++) {
+      const cfg_interface *o = &cfg->interfaces[j];
+      if ((o->body == idx[0] && o->on == idx[1]) || (o->body == idx[1] && o->on == idx[0]))
+        case_add_error(v, path, "the two bodies already have an interface (interfaces[%zu])", j);
+    }
+    out->body = idx[0];
+    out->on = idx[1];
+    out->friction = enum_of(e, "type", "interfaces[].type", 1);
+    out->tan_delta = tan(num(e, "delta", 0.0) * DEG2RAD);
+    out->adhesion = num(e, "adhesion", 0.0);
+  }
+}
+
 cfg_case *case_compile(case_vctx *v, const cJSON *root, size_t *count)
 {
   cfg_case *cfg = calloc(1, sizeof *cfg);
@@ -1098,6 +1146,7 @@ cfg_case *case_compile(case_vctx *v, const cJSON *root, size_t *count)
     free(shape_ok);
     return cfg;
   }
+  compile_interfaces(v, root, cfg);
   if (!v->nomem)
     check_geometry(v, cfg, shape_ok, count);
   check_dt(v, cfg);

@@ -70,6 +70,18 @@ char *case_summary_text(const cfg_case *cfg, size_t nparticles, double est_steps
                    bd->wall_adhesion);
     case_bprintf(&b, "\n");
   }
+  for (i = 0; i < cfg->ninterfaces; i++) {
+    const cfg_interface *it = &cfg->interfaces[i];
+    if (it->body < 0 || it->on < 0)
+      continue;
+    case_bprintf(&b, "  interface %s on %s: ", cfg->bodies[it->body].name,
+                 cfg->bodies[it->on].name);
+    if (it->friction)
+      case_bprintf(&b, "friction (tan delta = %.6g, adhesion %.6g Pa)\n", it->tan_delta,
+                   it->adhesion);
+    else
+      case_bprintf(&b, "bonded\n");
+  }
   for (i = 0; i < cfg->nmaterials; i++) {
     const cfg_material *m = &cfg->materials[i];
     char mtext[256];

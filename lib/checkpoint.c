@@ -111,6 +111,9 @@ enum { CK_SAVED, CK_ARRAY, CK_CASE, CK_REBUILT, CK_SCRATCH, CK_CONTROL };
   OTHER(nwall, CK_CASE, "walls_init")                                                              \
   OTHER(wall_buf, CK_SCRATCH, "walls_velocity rewrites it (the partner: a search hint)")           \
   SAVED(wall_primed)                                                                               \
+  OTHER(ncontact, CK_CASE, "contact_init")                                                         \
+  OTHER(ct_sep, CK_CASE, "contact_init")                                                           \
+  OTHER(ct_geo, CK_CASE, "contact_init, from the case's lattice")                                  \
   OTHER(monitor_point, CK_ARRAY, "the followed particles")                                         \
   OTHER(monitor_v0, CK_ARRAY, "the reference volumes")                                             \
   OTHER(ckpt_path, CK_CONTROL, "set by the caller")                                                \

@@ -124,6 +124,15 @@ typedef struct cfg_body {
   double profile_length, profile_k, profile_amplitude, profile_x0;
 } cfg_body;
 
+/* A contact between two soil bodies (docs/design.md section 2.11). */
+#define CFG_MAX_INTERFACES 8
+typedef struct cfg_interface {
+  int body, on;     /* indices into cfg_case.bodies: the sliding body, the one below */
+  int friction;     /* 0: bonded (as without the entry), 1: Coulomb friction */
+  double tan_delta; /* tan of the interface friction angle */
+  double adhesion;  /* Pa */
+} cfg_interface;
+
 typedef struct cfg_stage {
   char name[CFG_NAME_MAX];
   double duration;      /* s, maximum duration */
@@ -207,6 +216,8 @@ typedef struct cfg_case {
   cfg_body *bodies;
   cfg_stage *stages;
   cfg_monitor *monitors;
+  size_t ninterfaces;
+  cfg_interface interfaces[CFG_MAX_INTERFACES];
 
   int frames_float32;              /* store frames as float32 */
   double checkpoint_interval;      /* s of simulated time between checkpoints (0: none) */

@@ -30,6 +30,7 @@
 #include "mechanics.h"
 #include "parallel.h"
 #include "sim_state.h"
+#include "contact.h"
 #include "walls.h"
 
 /* External (body) acceleration of soil particles at stage-local time. */
@@ -80,6 +81,7 @@ int integ_rates(sphsoil_sim *s, double dt, double *stress_work, long *bad)
   sim_timers *tm = &s->timers;
   double t0 = timers_now();
   walls_list(s);
+  contact_list(s);
   int rc = nbr_prepare(&s->nbr, s->p.pos, s->p.n, s->k.support, &s->per, s->max_cells, s->nthreads);
   if (rc == 1) {
     tm->rebuilds++;
@@ -159,6 +161,7 @@ int integ_rates(sphsoil_sim *s, double dt, double *stress_work, long *bad)
     walls_stress(s, g);
   }
   mech_forces(s, s->work + s->p.n);
+  contact_forces(s);
   walls_restore(s, dt);
   timers_lap(tm, PH_FORCES, &t0);
   return SPHSOIL_OK;

@@ -293,7 +293,8 @@ static size_t scan(const nbr_list *l, const nbr_grid *g, const double *pos, size
                    const nbr_periodic *per, long reach, uint32_t *out_j)
 {
   /* the entries left out (nbr_list.sep_tag) */
-  const uint8_t *tag = l->sep_tag && l->sep_tag[a] ? l->sep_tag : NULL;
+  const uint8_t *tag = !l->sep_pair && l->sep_tag && l->sep_tag[a] ? l->sep_tag : NULL;
+  const uint8_t *pr = l->sep_pair ? l->sep_pair + (size_t)l->sep_group[a] * l->sep_ngroups : NULL;
   const int32_t ga = tag ? l->sep_group[a] : 0;
   const double xa = pos[2 * a], ya = pos[2 * a + 1];
   const long c = (long)g->part_cell[a];
@@ -325,6 +326,8 @@ static size_t scan(const nbr_list *l, const nbr_grid *g, const double *pos, size
         if (rx * rx + ry * ry >= r2max)
           continue;
         if (tag && tag[b] && l->sep_group[b] != ga)
+          continue;
+        if (pr && pr[l->sep_group[b]])
           continue;
         if (out_j)
           out_j[cnt] = b;

@@ -64,6 +64,11 @@ typedef struct nbr_list {
    * bodies, lib/walls.c); the arrays are the caller's, n long. */
   const uint8_t *sep_tag;
   const int32_t *sep_group;
+  /* When sep_pair is set instead (sep_tag ignored): no entry between a
+   * particle of group i and one of group j where sep_pair[i sep_ngroups +
+   * j] (the bodies of a friction interface, lib/contact.c). */
+  const uint8_t *sep_pair;
+  size_t sep_ngroups;
   size_t omp_min; /* loops over fewer particles run on one thread */
   size_t cap_n, cap_pairs;
   uint64_t *start; /* n + 1 row offsets */

@@ -306,6 +306,22 @@ static const schema_key base_keys[] = {
      FROM("frame_interval", SCHEMA_OP_MUL, 0.05), GT(0), .units = "s",
      .help = "Time between series records (at most frame_interval)."},
 
+    /* ---- interfaces ---- */
+    {"interfaces", T(ARRAY), DEF("[]"), .len = 0,
+     .help = "Contacts between two soil bodies (docs/design.md section 2.11); without one "
+             "two bodies in contact are bonded, their particles summed as one body's."},
+    {"interfaces[].body", T(STRING), REQ, .len = 63,
+     .help = "The body that slides (it keeps the slip): name of a soil body."},
+    {"interfaces[].on", T(STRING), REQ, .len = 63,
+     .help = "The body it rests on: name of another soil body."},
+    {"interfaces[].type", T(ENUM), DEF("\"friction\""), .values = "bonded|friction",
+     .help = "bonded: the bodies summed as one (as without the entry); friction: Coulomb "
+             "contact, the tangential traction at most -sigma_n tan(delta) + adhesion."},
+    {"interfaces[].delta", T(NUMBER), REQ, GE(0), LT(90), .when = "type=friction",
+     .units = "deg", .help = "Interface friction angle."},
+    {"interfaces[].adhesion", T(NUMBER), DEF("0"), GE(0), .when = "type=friction",
+     .units = "Pa", .help = "Interface adhesion (shear strength at zero normal stress)."},
+
     /* ---- monitors ---- */
     {"monitors", T(ARRAY), DEF("[]"), .len = 0,
      .help = "Series recorded besides the built-in ones (time step dt stage kinetic_energy "

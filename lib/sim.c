@@ -17,6 +17,7 @@
 #include "geometry.h"
 #include "series.h"
 #include "sim.h"
+#include "contact.h"
 #include "walls.h"
 #include "xdmf.h"
 
@@ -284,7 +285,7 @@ sphsoil_status sphsoil_sim_create(const sphsoil_case *c, sphsoil_sim **out, char
       p->vel[2 * a + 1] = v.y;
     }
   }
-  if (walls_init(s))
+  if (walls_init(s) || contact_init(s))
     FAIL(SPHSOIL_ERR_NOMEM, "out of memory");
   double sw;
   long bad;
@@ -1041,6 +1042,7 @@ void sphsoil_sim_destroy(sphsoil_sim *s)
   free(s->mats);
   free(s->work);
   free(s->wall_buf);
+  free(s->ct_sep);
   free(s->parts);
   free(s->inv_id);
   free(s->frame_buf);

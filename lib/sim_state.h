@@ -151,6 +151,16 @@ struct sphsoil_sim {
   double *wall_buf; /* normal, acceleration, mean soil velocity of the walls (lib/walls.c) */
   int wall_primed;  /* p->wvel holds the imposed velocity of the last step */
 
+  /* friction interfaces (lib/contact.h) */
+  size_t ncontact; /* friction interfaces */
+  uint8_t *ct_sep; /* nbodies^2: the pairs of bodies the neighbour list leaves out */
+  /* per interface: the unit normal from the body below into the sliding
+   * one (2), the penalty stiffness (N/m per m), the kernel sum of a full
+   * contact row (1/m^2), and the reach of the contact rows: the largest
+   * n . x0 of a sliding body's particle that takes part, the smallest of
+   * the other body's (m) */
+  double ct_geo[6 * CFG_MAX_INTERFACES];
+
   /* monitors */
   size_t *monitor_point; /* per monitor: case-order particle index or SIZE_MAX */
   double *monitor_v0;    /* per monitor: initial value (volume) */

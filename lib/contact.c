@@ -1,0 +1,235 @@
+/*
+ * contact.c -- frictional interfaces between two soil bodies (see
+ * contact.h; the equations are docs/design.md section 2.11).
+ *
+ * For a pair of a particle a of the sliding body A and b of the body B
+ * below, closer than the support, with W_ab the kernel, W0 the largest
+ * sum_b W_ab of an A particle at the start (a full contact row), n the
+ * interface's unit normal from B into A, t = e_z x n, r = x_a - x_b and
+ * r0 its value at the start:
+ *
+ *   w_ab  = W_ab / W0
+ *   pen   = (r0 - r) . n                 (the pair's approach)
+ *   f_n   = k w_ab pen                   (pen > 0; else the pair is open)
+ *   f_t   = -k w_ab ((r - r0) . t - s_a) (s_a: a's slip along t)
+ *
+ * the force on a being f_n n + f_t t and on b its opposite.  Coulomb's
+ * bound on a's sums, |sum_b f_t| <= tan(delta) sum_b f_n + adhesion A_a
+ * (A_a a's share of the interface's length), is kept by moving s_a so
+ * that the sum sits on the bound when the trial exceeds it.  k is the
+ * smaller P-wave modulus of the two materials (a traction k pen / dx on a
+ * particle's dx of interface), which keeps the pair's frequency at the
+ * bodies' own c / dx.
+ */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "contact.h"
+
+#include "sim_state.h"
+
+static double pmod(const cfg_material *m)
+{
+  const double nu = m->poisson;
+  return m->young * (1.0 - nu) / ((1.0 + nu) * (1.0 - 2.0 * nu));
+}
+
+int contact_init(sphsoil_sim *s)
+{
+  const cfg_case *cfg = s->cfg;
+  particles *p = &s->p;
+  const size_t n = p->n, nb = cfg->nbodies;
+  s->ncontact = 0;
+  for (size_t i = 0; i < cfg->ninterfaces; i++)
+    s->ncontact += cfg->interfaces[i].friction != 0;
+  for (size_t a = 0; a < n; a++) {
+    p->contact[4 * a] = p->pos[2 * a];
+    p->contact[4 * a + 1] = p->pos[2 * a + 1];
+    p->contact[4 * a + 2] = p->contact[4 * a + 3] = 0.0;
+  }
+  if (!s->ncontact)
+    return 0;
+  s->ct_sep = calloc(nb * nb, 1);
+  if (!s->ct_sep)
+    return -1;
+  const double sup2 = s->k.support * s->k.support;
+  for (size_t i = 0; i < cfg->ninterfaces; i++) {
+    const cfg_interface *it = &cfg->interfaces[i];
+    if (!it->friction)
+      continue;
+    const size_t A = (size_t)it->body, B = (size_t)it->on;
+    s->ct_sep[A * nb + B] = s->ct_sep[B * nb + A] = 1;
+    /* the normal: sum over the pairs of (x_a - x_b) W_ab */
+    double nx = 0.0, ny = 0.0, w0 = 0.0;
+    for (size_t a = 0; a < n; a++) {
+      if ((size_t)p->body[a] != A)
+        continue;
+      double sw = 0.0;
+      for (size_t b = 0; b < n; b++) {
+        if ((size_t)p->body[b] != B)
+          continue;
+        const double rx = nbr_dx(&s->per, p->pos[2 * a], p->pos[2 * b]);
+        const double ry = p->pos[2 * a + 1] - p->pos[2 * b + 1], r2 = rx * rx + ry * ry;
+        if (r2 >= sup2)
+          continue;
+        const double wk = kernel_w(&s->k, sqrt(r2));
+        nx += rx * wk;
+        ny += ry * wk;
+        sw += wk;
+      }
+      p->contact[4 * a + 3] = sw; /* for the shares below */
+      w0 = fmax(w0, sw);
+    }
+    const double m = hypot(nx, ny);
+    double *g = s->ct_geo + 6 * i;
+    g[0] = m > 0.0 ? nx / m : 0.0;
+    g[1] = m > 0.0 ? ny / m : 0.0;
+    g[2] = fmin(pmod(&cfg->materials[cfg->bodies[A].material]),
+                pmod(&cfg->materials[cfg->bodies[B].material]));
+    g[3] = w0;
+    /* the contact rows: within a support of the other body's front */
+    double amin = HUGE_VAL, bmax = -HUGE_VAL;
+    for (size_t a = 0; a < n; a++) {
+      const double nx0 = g[0] * p->pos[2 * a] + g[1] * p->pos[2 * a + 1];
+      if ((size_t)p->body[a] == A)
+        amin = fmin(amin, nx0);
+      else if ((size_t)p->body[a] == B)
+        bmax = fmax(bmax, nx0);
+    }
+    g[4] = amin + s->k.support;
+    g[5] = bmax - s->k.support;
+    /* a's share of the interface's length: its kernel sum over B, the
+     * shares summing to the extent along t of A's particles in contact
+     * plus one spacing */
+    double tmin = HUGE_VAL, tmax = -HUGE_VAL, tot = 0.0;
+    for (size_t a = 0; a < n; a++)
+      if ((size_t)p->body[a] == A && p->contact[4 * a + 3] > 0.0) {
+        const double tt = -g[1] * p->pos[2 * a] + g[0] * p->pos[2 * a + 1];
+        tmin = fmin(tmin, tt);
+        tmax = fmax(tmax, tt);
+        tot += p->contact[4 * a + 3];
+      }
+    const double len = tot > 0.0 ? tmax - tmin + cfg->dx : 0.0;
+    for (size_t a = 0; a < n; a++)
+      if ((size_t)p->body[a] == A)
+        p->contact[4 * a + 3] = tot > 0.0 ? p->contact[4 * a + 3] * len / tot : 0.0;
+  }
+  return 0;
+}
+
+void contact_list(sphsoil_sim *s)
+{
+  if (!s->ncontact)
+    return;
+  const size_t nb = s->cfg->nbodies;
+  /* the walls' separation (walls_list) goes into the matrix */
+  if (s->nbr.sep_tag) {
+    for (size_t i = 0; i < nb; i++)
+      for (size_t j = 0; j < nb; j++)
+        if (i != j && s->cfg->bodies[i].wall != WALL_MATERIAL &&
+            s->cfg->bodies[j].wall != WALL_MATERIAL)
+          s->ct_sep[i * nb + j] = 1;
+  }
+  s->nbr.sep_pair = s->ct_sep;
+  s->nbr.sep_group = s->p.body;
+  s->nbr.sep_ngroups = nb;
+}
+
+/* Whether particle a takes part: in the contact rows of the sliding body
+ * (below = 0) or of the body below it (1), by its reference position. */
+static int ct_row(const particles *p, const double *g, size_t a, int below)
+{
+  const double nx0 = g[0] * p->contact[4 * a] + g[1] * p->contact[4 * a + 1];
+  return below ? nx0 >= g[5] : nx0 <= g[4];
+}
+
+/* The pair of a (of A) and b (of B) within the support: w_ab, pen and
+ * (r - r0) . t; 0 when out of reach. */
+static int ct_pair(const sphsoil_sim *s, const double *g, size_t a, size_t b, double *w,
+                   double *pen, double *ut)
+{
+  const particles *p = &s->p;
+  const double rx = nbr_dx(&s->per, p->pos[2 * a], p->pos[2 * b]);
+  const double ry = p->pos[2 * a + 1] - p->pos[2 * b + 1], r2 = rx * rx + ry * ry;
+  if (r2 >= s->k.support * s->k.support)
+    return 0;
+  const double *ca = p->contact + 4 * a, *cb = p->contact + 4 * b;
+  const double dx = rx - nbr_dx(&s->per, ca[0], cb[0]), dy = ry - (ca[1] - cb[1]);
+  *w = kernel_w(&s->k, sqrt(r2)) / g[3];
+  *pen = -(dx * g[0] + dy * g[1]);
+  *ut = -dx * g[1] + dy * g[0];
+  return *w > 0.0;
+}
+
+/* The damping ratio of a pair's springs (CT_ZETA of critical): without
+ * it the sticking and sliding of particles that pass over the other
+ * body's lattice rings undamped in the contact rows. */
+#define CT_ZETA 1.0
+
+/* Pair (a, b)'s normal force (>= 0) and the tangential one at a's slip
+ * sl: the springs and their dashpots. */
+static void ct_force(const sphsoil_sim *s, const double *g, size_t a, size_t b, double w,
+                     double pen, double ut, double sl, double *fn, double *ft)
+{
+  const particles *p = &s->p;
+  const double k = g[2], mr = p->mass[a] * p->mass[b] / (p->mass[a] + p->mass[b]);
+  const double c = 2.0 * CT_ZETA * w * sqrt(k * mr);
+  const double vx = p->vel[2 * a] - p->vel[2 * b], vy = p->vel[2 * a + 1] - p->vel[2 * b + 1];
+  *fn = fmax(0.0, k * w * pen - c * (vx * g[0] + vy * g[1]));
+  *ft = -k * w * (ut - sl) - c * (-vx * g[1] + vy * g[0]);
+}
+
+void contact_forces(sphsoil_sim *s)
+{
+  if (!s->ncontact)
+    return;
+  const cfg_case *cfg = s->cfg;
+  particles *p = &s->p;
+  const size_t n = p->n;
+  for (size_t i = 0; i < cfg->ninterfaces; i++) {
+    const cfg_interface *it = &cfg->interfaces[i];
+    if (!it->friction)
+      continue;
+    const double *g = s->ct_geo + 6 * i, k = g[2];
+    for (size_t a = 0; a < n; a++) {
+      if (p->body[a] != it->body || !ct_row(p, g, a, 0))
+        continue;
+      /* the trial sums at the slip so far, then the slip that keeps
+       * Coulomb's bound: sum f_t = -k (U - W s) + D, D the dashpots' */
+      double *sl = p->contact + 4 * a + 2;
+      double fn_sum = 0.0, ft_sum = 0.0, U = 0.0, W = 0.0;
+      for (size_t b = 0; b < n; b++) {
+        double w, pen, ut, fn, ft;
+        if (p->body[b] != it->on || !ct_row(p, g, b, 1) || !ct_pair(s, g, a, b, &w, &pen, &ut) ||
+            !(pen > 0.0))
+          continue;
+        ct_force(s, g, a, b, w, pen, ut, sl[0], &fn, &ft);
+        fn_sum += fn;
+        ft_sum += ft;
+        U += w * ut;
+        W += w;
+      }
+      if (!(W > 0.0))
+        continue;
+      const double cap = fn_sum * it->tan_delta + it->adhesion * p->contact[4 * a + 3];
+      if (fabs(ft_sum) > cap) {
+        const double D = ft_sum + k * (U - W * sl[0]);
+        sl[0] = ((ft_sum > 0.0 ? cap : -cap) - D + k * U) / (k * W);
+      }
+      /* the pair forces, equal and opposite */
+      for (size_t b = 0; b < n; b++) {
+        double w, pen, ut, fn, ft;
+        if (p->body[b] != it->on || !ct_row(p, g, b, 1) || !ct_pair(s, g, a, b, &w, &pen, &ut) ||
+            !(pen > 0.0))
+          continue;
+        ct_force(s, g, a, b, w, pen, ut, sl[0], &fn, &ft);
+        const double fx = fn * g[0] - ft * g[1], fy = fn * g[1] + ft * g[0];
+        p->acc_int[2 * a] += fx / p->mass[a];
+        p->acc_int[2 * a + 1] += fy / p->mass[a];
+        p->acc_int[2 * b] -= fx / p->mass[b];
+        p->acc_int[2 * b + 1] -= fy / p->mass[b];
+      }
+    }
+  }
+}
