@@ -162,6 +162,16 @@ static int ct_pair(const sphsoil_sim *s, const double *g, size_t a, size_t b, do
   return *w > 0.0;
 }
 
+/* Whether b, of the body below (index on), is in a closed pair with a:
+ * in its contact rows, within the support, approached (ct_pair's w, pen,
+ * ut). */
+static int ct_closed(const sphsoil_sim *s, const double *g, int on, size_t a, size_t b, double *w,
+                     double *pen, double *ut)
+{
+  return s->p.body[b] == on && ct_row(&s->p, g, b, 1) && ct_pair(s, g, a, b, w, pen, ut) &&
+         *pen > 0.0;
+}
+
 /* The damping ratio of a pair's springs (CT_ZETA of critical): without
  * it the sticking and sliding of particles that pass over the other
  * body's lattice rings undamped in the contact rows. */
@@ -201,8 +211,7 @@ void contact_forces(sphsoil_sim *s)
       double fn_sum = 0.0, ft_sum = 0.0, U = 0.0, W = 0.0;
       for (size_t b = 0; b < n; b++) {
         double w, pen, ut, fn, ft;
-        if (p->body[b] != it->on || !ct_row(p, g, b, 1) || !ct_pair(s, g, a, b, &w, &pen, &ut) ||
-            !(pen > 0.0))
+        if (!ct_closed(s, g, it->on, a, b, &w, &pen, &ut))
           continue;
         ct_force(s, g, a, b, w, pen, ut, sl[0], &fn, &ft);
         fn_sum += fn;
@@ -220,8 +229,7 @@ void contact_forces(sphsoil_sim *s)
       /* the pair forces, equal and opposite */
       for (size_t b = 0; b < n; b++) {
         double w, pen, ut, fn, ft;
-        if (p->body[b] != it->on || !ct_row(p, g, b, 1) || !ct_pair(s, g, a, b, &w, &pen, &ut) ||
-            !(pen > 0.0))
+        if (!ct_closed(s, g, it->on, a, b, &w, &pen, &ut))
           continue;
         ct_force(s, g, a, b, w, pen, ut, sl[0], &fn, &ft);
         const double fx = fn * g[0] - ft * g[1], fy = fn * g[1] + ft * g[0];
