@@ -71,6 +71,11 @@ TEST_HELPER_OBJ := $(TEST_HELPER_SRC:%.c=$(BUILD)/obj/%.o)
 TEST_BIN := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 BENCH_BIN := $(BUILD)/sphsoil-bench
 
+# Keep the objects make builds on the way to a test binary: deleted as
+# intermediates, a later incremental or sanitizer build found a link rule
+# without its object.
+.SECONDARY:
+
 STATIC := $(BUILD)/libsphsoil.a
 SHARED := $(BUILD)/libsphsoil.so
 PROGRAM := $(BUILD)/sphsoil
