@@ -170,7 +170,10 @@ static int rates(sphsoil_sim *s, double dt, double *stress_work, long *bad, mech
     ext_accel(s, s->t - s->stage_t0, g);
     walls_stress(s, g);
   }
-  if (then && !s->nwall && *bad < 0 && mech_forces_then(s, s->work + s->p.n, then)) {
+  /* kick 2 in the forces' region: not where walls (walls_restore) or
+   * interfaces (contact_forces) act on the forces between the two */
+  if (then && !s->nwall && !s->ncontact && *bad < 0 &&
+      mech_forces_then(s, s->work + s->p.n, then)) {
     /* one region did both: its wall time split as thread 0's */
     const double t = timers_now(), wall = t - t0;
     const double tf = then->t_forces < wall ? then->t_forces : wall;
