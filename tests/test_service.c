@@ -639,7 +639,17 @@ START_TEST(submit_poll_download)
   /* access log: time client method path status bytes duration */
   char want[160];
   snprintf(want, sizeof want, " 127.0.0.1 GET /jobs/%s/result 200 ", id);
-  char *log = file_text(s.log);
+  /* the server writes a request's line when the request completes, which
+   * can be after the client has its response: wait for the lines (5 s) */
+  char *log = NULL;
+  for (int tries = 0; tries < 500; tries++) {
+    free(log);
+    log = file_text(s.log);
+    if (log && strstr(log, want) && strstr(log, " POST /jobs 201 ") &&
+        strstr(log, " DELETE /jobs/") && strstr(log, "ms\n"))
+      break;
+    sleep_ms(10);
+  }
   CHECK(log && strstr(log, want) && strstr(log, " POST /jobs 201 ") &&
             strstr(log, " DELETE /jobs/") && strstr(log, "ms\n"),
         "access log lines missing (%s)", want);
