@@ -371,15 +371,8 @@ static void expect_error(const char *json, const char *path, const char *what)
   sphsoil_case_from_json(json, strlen(json), NULL, &c);
   ck_assert_ptr_nonnull(c);
   ck_assert_msg(sphsoil_case_error_count(c) >= 1, "no error for %s", path);
-  int found = 0;
-  for (size_t i = 0; i < sphsoil_case_error_count(c); i++) {
-    const char *p, *m;
-    sphsoil_case_error(c, i, &p, &m);
-    if (strcmp(p, path) == 0 && strstr(m, what))
-      found = 1;
-  }
-  ck_assert_msg(found, "expected an error at %s about '%s', got:\n%s", path, what,
-                sphsoil_case_errmsg(c));
+  ck_assert_msg(tu_has_error(c, path, what), "expected an error at %s about '%s', got:\n%s", path,
+                what, sphsoil_case_errmsg(c));
   sphsoil_case_destroy(c);
 }
 

@@ -217,13 +217,8 @@ static void expect_error(const char *key, const char *value, const char *path, c
   else
     ck_assert_int_eq(sphsoil_case_set_string(c, key, value), SPHSOIL_OK);
   ck_assert_int_eq(sphsoil_case_validate(c), SPHSOIL_ERR_CASE);
-  int found = 0;
-  for (size_t i = 0; i < sphsoil_case_error_count(c); i++) {
-    const char *p, *msg;
-    sphsoil_case_error(c, i, &p, &msg);
-    found |= strcmp(p, path) == 0 && strstr(msg, rule) != NULL;
-  }
-  ck_assert_msg(found, "no '%s' at %s in: %s", rule, path, sphsoil_case_errmsg(c));
+  ck_assert_msg(tu_has_error(c, path, rule), "no '%s' at %s in: %s", rule, path,
+                sphsoil_case_errmsg(c));
   sphsoil_case_destroy(c);
 }
 

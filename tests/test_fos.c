@@ -427,13 +427,8 @@ START_TEST(search_stage_validated)
     sphsoil_case_from_json(json, strlen(json), NULL, &c);
     free(json);
     ck_assert_ptr_nonnull(c);
-    int found = 0;
-    for (size_t k = 0; k < sphsoil_case_error_count(c); k++) {
-      const char *p, *m;
-      sphsoil_case_error(c, k, &p, &m);
-      found |= strcmp(p, bad[i].path) == 0 && strstr(m, bad[i].what) != NULL;
-    }
-    ck_assert_msg(found, "case %zu: no error at %s about '%s' in:\n%s", i, bad[i].path, bad[i].what,
+    ck_assert_msg(tu_has_error(c, bad[i].path, bad[i].what),
+                  "case %zu: no error at %s about '%s' in:\n%s", i, bad[i].path, bad[i].what,
                   sphsoil_case_errmsg(c));
     sphsoil_case_destroy(c);
   }

@@ -291,13 +291,8 @@ static void expect_error(const char *monitors, const char *path, const char *sub
   sphsoil_case_from_json(json, strlen(json), NULL, &c);
   ck_assert_ptr_nonnull(c);
   ck_assert_int_eq(sphsoil_case_validate(c), SPHSOIL_ERR_CASE);
-  int found = 0;
-  for (size_t i = 0; i < sphsoil_case_error_count(c); i++) {
-    const char *p, *m;
-    ck_assert_int_eq(sphsoil_case_error(c, i, &p, &m), SPHSOIL_OK);
-    found |= strcmp(p, path) == 0 && strstr(m, sub) != NULL;
-  }
-  ck_assert_msg(found, "no error '%s: ...%s...' in:\n%s", path, sub, sphsoil_case_errmsg(c));
+  ck_assert_msg(tu_has_error(c, path, sub), "no error '%s: ...%s...' in:\n%s", path, sub,
+                sphsoil_case_errmsg(c));
   sphsoil_case_destroy(c);
 }
 

@@ -54,6 +54,17 @@ double *tu_field(const sphsoil_sim *s, const char *name)
   return v;
 }
 
+int tu_has_error(const sphsoil_case *c, const char *path, const char *sub)
+{
+  for (size_t i = 0; i < sphsoil_case_error_count(c); i++) {
+    const char *p, *m;
+    ck_assert_int_eq(sphsoil_case_error(c, i, &p, &m), SPHSOIL_OK);
+    if (strcmp(p, path) == 0 && strstr(m, sub))
+      return 1;
+  }
+  return 0;
+}
+
 double tu_rand(unsigned long long *state)
 {
   *state = *state * 6364136223846793005ULL + 1442695040888963407ULL;

@@ -19,6 +19,9 @@ sphsoil_sim *tu_sim(const sphsoil_case *c);
 double *tu_series(const sphsoil_sim *s, const char *name, size_t *n);
 /* A whole field (caller frees). */
 double *tu_field(const sphsoil_sim *s, const char *name);
+/* Whether c has an error at exactly this JSON path whose message contains
+ * sub. */
+int tu_has_error(const sphsoil_case *c, const char *path, const char *sub);
 /* Uniform random in [0, 1) from a 64-bit LCG state. */
 double tu_rand(unsigned long long *state);
 /* A temporary path (caller frees); suffix like ".h5". */
