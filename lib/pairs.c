@@ -212,8 +212,8 @@ static void grad_finish(const pair_numerics *nm, const pair_grad_out *out, size_
    * density) or by the density; a particle with too few neighbours (det
    * small) keeps the plain gradient: inverting a near-singular M amplifies
    * noise. */
-  const double im0 = nm->summation && nm->consistent ? 1.0 / o->rs : 1.0 / out->rho[a];
-  const double mxx = o->mxx * im0, mxy = o->mxy * im0, myx = o->myx * im0, myy = o->myy * im0;
+  const double im = nm->summation && nm->consistent ? 1.0 / o->rs : 1.0 / out->rho[a];
+  const double mxx = o->mxx * im, mxy = o->mxy * im, myx = o->myx * im, myy = o->myy * im;
   const double det = mxx * myy - mxy * myx;
   const int corrected = nm->correct && det > 0.25;
   if (out->vol && nm->correct && !corrected) {
@@ -229,8 +229,7 @@ static void grad_finish(const pair_numerics *nm, const pair_grad_out *out, size_
     out->vol[a] = mass / o->rs;
   }
   double lxx = o->lxx, lxy = o->lxy, lyx = o->lyx, lyy = o->lyy;
-  const double ir = 1.0 / out->rho[a];
-  const double im = nm->summation && nm->consistent ? 1.0 / o->rs : ir; /* M's normalisation */
+  const double ir = 1.0 / out->rho[a]; /* = im but where the consistent density is m / V */
   lxx *= ir;
   lxy *= ir;
   lyx *= ir;
