@@ -6,9 +6,11 @@
  * record interpolated linearly.  As a moving base, the acceleration is
  * integrated to a velocity (trapezoid rule on a fine uniform table) and,
  * when asked, baseline-corrected: a least-squares fit of the displacement
- * by c2 t^2 + c3 t^3 is removed, which keeps v(0) = 0 and d(0) = 0 and
- * removes the drift of the base (after Boore 2001, "Effect of baseline
- * corrections on displacements and response spectra").
+ * by c2 t^2 + c3 t^3, constrained to the record's end velocity (2 c2 T +
+ * 3 c3 T^2 = v(T)), is removed, which keeps v(0) = 0 and d(0) = 0, ends
+ * the base at rest and removes the drift of the base (after Boore 2001,
+ * "Effect of baseline corrections on displacements and response
+ * spectra").
  */
 #include <math.h>
 #include <stdlib.h>
@@ -88,27 +90,27 @@ int loads_base_prepare(sphsoil_sim *s)
     aprev = acur;
   }
   if (a->baseline_correct && nt > 3) {
-    /* displacement by trapezoid, then least squares d ~ c2 t^2 + c3 t^3 */
-    double d = 0.0, s44 = 0, s45 = 0, s55 = 0, r4 = 0, r5 = 0;
+    /* displacement by trapezoid, then the least squares d ~ c2 t^2 + c3
+     * t^3 under 2 c2 T + 3 c3 T^2 = v(T), so the corrected base ends at
+     * rest: with c2 = (v(T) - 3 c3 T^2) / (2 T) the residual is e - c3 q,
+     * e = d - v(T) t^2 / (2 T), q = t^3 - 1.5 T t^2, and c3 = (e.q) / (q.q) */
+    const double T = (double)(nt - 1) * step, vT = v[nt - 1];
+    double d = 0.0, eq = 0.0, qq = 0.0;
     for (size_t i = 0; i < nt; i++) {
       if (i > 0)
         d += 0.5 * step * (v[i - 1] + v[i]);
       const double t = (double)i * step;
-      const double p2 = t * t, p3 = p2 * t;
-      s44 += p2 * p2;
-      s45 += p2 * p3;
-      s55 += p3 * p3;
-      r4 += p2 * d;
-      r5 += p3 * d;
+      const double e = d - vT * t * t / (2.0 * T), q = t * t * t - 1.5 * T * t * t;
+      eq += e * q;
+      qq += q * q;
     }
-    const double det = s44 * s55 - s45 * s45;
-    if (det > 0) {
-      const double c2 = (r4 * s55 - r5 * s45) / det;
-      const double c3 = (s44 * r5 - s45 * r4) / det;
+    if (qq > 0) {
+      const double c3 = eq / qq, c2 = (vT - 3.0 * c3 * T * T) / (2.0 * T);
       for (size_t i = 0; i < nt; i++) {
         const double t = (double)i * step;
         v[i] -= 2.0 * c2 * t + 3.0 * c3 * t * t;
       }
+      v[nt - 1] = 0.0; /* 0 up to round-off by the constraint: exactly */
     }
   }
   s->base_vel_table = v;

@@ -121,7 +121,8 @@ START_TEST(base_motion_equals_body_force)
 END_TEST
 
 /* A record with a constant bias (a digitisation error) drifts when
- * integrated; the baseline correction removes the drift. */
+ * integrated; the baseline correction removes the drift and ends the
+ * base at rest. */
 START_TEST(baseline_correction_removes_drift)
 {
   feenableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW);
@@ -145,6 +146,14 @@ START_TEST(baseline_correction_removes_drift)
     sphsoil_sim *s = layer(stage);
     ck_assert_int_eq(sphsoil_sim_run(s), SPHSOIL_OK);
     ck_assert_int_eq(sphsoil_sim_series_last(s, "base_x", &final_d[corr]), SPHSOIL_OK);
+    if (corr) { /* the corrected base ends at rest */
+      double *v = tu_field(s, "velocity"), *kind = tu_field(s, "kind");
+      for (size_t p = 0; p < sphsoil_sim_particle_count(s); p++)
+        if (kind[p] == 1)
+          ck_assert_msg(fabs(v[2 * p]) < 1e-12, "corrected base ends at %.3g m/s", v[2 * p]);
+      free(v);
+      free(kind);
+    }
     sphsoil_sim_destroy(s);
   }
   /* the burst alone ends displaced by -0.000636620 m (integrated in Python
