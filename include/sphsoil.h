@@ -580,6 +580,25 @@ SPHSOIL_API sphsoil_status sphsoil_fos_trial(const sphsoil_fos *f, size_t i, dou
  */
 SPHSOIL_API sphsoil_status sphsoil_fos_result(sphsoil_fos *f, double *value, double *stable,
                                               double *failed);
+/**
+ * The duration check of a bracketed search: the lowest failing trial again
+ * with the duration of every settling stage (until.kinetic_energy_ratio)
+ * multiplied by factor (> 1).  A trial near the limit creeps before it
+ * comes to rest, ever longer the nearer it is, so the value found grows
+ * with the stated time: *still_fails 0 says that the lowest failing trial
+ * settles when given longer, the value is then a lower bound and the
+ * settling stages should be longer.  With an output file its root
+ * attribute "search" gets "duration_check".  SPHSOIL_ERR_STATE before the
+ * search has bracketed the value.
+ */
+SPHSOIL_API sphsoil_status sphsoil_fos_check_duration(sphsoil_fos *f, double factor,
+                                                      int *still_fails);
+/** The duration check's trial: its parameter, factor, whether it failed,
+ *  wall time and how its settling stages ended (owned by f); any pointer
+ *  may be NULL.  SPHSOIL_ERR_STATE when it has not run. */
+SPHSOIL_API sphsoil_status sphsoil_fos_duration_check(const sphsoil_fos *f, double *value,
+                                                      double *factor, int *failed,
+                                                      double *wall_seconds, const char **stages);
 
 /* ------------------------------------------------------------------------
  * The field table: every name sphsoil_sim_get_field knows, with its units

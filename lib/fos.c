@@ -18,6 +18,13 @@
  * the bracket is at most the tolerance wide.  A blow-up of a trial is an
  * error, not a failure.
  *
+ * A failing trial near the limit may only be slow to settle: the closer p
+ * is to the limit, the longer the body creeps before it comes to rest, so
+ * the value found grows with the stated time.  sphsoil_fos_check_duration
+ * runs the lowest failing trial again with every settling stage's duration
+ * multiplied by a factor: when it then settles, the result is a lower bound
+ * for that case and time, and the check says so.
+ *
  * With an output path, each trial is written to "<path>.trial.h5"; the
  * lowest failing trial so far is kept as <path> (its frames hold the
  * mechanism: plastic_strain, displacement), and when the search ends the
@@ -71,6 +78,9 @@ struct sphsoil_fos {
   size_t nstages;    /* the case's stages; those after search_stage are the run-out */
   int ran_out;       /* the run-out continuation has been written */
   fos_trial run_out; /* and how it went */
+  int checked;       /* the duration check has run */
+  double check_factor;
+  fos_trial check; /* the lowest failing trial with longer settling stages */
   volatile int stop;
   sphsoil_sim *volatile running;
 };
@@ -383,7 +393,7 @@ static void remove_with_sidecar(const char *h5)
 /* The search as JSON: what was reduced, the criterion and every trial. */
 static char *search_json(const sphsoil_fos *f)
 {
-  size_t cap = 1024 + f->ntrials * 320, len = 0;
+  size_t cap = 1024 + (f->ntrials + 2) * 400, len = 0; /* + the check and the run-out */
   char *b = malloc(cap);
   if (!b)
     return NULL;
@@ -407,17 +417,25 @@ static char *search_json(const sphsoil_fos *f)
     len += (size_t)snprintf(b + len, cap - len, "\"failed\": %.17g, ", f->p_failed);
   else
     len += (size_t)snprintf(b + len, cap - len, "\"failed\": null, ");
-  len += (size_t)snprintf(b + len, cap - len, "\"outcome\": \"%s\", \"trials\": [",
-                          f->outcome == 1   ? "bracketed"
-                          : f->outcome == 2 ? "fails at the lower end"
-                          : f->outcome == 3 ? "settles at the upper end"
-                                            : "searching");
+  if (f->checked)
+    len += (size_t)snprintf(b + len, cap - len,
+                            "\"duration_check\": {\"value\": %.17g, \"duration_factor\": %.17g, "
+                            "\"failed\": %s, \"steps\": %ld, \"time\": %.9g, \"wall_seconds\": "
+                            "%.4g, \"stages\": \"%s\"}, ",
+                            f->check.p, f->check_factor, f->check.failed ? "true" : "false",
+                            f->check.steps, f->check.t_end, f->check.wall, f->check.why);
   if (f->ran_out)
     len += (size_t)snprintf(b + len, cap - len,
                             "\"run_out\": {\"F\": %.17g, \"from_stage\": %d, \"steps\": %ld, "
                             "\"time\": %.9g, \"wall_seconds\": %.4g}, ",
                             f->run_out.p, f->search_stage + 1, f->run_out.steps, f->run_out.t_end,
                             f->run_out.wall);
+  /* the objects above come before the trials array, which closes the text */
+  len += (size_t)snprintf(b + len, cap - len, "\"outcome\": \"%s\", \"trials\": [",
+                          f->outcome == 1   ? "bracketed"
+                          : f->outcome == 2 ? "fails at the lower end"
+                          : f->outcome == 3 ? "settles at the upper end"
+                                            : "searching");
   for (size_t i = 0; i < f->ntrials; i++) {
     const fos_trial *t = &f->trials[i];
     len += (size_t)snprintf(b + len, cap - len,
@@ -446,6 +464,8 @@ static sphsoil_status write_search_attrs(sphsoil_fos *f)
     double val = 0.5 * (f->p_stable + f->p_failed);
     const char *name =
         f->kind == SPHSOIL_SEARCH_STRENGTH ? "factor_of_safety" : "yield_acceleration";
+    if (H5Aexists(file, name) > 0 && H5Adelete(file, name) < 0) /* written again */
+      st = SPHSOIL_ERR_HDF5;
     hid_t space = H5Screate(H5S_SCALAR);
     hid_t a =
         space >= 0 ? H5Acreate2(file, name, H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT) : -1;
@@ -457,7 +477,8 @@ static sphsoil_status write_search_attrs(sphsoil_fos *f)
       H5Sclose(space);
   }
   if (file >= 0) {
-    if (h5util_write_string_attr(file, "search", js) != 0)
+    if ((H5Aexists(file, "search") > 0 && H5Adelete(file, "search") < 0) ||
+        h5util_write_string_attr(file, "search", js) != 0)
       st = SPHSOIL_ERR_HDF5;
     if (H5Fclose(file) < 0)
       st = SPHSOIL_ERR_HDF5;
@@ -493,9 +514,26 @@ static int plain_stages(const sphsoil_fos *f, cJSON *doc, int full)
   return 0;
 }
 
-/* Build, run and judge the trial at p; full: the whole case (the run-out
- * continuation, written to the output file whatever it does). */
-static sphsoil_status run_trial(sphsoil_fos *f, double p, fos_trial *t, int full)
+/* Multiply the duration of every settling stage of doc (one with
+ * until.kinetic_energy_ratio) by factor. */
+static int scale_settling(cJSON *doc, double factor)
+{
+  cJSON *stages = cJSON_GetObjectItemCaseSensitive(doc, "stages"), *st;
+  cJSON_ArrayForEach(st, stages)
+  {
+    cJSON *until = cJSON_GetObjectItemCaseSensitive(st, "until");
+    if (!cJSON_GetObjectItemCaseSensitive(until, "kinetic_energy_ratio"))
+      continue;
+    if (!scale_number(st, "duration", factor))
+      return -1; /* the effective case states every duration */
+  }
+  return 0;
+}
+
+/* Build, run and judge the trial at p, with the settling stages' durations
+ * times factor; full: the whole case (the run-out continuation, written to
+ * the output file whatever it does). */
+static sphsoil_status run_trial(sphsoil_fos *f, double p, fos_trial *t, int full, double factor)
 {
   memset(t, 0, sizeof *t);
   t->p = p;
@@ -503,6 +541,8 @@ static sphsoil_status run_trial(sphsoil_fos *f, double p, fos_trial *t, int full
   if (!doc)
     return fos_fail(f, SPHSOIL_ERR_NOMEM, "out of memory");
   int rc = plain_stages(f, doc, full);
+  if (rc == 0 && factor != 1.0)
+    rc = scale_settling(doc, factor);
   if (rc == 0)
     rc = f->kind == SPHSOIL_SEARCH_STRENGTH ? (fos_reduce_strength(doc, p) > 0 ? 0 : -1)
                                             : fos_set_acceleration(doc, f->direction * p);
@@ -601,7 +641,7 @@ sphsoil_status sphsoil_fos_step(sphsoil_fos *f)
                     FOS_MAX_TRIALS, f->lo, f->hi);
   const double p = next_parameter(f);
   fos_trial *t = &f->trials[f->ntrials];
-  sphsoil_status st = run_trial(f, p, t, 0);
+  sphsoil_status st = run_trial(f, p, t, 0, 1.0);
   if (st != SPHSOIL_OK)
     return st;
   f->ntrials++;
@@ -641,7 +681,7 @@ sphsoil_status sphsoil_fos_run_out(sphsoil_fos *f)
     return fos_fail(f, SPHSOIL_ERR_STATE, "run-out: the search has no output file");
   /* the lowest failing trial again (bit for bit: runs are deterministic),
    * on through the stages after the search stage */
-  sphsoil_status st = run_trial(f, f->p_failed, &f->run_out, 1);
+  sphsoil_status st = run_trial(f, f->p_failed, &f->run_out, 1, 1.0);
   if (st != SPHSOIL_OK)
     return st;
   f->ran_out = 1;
@@ -659,6 +699,50 @@ sphsoil_status sphsoil_fos_run(sphsoil_fos *f)
   }
   if (f->outcome == 1 && f->out_path)
     return sphsoil_fos_run_out(f);
+  return SPHSOIL_OK;
+}
+
+sphsoil_status sphsoil_fos_check_duration(sphsoil_fos *f, double factor, int *still_fails)
+{
+  if (!f)
+    return SPHSOIL_ERR_ARG;
+  if (!(factor > 1.0) || !isfinite(factor))
+    return fos_fail(f, SPHSOIL_ERR_ARG, "duration check: the factor must be > 1, got %g", factor);
+  if (f->outcome != 1)
+    return fos_fail(f, SPHSOIL_ERR_STATE, "duration check: the search has not bracketed the value");
+  if (!f->checked || f->check_factor != factor) {
+    fos_trial t;
+    sphsoil_status st = run_trial(f, f->p_failed, &t, 0, factor);
+    if (st != SPHSOIL_OK)
+      return st;
+    f->check = t;
+    f->check_factor = factor;
+    f->checked = 1;
+    if (f->out_path && (st = write_search_attrs(f)) != SPHSOIL_OK)
+      return st;
+  }
+  if (still_fails)
+    *still_fails = f->check.failed;
+  return SPHSOIL_OK;
+}
+
+sphsoil_status sphsoil_fos_duration_check(const sphsoil_fos *f, double *value, double *factor,
+                                          int *failed, double *wall_seconds, const char **stages)
+{
+  if (!f)
+    return SPHSOIL_ERR_ARG;
+  if (!f->checked)
+    return SPHSOIL_ERR_STATE;
+  if (value)
+    *value = f->check.p;
+  if (factor)
+    *factor = f->check_factor;
+  if (failed)
+    *failed = f->check.failed;
+  if (wall_seconds)
+    *wall_seconds = f->check.wall;
+  if (stages)
+    *stages = f->check.why;
   return SPHSOIL_OK;
 }
 

@@ -14,6 +14,10 @@
 #include "cli.h"
 #include "sphsoil.h"
 
+/* The default duration check: the lowest failing trial again with the
+ * settling stages twice as long (sphsoil_fos_check_duration). */
+#define FOS_DURATION_CHECK 2.0
+
 enum { EXIT_USAGE = 1, EXIT_CASE = 2, EXIT_UNSTABLE = 3, EXIT_IO = 4, EXIT_STOPPED = 5 };
 enum { EXIT_INTERNAL = 6, EXIT_OUT_OF_RANGE = 7 };
 
@@ -48,7 +52,7 @@ static int exit_for(sphsoil_status st)
 }
 
 static int search_loop(sphsoil_fos *f, const char *cmd, const char *out, int quiet,
-                       int yield_acceleration);
+                       int yield_acceleration, double check);
 
 int fos_run_case(const sphsoil_case *c, const char *case_path, const char *out, int threads,
                  int quiet)
@@ -69,7 +73,7 @@ int fos_run_case(const sphsoil_case *c, const char *case_path, const char *out, 
   if (!quiet)
     printf("%s: stage %d is a strength_reduction stage: searching the factor of safety\n",
            case_path, sphsoil_case_search_stage(c));
-  return search_loop(f, "run", out, quiet, 0);
+  return search_loop(f, "run", out, quiet, 0, FOS_DURATION_CHECK);
 }
 
 int fos_main(int argc, char **argv, int yield_acceleration)
@@ -78,6 +82,7 @@ int fos_main(int argc, char **argv, int yield_acceleration)
   const char *case_path = NULL, *out = NULL;
   double lo = 0, hi = 0, tol = 0;
   int have_range = 0, have_tol = 0, quiet = 0, direction = 0;
+  double check = FOS_DURATION_CHECK;
   long threads = sysconf(_SC_NPROCESSORS_ONLN);
   if (threads < 1)
     threads = 1;
@@ -112,6 +117,14 @@ int fos_main(int argc, char **argv, int yield_acceleration)
         fprintf(stderr, "sphsoil ky: --direction must be +x or -x, got '%s'\n", argv[i]);
         return EXIT_USAGE;
       }
+    } else if (!strcmp(argv[i], "--duration-check") && i + 1 < argc) {
+      if (!parse_double(argv[++i], &check) || !(check > 1.0)) {
+        fprintf(stderr, "sphsoil %s: --duration-check needs a factor > 1, got '%s'\n", cmd,
+                argv[i]);
+        return EXIT_USAGE;
+      }
+    } else if (!strcmp(argv[i], "--no-duration-check")) {
+      check = 0.0;
     } else if (!strcmp(argv[i], "--quiet") || !strcmp(argv[i], "-q")) {
       quiet = 1;
     } else if (argv[i][0] == '-' || case_path) {
@@ -124,7 +137,7 @@ int fos_main(int argc, char **argv, int yield_acceleration)
   if (!case_path) {
     fprintf(stderr,
             "usage: sphsoil %s CASE.json [-o OUT.h5] [--threads N] [--range LO HI] "
-            "[--tolerance T]%s [--quiet]\n",
+            "[--tolerance T]%s [--duration-check K | --no-duration-check] [--quiet]\n",
             cmd, yield_acceleration ? " [--direction +x|-x]" : "");
     return EXIT_USAGE;
   }
@@ -155,13 +168,13 @@ int fos_main(int argc, char **argv, int yield_acceleration)
     return EXIT_USAGE;
   }
   sphsoil_fos_set_threads(f, (int)threads);
-  return search_loop(f, cmd, out, quiet, yield_acceleration);
+  return search_loop(f, cmd, out, quiet, yield_acceleration, check);
 }
 
 /* Run the search f to its end (and its run-out), one line per trial; the
  * exit code.  Destroys f. */
 static int search_loop(sphsoil_fos *f, const char *cmd, const char *out, int quiet,
-                       int yield_acceleration)
+                       int yield_acceleration, double check)
 {
   sphsoil_status st = SPHSOIL_OK;
   g_search = f;
@@ -182,6 +195,26 @@ static int search_loop(sphsoil_fos *f, const char *cmd, const char *out, int qui
       printf("trial %2zu  %s = %-10.6g %-7s  %6.1f s  (%s)\n", i + 1, pname, p,
              failed ? "fails" : "stable", wall, why);
     fflush(stdout);
+  }
+  int checked = 0, still_fails = 1;
+  double check_wall = 0.0;
+  if (st == SPHSOIL_OK && check > 1.0 && sphsoil_fos_result(f, NULL, NULL, NULL) == SPHSOIL_OK) {
+    double p;
+    sphsoil_fos_result(f, NULL, NULL, &p);
+    if (!quiet)
+      printf("duration check: %s = %.6g again with the settling stages %g x as long ...\n", pname,
+             p, check);
+    fflush(stdout);
+    st = sphsoil_fos_check_duration(f, check, &still_fails);
+    if (st == SPHSOIL_OK) {
+      const char *why;
+      sphsoil_fos_duration_check(f, NULL, NULL, NULL, &check_wall, &why);
+      total += check_wall;
+      checked = 1;
+      if (!quiet)
+        printf("duration check: %s  %6.1f s  (%s)\n", still_fails ? "fails" : "stable", check_wall,
+               why);
+    }
   }
   if (st == SPHSOIL_OK && out && sphsoil_fos_has_run_out(f) &&
       sphsoil_fos_result(f, NULL, NULL, NULL) == SPHSOIL_OK) {
@@ -210,7 +243,18 @@ static int search_loop(sphsoil_fos *f, const char *cmd, const char *out, int qui
   } else {
     printf("factor of safety F = %.6g (stable at %.6g, fails at %.6g)\n", v, s_lo, s_hi);
   }
-  printf("trials %zu, wall time %.1f s%s%s\n", sphsoil_fos_trial_count(f), total,
+  if (st == SPHSOIL_OK && checked && !still_fails)
+    fprintf(stderr,
+            "sphsoil %s: warning: the lowest failing trial settles when its settling stages run "
+            "%g x as long: the value is a lower bound for the stated time; lengthen the "
+            "settling stages' duration (docs/design.md section 2.20)\n",
+            cmd, check);
+  else if (st == SPHSOIL_OK && checked && !quiet)
+    printf("duration check: the lowest failing trial fails also with the settling stages %g x as "
+           "long\n",
+           check);
+  printf("trials %zu%s, wall time %.1f s%s%s\n", sphsoil_fos_trial_count(f),
+         checked ? " and the duration check" : "", total,
          out && st == SPHSOIL_OK ? ", mechanism (lowest failing trial) in " : "",
          out && st == SPHSOIL_OK ? out : "");
   sphsoil_fos_destroy(f);

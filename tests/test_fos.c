@@ -18,6 +18,7 @@
 
 #include "bishop.h"
 #include "fos.h"
+#include "h5util.h"
 #include "sphsoil.h"
 #include "testutil.h"
 
@@ -134,6 +135,73 @@ START_TEST(bishop_cohesionless_slope_is_the_infinite_slope)
   const double infk = (1.0 - 0.1 * 0.5) * tan(30.0 * M_PI / 180.0) / (0.5 + 0.1);
   ck_assert_msg(fabs(Fk - infk) <= 0.02 * infk, "F %.5f, infinite slope %.5f", Fk, infk);
   fedisableexcept(FE_ALL_EXCEPT);
+}
+END_TEST
+
+/* The search attribute of a kept result file, parsed (caller deletes). */
+static cJSON *search_attr(const char *path)
+{
+  hid_t file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+  ck_assert(file >= 0);
+  char *js = NULL;
+  ck_assert_int_eq(h5util_read_string_attr(file, "search", &js), 0);
+  H5Fclose(file);
+  cJSON *doc = cJSON_Parse(js);
+  ck_assert_msg(doc != NULL, "the search attribute is not JSON: %s", js);
+  free(js);
+  return doc;
+}
+
+/* The duration check (sphsoil_fos_check_duration): the yield acceleration
+ * of the coarse slope within 0.05 m/s^2 with 3 s settling stages is 2.24
+ * m/s^2, but its lowest failing trial settles when the stage runs 6 s (the
+ * slope creeps for longer the nearer k is to the limit), which the check
+ * reports; a coarse search whose failing trial is far above the limit
+ * still fails.  The result file's search attribute records the check. */
+START_TEST(duration_check)
+{
+  for (int coarse = 0; coarse < 2; coarse++) {
+    sphsoil_case *c = tu_case_json(slope_json);
+    sphsoil_fos *f = NULL;
+    ck_assert_int_eq(sphsoil_fos_create(c, SPHSOIL_SEARCH_ACCELERATION, &f, NULL, 0), SPHSOIL_OK);
+    sphsoil_case_destroy(c);
+    char *out = tu_tmpname(".h5");
+    ck_assert_int_eq(sphsoil_fos_set_output(f, out), SPHSOIL_OK);
+    ck_assert_int_eq(sphsoil_fos_set_tolerance(f, coarse ? 5.0 : 0.05), SPHSOIL_OK);
+    int fails = -1;
+    ck_assert_int_eq(sphsoil_fos_check_duration(f, 2.0, &fails), SPHSOIL_ERR_STATE);
+    ck_assert_int_eq(sphsoil_fos_run(f), SPHSOIL_OK);
+    double k, lo, hi;
+    ck_assert_int_eq(sphsoil_fos_result(f, &k, &lo, &hi), SPHSOIL_OK);
+    ck_assert_int_eq(sphsoil_fos_check_duration(f, 1.0, &fails), SPHSOIL_ERR_ARG);
+    ck_assert_int_eq(sphsoil_fos_duration_check(f, NULL, NULL, NULL, NULL, NULL),
+                     SPHSOIL_ERR_STATE);
+    ck_assert_int_eq(sphsoil_fos_check_duration(f, 2.0, &fails), SPHSOIL_OK);
+    double cv, cf;
+    int cfailed;
+    const char *why;
+    ck_assert_int_eq(sphsoil_fos_duration_check(f, &cv, &cf, &cfailed, NULL, &why), SPHSOIL_OK);
+    printf("duration check: k_y in [%g, %g] with 3 s stages; k = %g with 6 s stages: %s (%s)\n", lo,
+           hi, cv, cfailed ? "fails" : "settles", why);
+    ck_assert_double_eq(cv, hi);
+    ck_assert_double_eq(cf, 2.0);
+    ck_assert_int_eq(cfailed, fails);
+    ck_assert_int_eq(fails, coarse ? 1 : 0);
+    if (!coarse)
+      ck_assert_msg(hi < 2.3, "k_y bracket [%g, %g]", lo, hi);
+    cJSON *doc = search_attr(out);
+    cJSON *dc = cJSON_GetObjectItem(doc, "duration_check");
+    ck_assert_ptr_nonnull(dc);
+    ck_assert_double_eq(cJSON_GetObjectItem(dc, "value")->valuedouble, hi);
+    ck_assert(cJSON_IsBool(cJSON_GetObjectItem(dc, "failed")) &&
+              cJSON_IsTrue(cJSON_GetObjectItem(dc, "failed")) == coarse);
+    ck_assert(cJSON_GetArraySize(cJSON_GetObjectItem(doc, "trials")) ==
+              (int)sphsoil_fos_trial_count(f));
+    cJSON_Delete(doc);
+    sphsoil_fos_destroy(f);
+    remove(out);
+    free(out);
+  }
 }
 END_TEST
 
@@ -400,6 +468,10 @@ START_TEST(search_stage_with_run_out)
   H5Aclose(a);
   ck_assert_double_eq(fa, v);
   H5Fclose(file);
+  cJSON *sd = search_attr(out); /* valid JSON with the run-out beside the trials */
+  ck_assert_ptr_nonnull(cJSON_GetObjectItem(sd, "run_out"));
+  ck_assert_int_eq(cJSON_GetArraySize(cJSON_GetObjectItem(sd, "trials")), 4);
+  cJSON_Delete(sd);
   remove(out);
   free(out);
 }
@@ -463,6 +535,7 @@ int main(void)
   tcase_add_test(tc, bad_input);
   tcase_add_test(tc, search_stage_validated);
   tcase_add_test(tc, search_stage_with_run_out);
+  tcase_add_test(tc, duration_check);
   suite_add_tcase(s, tc);
   return tu_run_suite(s) ? EXIT_FAILURE : EXIT_SUCCESS;
 }

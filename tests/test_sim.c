@@ -549,6 +549,8 @@ START_TEST(failure_search_programs)
   ck_assert_int_eq(run_cli("fos cases/vertical_cut.json --range 2 1", out, sizeof out), 1);
   ck_assert_msg(strstr(out, "range: must be finite") != NULL, "%s", out);
   ck_assert_int_eq(run_cli("ky cases/vertical_cut.json --direction up", out, sizeof out), 1);
+  ck_assert_int_eq(run_cli("fos cases/vertical_cut.json --duration-check 1", out, sizeof out), 1);
+  ck_assert_msg(strstr(out, "--duration-check needs a factor > 1") != NULL, "%s", out);
   ck_assert_int_eq(run_cli("newmark", out, sizeof out), 1);
   ck_assert_int_eq(run_cli("newmark /nonexistent-dir/x.h5 --ky 1", out, sizeof out), 4);
   /* a coarse, quickly settling cut: stable at both ends of [0.5, 0.8] */
