@@ -55,6 +55,8 @@ typedef struct particles {
   double *contact;     /* 4n, friction interfaces (lib/contact.h): the reference position
                           (2), the tangential slip (m) and the share of the interface's
                           length (m, 0: not at an interface) */
+  double *wsn;         /* n, a friction wall particle's normal stress for its strength
+                          (Prakash & Clifton's, lib/walls.c), Pa */
 } particles;
 
 /* One array of the particle state: its name, element size, elements per

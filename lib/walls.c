@@ -25,12 +25,18 @@
  *   free_slip  tau_w = -tau (the mirror image: the traction on the wall
  *              plane is zero); the normal part of v mirrored, the
  *              tangential part v~'s
- *   friction   as no_slip while |tau| <= tau_max = max(0, -sigma_n tan
- *              delta + adhesion); beyond, the particle slides: tau_w =
- *              2 s tau_max - tau (the mean over the plane is s tau_max, s
- *              the sign of tau when it started) and v_t free as in
- *              free_slip, until the soil's slip along t stops or turns
- *              against s.
+ *   friction   as no_slip while the traction it transmits, T (the
+ *              tangential force of its pairs with the soil in the momentum
+ *              sums over the force a uniform shear of 1 Pa would give), is
+ *              within tau_max = max(0, -sigma* tan delta + adhesion);
+ *              beyond, the particle slides: tau_w is set so that T = s
+ *              tau_max (s the sign of T when it started), v_t is free as
+ *              in free_slip and the hourglass damping sees the soil's
+ *              mirrored strain rate, until the soil's slip along t stops or
+ *              turns against s.  sigma* is the normal traction it
+ *              transmits likewise, sigma_n, while it sticks; while it
+ *              slides it follows sigma_n over a slip of a quarter spacing
+ *              (Prakash & Clifton 1993): see wall_friction.
  * A wall particle with no soil in its support carries no stress and its
  * imposed velocity.
  *
@@ -61,9 +67,13 @@
 /* Per particle in s->wall_buf: the normal, the imposed acceleration, v~
  * of this step, the mirror partner, (x_w - x_m) . n and the partner's id
  * (the next search's start) (then 2 per body:
- * the body's normal, and 1 per body: the largest n . x of its
- * particles). */
+ * the body's normal, 1 per body: the largest n . x of its
+ * particles, and last the step of this evaluation, s). */
 #define WALL_BUF 9
+
+/* The slip over which a sliding friction wall particle's strength follows
+ * its normal stress, in lattice spacings (wall_friction). */
+#define WALL_SLIP_LENGTH 0.25
 
 int walls_init(sphsoil_sim *s)
 {
@@ -77,7 +87,7 @@ int walls_init(sphsoil_sim *s)
   s->wall_primed = 1; /* p->wvel: the imposed velocities at the start */
   if (!s->nwall)
     return 0;
-  s->wall_buf = calloc(WALL_BUF * p->n + 3 * s->cfg->nbodies, sizeof *s->wall_buf);
+  s->wall_buf = calloc(WALL_BUF * p->n + 3 * s->cfg->nbodies + 1, sizeof *s->wall_buf);
   if (s->wall_buf)
     for (size_t a = 0; a < p->n; a++)
       s->wall_buf[WALL_BUF * a + 8] = -1.0;
@@ -95,10 +105,11 @@ void walls_list(sphsoil_sim *s)
 }
 
 /* The sums of wall particle a over the soil of its row: S, sum v W,
- * sum r W and (when sig) sum sigma W, sum rho r W and, in the consistent
- * formulation, sum rho Mh^-1 W. */
+ * sum r W and (when sig) sum sigma W, sum rho r W, sum hd W (the
+ * hourglass damping's strain rate) and, in the consistent formulation,
+ * sum rho Mh^-1 W. */
 typedef struct {
-  double S, v[2], r[2], sg[4], rr[2], mi[4];
+  double S, v[2], r[2], sg[4], rr[2], mi[4], hd[3];
 } wall_sums;
 
 static wall_sums wall_row(const sphsoil_sim *s, size_t a, int sig)
@@ -127,6 +138,8 @@ static wall_sums wall_row(const sphsoil_sim *s, size_t a, int sig)
         w.sg[i] += sb[i] * wk;
       w.rr[0] += p->rho[b] * rx * wk;
       w.rr[1] += p->rho[b] * ry * wk;
+      for (int i = 0; i < 3; i++)
+        w.hd[i] += p->hd[3 * b + i] * wk;
       if (mi)
         for (int i = 0; i < 4; i++)
           w.mi[i] += p->rho[b] * p->mi[4 * b + i] * wk;
@@ -252,6 +265,7 @@ void walls_velocity(sphsoil_sim *s, double dt)
   /* the acceleration from the imposed velocities of two evaluations */
   const int primed = dt > 0.0 && s->wall_primed;
   s->wall_primed = 1;
+  s->wall_buf[WALL_BUF * n + 3 * nbod] = dt; /* for wall_friction */
   /* the walls' rows in summation order (as pass 1 would put them; a
    * re-sorted row marks its lane group for copying) */
   for (size_t a = 0; a < n; a++)
@@ -308,14 +322,26 @@ void walls_velocity(sphsoil_sim *s, double dt)
       v[1] = vm[1] + 2.0 * (vin - vmn) * nr[1];
       continue;
     }
-    if (isnan(buf[4]))
-      continue; /* no soil near: the imposed velocity */
+    if (isnan(buf[4])) { /* no soil near: the imposed velocity */
+      if (p->wall[a] == WALL_FRICTION)
+        p->flags[a] &= ~(WALL_FLAG_SLIDING | WALL_FLAG_SLIDE_NEG | WALL_FLAG_COVERED);
+      continue;
+    }
     const double vi[2] = {v[0], v[1]}, vt[2] = {buf[4], buf[5]};
-    if (p->flags[a] & WALL_FLAG_SLIDING) {
-      /* the soil's slip along t = e_z x n, against the wall; sliding
-       * ends when it stops or turns against the traction's sign */
-      const double slip = -(vt[0] - vi[0]) * nr[1] + (vt[1] - vi[1]) * nr[0];
-      if ((p->flags[a] & WALL_FLAG_SLIDE_NEG) ? slip >= 0.0 : slip <= 0.0)
+    /* the soil's slip along t = e_z x n, against the wall */
+    const double us = -(vt[0] - vi[0]) * nr[1] + (vt[1] - vi[1]) * nr[0];
+    if (p->wall[a] == WALL_FRICTION && !(p->flags[a] & WALL_FLAG_COVERED)) {
+      /* soil that reaches the particle while it slips goes on sliding
+       * (Coulomb: the friction, at most tau_max, has to stop it; as a
+       * no-slip ghost the particle would stop it at once, with the
+       * viscosity and the hourglass damping beyond the bound) */
+      p->flags[a] |= WALL_FLAG_COVERED;
+      if (us != 0.0)
+        p->flags[a] |= WALL_FLAG_SLIDING | (us < 0.0 ? WALL_FLAG_SLIDE_NEG : 0u);
+    } else if (p->flags[a] & WALL_FLAG_SLIDING) {
+      /* sliding ends when the slip stops or turns against the traction's
+       * sign */
+      if ((p->flags[a] & WALL_FLAG_SLIDE_NEG) ? us >= 0.0 : us <= 0.0)
         p->flags[a] &= ~(WALL_FLAG_SLIDING | WALL_FLAG_SLIDE_NEG);
     }
     const int slip = p->wall[a] == WALL_FREE_SLIP ||
@@ -333,6 +359,145 @@ void walls_velocity(sphsoil_sim *s, double dt)
   }
 }
 
+/* The stress term S = X M^-T / r of the symmetric stress X (xx yy xy)
+ * with the inverse correction M (xx xy yx yy), ir = 1 / r: S as the
+ * momentum sums take it (xx xy yx yy; lib/pair_laws.h, law_momentum). */
+static void wall_term(double xx, double yy, double xy, const double M[4], double ir, double S[4])
+{
+  S[0] = (xx * M[0] + xy * M[1]) * ir;
+  S[1] = (xx * M[2] + xy * M[3]) * ir;
+  S[2] = (xy * M[0] + yy * M[1]) * ir;
+  S[3] = (xy * M[2] + yy * M[3]) * ir;
+}
+
+/* u . (S g) */
+static double wall_dot(const double S[4], double ux, double uy, double gx, double gy)
+{
+  return ux * (S[0] * gx + S[1] * gy) + uy * (S[2] * gx + S[3] * gy);
+}
+
+/* The friction condition of wall particle a (docs/design.md section
+ * 2.11): w its sums over the soil (S > 0), sg its stress as a no-slip
+ * wall's (xx yy zz xy), replaced by the sliding one; mw its Mh^-1, rho
+ * its density, n the wall's normal.
+ *
+ * The soil feels the wall through the pairs of the momentum sums: on soil
+ * particle b, m_b m_a (S_b + S_a) F_ab (x_b - x_a) (lib/pair_laws.h), so
+ * the plane's traction is the mean of the two sides' stresses over the
+ * pairs, not the wall particle's own.  The particle's pairs give the
+ * forces f_t, f_n along t and n; divided by l_t, l_n, the same sums for a
+ * uniform shear n (x) t + t (x) n of 1 Pa and a uniform normal stress n
+ * (x) n of 1 Pa on both sides, they are the traction it transmits, T =
+ * f_t / l_t and sigma_n = f_n / l_n (on the soil's lattice at rest, the
+ * uniform stress's own).  It slides when |T| > tau_max(sigma*), and then
+ * tau_w changes by (s tau_max - T) l_t / l_tw (l_tw: the wall's share of
+ * l_t) so that the pairs carry T = s tau_max exactly.  Two measures of
+ * the wall's stress beyond the plane do not serve: the extrapolated shear
+ * tau (its layer term assumes the soil moves with the wall, while a block
+ * that slides accelerates past it), and the normal stress sigma_w at the
+ * particle's depth behind the plane (rho g depth above the plane's).
+ *
+ * sigma* is sigma_n while the particle sticks; while it slides, over a
+ * slip ds = |t . (v~ - v_imposed)| dt,
+ *
+ *   sigma* <- sigma_n + (sigma* - sigma_n) exp(-ds / (l dx)),
+ *
+ * the strength following the normal stress over a slip of l = 0.25
+ * spacings (WALL_SLIP_LENGTH; Prakash & Clifton 1993, ASME AMD 165,
+ * 33-48; Rice, Lapusta & Ranjith 2001, J. Mech. Phys. Solids 49,
+ * 1865-1898, eq. 4): with a strength that follows sigma_n at once, steady
+ * sliding of an elastic body on the plane is unstable (Adams 1995, J.
+ * Appl. Mech. 62, 867-872), and a block that slides rings in rocking and
+ * bouncing at its own periods, growing until the plane goes into tension.
+ * The memory costs a bias where sigma_n varies along the slip: the
+ * particle's strength is that of the ground it slid over. */
+static void wall_friction(sphsoil_sim *s, size_t a, const wall_sums *w, double sg[4],
+                          const double mw[4], double rho, double nx, double ny)
+{
+  particles *p = &s->p;
+  const nbr_list *nb = &s->nbr;
+  const cfg_body *bd = &s->cfg->bodies[p->body[a]];
+  const int cons = s->cfg->formulation == FORMULATION_CONSISTENT;
+  const double tx = -ny, ty = nx, ir = 1.0 / rho;
+  /* the unit shear and normal stresses on the plane */
+  const double et[3] = {2.0 * nx * tx, 2.0 * ny * ty, nx * ty + ny * tx};
+  const double en[3] = {nx * nx, ny * ny, nx * ny};
+  double Sw[4], Kw[4], Nw[4];
+  wall_term(sg[0], sg[1], sg[3], mw, ir, Sw);
+  wall_term(et[0], et[1], et[2], mw, ir, Kw);
+  wall_term(en[0], en[1], en[2], mw, ir, Nw);
+  double ft = 0.0, fn = 0.0, lt = 0.0, ln = 0.0, ltw = 0.0;
+  const double xa = p->pos[2 * a], ya = p->pos[2 * a + 1];
+  for (uint64_t q = nb->start[a]; q < nb->start[a + 1]; q++) {
+    const size_t b = nb->j[q];
+    if (p->kind[b] != KIND_SOIL)
+      continue;
+    const double rx = nbr_dx(&s->per, p->pos[2 * b], xa), ry = p->pos[2 * b + 1] - ya;
+    double wk, fk;
+    kernel_wf(&s->k, sqrt(rx * rx + ry * ry), &wk, &fk);
+    if (!(wk > 0.0))
+      continue;
+    const double gx = p->mass[b] * fk * rx, gy = p->mass[b] * fk * ry;
+    const double irb = 1.0 / p->rho[b];
+    double Sb[4], Kb[4], Nb[4];
+    if (cons) {
+      const double *mb = p->mi + 4 * b;
+      for (int i = 0; i < 4; i++)
+        Sb[i] = p->st[4 * b + i];
+      wall_term(et[0], et[1], et[2], mb, irb, Kb);
+      wall_term(en[0], en[1], en[2], mb, irb, Nb);
+    } else { /* sigma / rho^2 */
+      const double *sr = p->sr + 3 * b, mb[4] = {irb, 0.0, 0.0, irb};
+      Sb[0] = sr[0];
+      Sb[1] = Sb[2] = sr[2];
+      Sb[3] = sr[1];
+      wall_term(et[0], et[1], et[2], mb, irb, Kb);
+      wall_term(en[0], en[1], en[2], mb, irb, Nb);
+    }
+    ft += wall_dot(Sb, tx, ty, gx, gy) + wall_dot(Sw, tx, ty, gx, gy);
+    fn += wall_dot(Sb, nx, ny, gx, gy) + wall_dot(Sw, nx, ny, gx, gy);
+    ltw += wall_dot(Kw, tx, ty, gx, gy);
+    lt += wall_dot(Kb, tx, ty, gx, gy) + wall_dot(Kw, tx, ty, gx, gy);
+    ln += wall_dot(Nb, nx, ny, gx, gy) + wall_dot(Nw, nx, ny, gx, gy);
+  }
+  if (lt == 0.0 || ln == 0.0 || ltw == 0.0)
+    return; /* no pair that carries a traction: as no_slip */
+  const double T = ft / lt, sn = fn / ln;
+  unsigned *fl = p->flags + a;
+  double *ss = p->wsn + a;
+  if (!(*fl & WALL_FLAG_SLIDING)) {
+    *ss = sn;
+  } else {
+    const double *buf = s->wall_buf + WALL_BUF * a, *vi = p->wvel + 2 * a;
+    const double dt = s->wall_buf[WALL_BUF * p->n + 3 * s->cfg->nbodies];
+    const double ds = fabs(tx * (buf[4] - vi[0]) + ty * (buf[5] - vi[1])) * dt;
+    *ss = sn + (*ss - sn) * exp(-ds / (WALL_SLIP_LENGTH * s->cfg->dx));
+  }
+  const double lim = fmax(0.0, -*ss * bd->wall_tan_delta + bd->wall_adhesion);
+  if (!(*fl & WALL_FLAG_SLIDING) && fabs(T) > lim)
+    *fl |= WALL_FLAG_SLIDING | (T < 0.0 ? WALL_FLAG_SLIDE_NEG : 0u);
+  if (!(*fl & WALL_FLAG_SLIDING))
+    return;
+  const double dtau = (((*fl & WALL_FLAG_SLIDE_NEG) ? -lim : lim) - T) * lt / ltw;
+  sg[0] += dtau * et[0];
+  sg[1] += dtau * et[1];
+  sg[3] += dtau * et[2];
+  /* the hourglass damping (lib/pair_laws.h) sees e_ab = v_ab - (L_a +
+   * L_b) / 2 x_ab: with the ghosts' own L, from their rows over the wall's
+   * deeper particles at the imposed velocity, it drags the soil along the
+   * slip; the soil's strain rate mirrored by R = I - 2 n (x) n is that of
+   * the mirrored velocity field the ghosts carry */
+  const double iS = 1.0 / w->S;
+  const double H[4] = {w->hd[0] * iS, 0.5 * w->hd[1] * iS, 0.5 * w->hd[1] * iS, w->hd[2] * iS};
+  const double R[4] = {1.0 - 2.0 * nx * nx, -2.0 * nx * ny, -2.0 * nx * ny, 1.0 - 2.0 * ny * ny};
+  const double T2[4] = {R[0] * H[0] + R[1] * H[2], R[0] * H[1] + R[1] * H[3],
+                        R[2] * H[0] + R[3] * H[2], R[2] * H[1] + R[3] * H[3]};
+  double *hd = p->hd + 3 * a;
+  hd[0] = T2[0] * R[0] + T2[1] * R[2];
+  hd[1] = 2.0 * (T2[0] * R[1] + T2[1] * R[3]);
+  hd[2] = T2[2] * R[1] + T2[3] * R[3];
+}
+
 void walls_stress(sphsoil_sim *s, const double g[2])
 {
   if (!s->nwall)
@@ -344,7 +509,6 @@ void walls_stress(sphsoil_sim *s, const double g[2])
   for (size_t a = 0; a < n; a++) {
     if (!p->wall[a])
       continue;
-    const cfg_body *bd = &s->cfg->bodies[p->body[a]];
     const double *buf = s->wall_buf + WALL_BUF * a;
     double *sg = p->sig + 4 * a;
     const double rho = s->mats[p->mat[a]].rho0;
@@ -391,16 +555,8 @@ void walls_stress(sphsoil_sim *s, const double g[2])
       const double tx = -ny, ty = nx;
       const double tau = tx * (sxx * nx + sxy * ny) + ty * (sxy * nx + syy * ny);
       double tau_w = tau;
-      if (p->wall[a] == WALL_FREE_SLIP) {
+      if (p->wall[a] == WALL_FREE_SLIP)
         tau_w = -tau;
-      } else if (p->wall[a] == WALL_FRICTION) {
-        const double sn = nx * (sxx * nx + sxy * ny) + ny * (sxy * nx + syy * ny);
-        const double lim = fmax(0.0, -sn * bd->wall_tan_delta + bd->wall_adhesion);
-        if (!(p->flags[a] & WALL_FLAG_SLIDING) && fabs(tau) > lim)
-          p->flags[a] |= WALL_FLAG_SLIDING | (tau < 0.0 ? WALL_FLAG_SLIDE_NEG : 0u);
-        if (p->flags[a] & WALL_FLAG_SLIDING)
-          tau_w = 2.0 * ((p->flags[a] & WALL_FLAG_SLIDE_NEG) ? -lim : lim) - tau;
-      }
       /* tau replaced: sigma += (tau_w - tau) (n (x) t + t (x) n) */
       const double dt = tau_w - tau;
       sxx += dt * 2.0 * nx * tx;
@@ -410,6 +566,12 @@ void walls_stress(sphsoil_sim *s, const double g[2])
       sg[1] = syy;
       sg[2] = w.sg[2] * iS;
       sg[3] = sxy;
+      if (p->wall[a] == WALL_FRICTION) {
+        double mw[4] = {1.0 / rho, 0.0, 0.0, 1.0 / rho};
+        if (consistent)
+          wall_mirror_mi(&w, nx, ny, rho, mw);
+        wall_friction(s, a, &w, sg, mw, rho, nx, ny);
+      }
     }
     const double ir2 = 1.0 / (rho * rho);
     p->sr[3 * a] = sg[0] * ir2;

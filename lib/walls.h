@@ -31,6 +31,9 @@
 #define WALL_FLAG_SLIDING 0x80000000u
 /* ... and the sign of its tangential traction then was negative. */
 #define WALL_FLAG_SLIDE_NEG 0x40000000u
+/* A friction wall particle with soil in its support at the last rates (a
+ * particle that the soil reaches while it slips starts sliding). */
+#define WALL_FLAG_COVERED 0x20000000u
 
 /* Once the particles have their imposed velocities at the start: those
  * kept, the walls counted, their scratch (6 n + 2 nbodies doubles); 0 or -1 (out of

@@ -13,6 +13,10 @@
  *    a slowly ramped horizontal acceleration: it starts to slide at k_h =
  *    tan(delta) + adhesion / sigma_n within 3 %, the wall's traction never
  *    above tan(delta) |R_y| + adhesion B before;
+ *  - cases/friction_block_pulse.json, a stiff block on a friction wall
+ *    under one rectangular pulse: it slides Newmark's rigid-block
+ *    displacement within 10 %, the wall's mean R_x / R_y while it slides
+ *    tan(delta) within 3 %;
  *  - cases/compression_symmetry_half.json against _full: a half model
  *    with a free-slip symmetry wall has the full model's limit load
  *    within 1 %; where walls meet the particles of two wall bodies do
@@ -286,6 +290,43 @@ START_TEST(friction_block_slides)
 }
 END_TEST
 
+START_TEST(friction_block_pulse)
+{
+  feenableexcept(FE_INVALID | FE_DIVBYZERO | FE_OVERFLOW);
+  sphsoil_case *c = tu_case_file("cases/friction_block_pulse.json");
+  sphsoil_sim *s = tu_sim(c);
+  sphsoil_case_destroy(c);
+  sphsoil_sim_set_threads(s, 2);
+  ck_assert_int_eq(sphsoil_sim_run(s), SPHSOIL_OK);
+  /* Newmark (1965): a rigid block with yield acceleration N = g tan(delta)
+   * under a pulse A for t0 slides V^2 / (2 N) (1 - N / A), V = A t0 */
+  const double tand = tan(6.916459769579077 * M_PI / 180), N = 9.81 * tand;
+  const double A = 3.217, t0 = 0.173, V = A * t0, d_ref = V * V / (2 * N) * (1 - N / A);
+  size_t n;
+  double *t = tu_series(s, "time", &n), *d = tu_series(s, "block_displacement", &n);
+  double *rx = tu_series(s, "base_reaction_x", &n), *ry = tu_series(s, "base_reaction_y", &n);
+  /* the wall's traction while the block slides (its mean velocity above
+   * 1 cm/s) */
+  double sx = 0.0, sy = 0.0;
+  for (size_t i = 1; i < n; i++)
+    if (t[i] > t[i - 1] && (d[i] - d[i - 1]) / (t[i] - t[i - 1]) > 0.01) {
+      sx += rx[i];
+      sy += ry[i];
+    }
+  const double ratio = -sx / sy;
+  printf("friction block pulse: slides %.5f m (%.4f of Newmark's %.5f m); mean R_x / R_y while it "
+         "slides %.4f (%.4f of tan(delta) = %.4f)\n",
+         d[n - 1], d[n - 1] / d_ref, d_ref, ratio, ratio / tand, tand);
+  ck_assert_msg(fabs(d[n - 1] / d_ref - 1) < 0.10, "slid %g m vs %g m", d[n - 1], d_ref);
+  ck_assert_msg(fabs(ratio / tand - 1) < 0.03, "R_x / R_y %g vs tan(delta) %g", ratio, tand);
+  free(t);
+  free(d);
+  free(rx);
+  free(ry);
+  sphsoil_sim_destroy(s);
+}
+END_TEST
+
 /* The series name at its last row and its largest value up to there. */
 static double series_last(const sphsoil_sim *s, const char *name, double *max)
 {
@@ -431,6 +472,7 @@ int main(void)
   tcase_add_test(tc, compression_free_slip);
   tcase_add_test(tc, compression_free_slip_case2);
   tcase_add_test(tc, friction_block_slides);
+  tcase_add_test(tc, friction_block_pulse);
   tcase_add_test(tc, symmetry_plane);
   suite_add_tcase(s, tc);
   return tu_run_suite(s) ? EXIT_FAILURE : EXIT_SUCCESS;
