@@ -391,7 +391,9 @@ static double wall_dot(const double S[4], double ux, double uy, double gx, doubl
  * f_t / l_t and sigma_n = f_n / l_n (on the soil's lattice at rest, the
  * uniform stress's own).  It slides when |T| > tau_max(sigma*), and then
  * tau_w changes by (s tau_max - T) l_t / l_tw (l_tw: the wall's share of
- * l_t) so that the pairs carry T = s tau_max exactly.  Two measures of
+ * l_t) so that the pairs carry T = s tau_max exactly (their stress terms:
+ * the viscosity, the hourglass damping and the quadratic correction's
+ * terms are not in f_t).  Two measures of
  * the wall's stress beyond the plane do not serve: the extrapolated shear
  * tau (its layer term assumes the soil moves with the wall, while a block
  * that slides accelerates past it), and the normal stress sigma_w at the
