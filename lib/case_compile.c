@@ -165,6 +165,7 @@ void case_compile_material(case_vctx *v, const cJSON *m, const char *path, cfg_m
   out->young = num(m, "young", 0.0);
   out->poisson = num(m, "poisson", 0.0);
   out->k0 = num(m, "k0", -1.0);
+  out->tan_phi = tan(num(m, "friction_angle", 0.0) * DEG2RAD);
   if (!out->model)
     return; /* missing or not a model: reported by the schema walk */
   if (out->model->params_size) {
@@ -202,6 +203,7 @@ static void compile_lattice(const cJSON *root, cfg_case *cfg)
   /* linear unless asked for (docs/design.md section 2.5) */
   cfg->correction_quadratic = enum_of(nm, "correction_order", "numerics.correction_order", 1) == 0;
   cfg->hourglass = num(nm, "hourglass", 1.0);
+  cfg->front_friction = enum_of(nm, "front", "numerics.front", 0) == 1;
   cfg->cfl = num(nm, "cfl", 0.2);
   cfg->dt = num(nm, "dt", 0.0);
   cfg->max_speed_factor = num(nm, "max_speed_factor", 1.0);

@@ -90,6 +90,8 @@ typedef struct cfg_material {
   double young;                  /* Pa */
   double poisson;                /* - */
   double k0;                     /* K0 for initial stress; < 0 means nu / (1 - nu) */
+  double tan_phi;                /* tan of its friction_angle (0 without one): the contact
+                                    friction of numerics.front (lib/front.c) */
   void *params;                  /* the model's parameter block (owned; NULL when none) */
   size_t params_size;            /* its bytes: the model's params_size */
 } cfg_material;
@@ -198,6 +200,7 @@ typedef struct cfg_case {
   int gradient_correction;                /* Bonet-Lok corrected velocity gradient */
   int correction_quadratic;               /* the quadratic correction (consistent formulation) */
   double hourglass;                       /* coefficient of the zero-energy-mode damping; 0 = off */
+  int front_friction;                     /* numerics.front "friction" (lib/front.c) */
   double cfl;                             /* dt = cfl h / max(c + |v|) */
   double dt;                              /* s; 0 = from the CFL condition */
   double max_speed_factor;                /* blow-up when |v| > factor * c_max */

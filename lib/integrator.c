@@ -31,6 +31,7 @@
 #include "parallel.h"
 #include "sim_state.h"
 #include "contact.h"
+#include "front.h"
 #include "walls.h"
 
 /* External (body) acceleration of soil particles at stage-local time. */
@@ -170,9 +171,10 @@ static int rates(sphsoil_sim *s, double dt, double *stress_work, long *bad, mech
     ext_accel(s, s->t - s->stage_t0, g);
     walls_stress(s, g);
   }
-  /* kick 2 in the forces' region: not where walls (walls_restore) or
-   * interfaces (contact_forces) act on the forces between the two */
-  if (then && !s->nwall && !s->ncontact && *bad < 0 &&
+  /* kick 2 in the forces' region: not where walls (walls_restore),
+   * interfaces (contact_forces) or the front's friction (front_forces) act
+   * on the forces between the two */
+  if (then && !s->nwall && !s->ncontact && !s->cfg->front_friction && *bad < 0 &&
       mech_forces_then(s, s->work + s->p.n, then)) {
     /* one region did both: its wall time split as thread 0's */
     const double t = timers_now(), wall = t - t0;
@@ -185,6 +187,11 @@ static int rates(sphsoil_sim *s, double dt, double *stress_work, long *bad, mech
   mech_forces(s, s->work + s->p.n);
   contact_forces(s);
   walls_restore(s, dt);
+  if (s->cfg->front_friction) {
+    double g[2];
+    ext_accel(s, s->t - s->stage_t0, g);
+    front_forces(s, dt, g);
+  }
   timers_lap(tm, PH_FORCES, &t0);
   return SPHSOIL_OK;
 }

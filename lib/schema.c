@@ -121,6 +121,13 @@ static const schema_key base_keys[] = {
              "surfaces do not soften bending), the momentum equation its dual; it needs the "
              "consistent formulation and the correction.  Not the default: it diffuses shear "
              "bands and slows the settling of a coarse slope (docs/design.md section 2.5)."},
+    {"numerics.front", T(ENUM), DEF("\"none\""), .values = "none|friction",
+     .help = "friction: a soil particle whose correction matrix cannot be inverted (det <= "
+             "0.25: it has lost its support, the tip of a run-out front, a fragment) meets "
+             "its supported neighbours as a Coulomb contact: the tangential part of their "
+             "pair forces on it is replaced by a friction of at most tan(friction_angle) of "
+             "its material times its normal push, against their mean velocity (the reaction "
+             "shared among them); none: the SPH forces alone (docs/design.md section 2.10)."},
     {"numerics.cfl", T(NUMBER), DEF("0.2"), GT(0), LE(0.5),
      .help = "Courant number C of dt = C h / max(c + \\|v\\|)."},
     {"numerics.dt", T(NUMBER), OPT, GT(0), .units = "s",
