@@ -6,30 +6,31 @@
  * A soil particle whose correction matrix M = sum_b m_b (x_b - x_a) (x)
  * grad_a W_ab, normalised by the summation sum_b m_b W_ab, has det <=
  * FRONT_DET_MIN is unsupported: too few neighbours, or neighbours on a
- * line only (the tip of a run-out front, a fragment).  Its stress is that
- * of a deposit one particle thick, and the pair forces of the rows under
- * it hold it up across a gap of about 2 dx without rubbing, so it slides
- * on faster than the mass behind.  Its contact with its supported
+ * line only (the tip of a run-out front, a fragment), whose stress is that
+ * of a deposit one particle thick.  Its contact with its supported
  * neighbours b (imposed particles, and soil particles that are not
  * unsupported) becomes a Coulomb contact.  With the weights w_b = V_b
  * W_ab (V_b = m_b / rho_b):
  *
  *   n    the unit vector along sum_b w_b (x_a - x_b) (the support's side),
  *   v_s  = sum_b w_b v_b / sum_b w_b, u_t the tangential part of v_a - v_s,
- *   f    = sum_b m_b (S_a + S_b) . grad_a W_ab, the stress part of the pair
- *          forces of the support on a (section 2.10), N = f . n its push
- *          (only N > 0 makes a contact) and T = f - N n its tangential part,
- *   o    the tangential part of everything else on a (the other pair
- *          forces, viscosity, the body acceleration g),
+ *   N    = a_int . n, the normal push of all its pair forces (only N > 0
+ *          makes a contact),
+ *   f    = sum_u m_u (S_a + S_u) . grad_a W_au over its unsupported
+ *          neighbours u, the stress part of their pair forces (section
+ *          2.10),
+ *   T    the tangential part of a_int - f, what the support gives it,
+ *   o    the tangential part of f + g (g the body acceleration),
  *
  * the contact's tangential acceleration is the one that would stop the
- * slip within the step, T* = -(u_t / dt + o), where |T*| <= tan(phi) N
- * (stick), else tan(phi) N along T* (slip), phi the friction angle of a's
- * material; a gets T_c - T in place of T, and the support the reaction
- * -m_a (T_c - T), shared by w_b / sum w_b, so momentum is kept.  The
- * power of these forces, sum m dv . v (with the reaction m_a (T_c - T) .
- * (v_a - v_s)), is booked as damping dissipation.  Serial loops in solver
- * order (results do not depend on threads).
+ * slip within the step, T* = -(u_t / dt + o), kept where |T*| <= tan(phi)
+ * N (stick) and scaled to tan(phi) N otherwise (slip), phi the friction
+ * angle of a's material; a gets T* in place of T, and the support the
+ * reaction -m_a (T* - T), shared by w_b / sum w_b, so momentum is kept.
+ * The power of these forces, sum m dv . v (the pair's m_a (T* - T) . (v_a
+ * - v_s)), is booked as damping dissipation; it is not of one sign (where
+ * the SPH forces resisted the slip more than tan(phi) N it gives energy
+ * back).  Serial loops in solver order (results do not depend on threads).
  */
 #include <math.h>
 #include <string.h>
@@ -86,7 +87,9 @@ static inline void stress_term(const sphsoil_sim *s, size_t a, double S[4])
   }
 }
 
-/* What the supported neighbours of a give it (the head comment). */
+/* What the neighbours of a give it (the head comment): the support's
+ * weights, weighted velocity and offset sums, and the stress part f of
+ * the unsupported neighbours' pair forces. */
 typedef struct front_contact {
   double sw, sv[2], sn[2], f[2];
 } front_contact;
