@@ -1147,6 +1147,7 @@ static void compile_interfaces(case_vctx *v, const cJSON *root, cfg_case *cfg)
     out->friction = enum_of(e, "type", "interfaces[].type", 1);
     out->tan_delta = tan(num(e, "delta", 0.0) * DEG2RAD);
     out->adhesion = num(e, "adhesion", 0.0);
+    out->normal_lag = num(e, "normal_lag", 0.01);
   }
 }
 

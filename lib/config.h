@@ -127,10 +127,11 @@ typedef struct cfg_body {
 /* A contact between two soil bodies (docs/design.md section 2.11). */
 #define CFG_MAX_INTERFACES 8
 typedef struct cfg_interface {
-  int body, on;     /* indices into cfg_case.bodies: the sliding body, the one below */
-  int friction;     /* 0: bonded (as without the entry), 1: Coulomb friction */
-  double tan_delta; /* tan of the interface friction angle */
-  double adhesion;  /* Pa */
+  int body, on;      /* indices into cfg_case.bodies: the sliding body, the one below */
+  int friction;      /* 0: bonded (as without the entry), 1: Coulomb friction */
+  double tan_delta;  /* tan of the interface friction angle */
+  double adhesion;   /* Pa */
+  double normal_lag; /* s: the time over which the strength follows the normal force */
 } cfg_interface;
 
 typedef struct cfg_stage {

@@ -14,9 +14,13 @@
  *   f_t   = -k w_ab ((r - r0) . t - s_a) (s_a: a's slip along t)
  *
  * the force on a being f_n n + f_t t and on b its opposite.  Coulomb's
- * bound on a's sums, |sum_b f_t| <= tan(delta) sum_b f_n + adhesion A_a
- * (A_a a's share of the interface's length), is kept by moving s_a so
- * that the sum sits on the bound when the trial exceeds it.  k is the
+ * bound on a's sums, |sum_b f_t| <= tan(delta) N_a + adhesion A_a (A_a
+ * a's share of the interface's length), is kept by moving s_a so that the
+ * sum sits on the bound when the trial exceeds it.  N_a follows sum_b f_n
+ * over the interface's normal_lag T, dN_a/dt = (sum_b f_n - N_a) / T (the
+ * regularisation of Prakash & Clifton 1993, Ranjith & Rice 2001: steady
+ * Coulomb sliding of two different elastic bodies is unstable, and with
+ * T = 0 the sliding block hops on the interface).  k is the
  * smaller P-wave modulus of the two materials (a traction k pen / dx on a
  * particle's dx of interface), which keeps the pair's frequency at the
  * bodies' own c / dx.
@@ -28,6 +32,10 @@
 #include "contact.h"
 
 #include "sim_state.h"
+
+/* per particle in p->contact: x0, y0, the slip s_a, the share A_a, the
+ * lagged normal force N_a (particles.h) */
+#define CT_N 5
 
 static double pmod(const cfg_material *m)
 {
@@ -44,9 +52,10 @@ int contact_init(sphsoil_sim *s)
   for (size_t i = 0; i < cfg->ninterfaces; i++)
     s->ncontact += cfg->interfaces[i].friction != 0;
   for (size_t a = 0; a < n; a++) {
-    p->contact[4 * a] = p->pos[2 * a];
-    p->contact[4 * a + 1] = p->pos[2 * a + 1];
-    p->contact[4 * a + 2] = p->contact[4 * a + 3] = 0.0;
+    p->contact[CT_N * a] = p->pos[2 * a];
+    p->contact[CT_N * a + 1] = p->pos[2 * a + 1];
+    p->contact[CT_N * a + 2] = p->contact[CT_N * a + 3] = 0.0;
+    p->contact[CT_N * a + 4] = -1.0;
   }
   if (!s->ncontact)
     return 0;
@@ -78,7 +87,7 @@ int contact_init(sphsoil_sim *s)
         ny += ry * wk;
         sw += wk;
       }
-      p->contact[4 * a + 3] = sw; /* for the shares below */
+      p->contact[CT_N * a + 3] = sw; /* for the shares below */
       w0 = fmax(w0, sw);
     }
     const double m = hypot(nx, ny);
@@ -104,16 +113,16 @@ int contact_init(sphsoil_sim *s)
      * plus one spacing */
     double tmin = HUGE_VAL, tmax = -HUGE_VAL, tot = 0.0;
     for (size_t a = 0; a < n; a++)
-      if ((size_t)p->body[a] == A && p->contact[4 * a + 3] > 0.0) {
+      if ((size_t)p->body[a] == A && p->contact[CT_N * a + 3] > 0.0) {
         const double tt = -g[1] * p->pos[2 * a] + g[0] * p->pos[2 * a + 1];
         tmin = fmin(tmin, tt);
         tmax = fmax(tmax, tt);
-        tot += p->contact[4 * a + 3];
+        tot += p->contact[CT_N * a + 3];
       }
     const double len = tot > 0.0 ? tmax - tmin + cfg->dx : 0.0;
     for (size_t a = 0; a < n; a++)
       if ((size_t)p->body[a] == A)
-        p->contact[4 * a + 3] = tot > 0.0 ? p->contact[4 * a + 3] * len / tot : 0.0;
+        p->contact[CT_N * a + 3] = tot > 0.0 ? p->contact[CT_N * a + 3] * len / tot : 0.0;
   }
   return 0;
 }
@@ -140,7 +149,7 @@ void contact_list(sphsoil_sim *s)
  * (below = 0) or of the body below it (1), by its reference position. */
 static int ct_row(const particles *p, const double *g, size_t a, int below)
 {
-  const double nx0 = g[0] * p->contact[4 * a] + g[1] * p->contact[4 * a + 1];
+  const double nx0 = g[0] * p->contact[CT_N * a] + g[1] * p->contact[CT_N * a + 1];
   return below ? nx0 >= g[5] : nx0 <= g[4];
 }
 
@@ -154,7 +163,7 @@ static int ct_pair(const sphsoil_sim *s, const double *g, size_t a, size_t b, do
   const double ry = p->pos[2 * a + 1] - p->pos[2 * b + 1], r2 = rx * rx + ry * ry;
   if (r2 >= s->k.support * s->k.support)
     return 0;
-  const double *ca = p->contact + 4 * a, *cb = p->contact + 4 * b;
+  const double *ca = p->contact + CT_N * a, *cb = p->contact + CT_N * b;
   const double dx = rx - nbr_dx(&s->per, ca[0], cb[0]), dy = ry - (ca[1] - cb[1]);
   *w = kernel_w(&s->k, sqrt(r2)) / g[3];
   *pen = -(dx * g[0] + dy * g[1]);
@@ -190,24 +199,28 @@ static void ct_force(const sphsoil_sim *s, const double *g, size_t a, size_t b, 
   *ft = -k * w * (ut - sl) - c * (-vx * g[1] + vy * g[0]);
 }
 
-void contact_forces(sphsoil_sim *s)
+void contact_forces(sphsoil_sim *s, double dt)
 {
+  s->ct_power = 0.0;
   if (!s->ncontact)
     return;
   const cfg_case *cfg = s->cfg;
   particles *p = &s->p;
   const size_t n = p->n;
+  double power = 0.0;
   for (size_t i = 0; i < cfg->ninterfaces; i++) {
     const cfg_interface *it = &cfg->interfaces[i];
     if (!it->friction)
       continue;
     const double *g = s->ct_geo + 6 * i, k = g[2];
+    /* the lagged normal force's step: N += (1 - exp(-dt / T)) (sum f_n - N) */
+    const double lag = it->normal_lag > 0.0 ? -expm1(-dt / it->normal_lag) : 1.0;
     for (size_t a = 0; a < n; a++) {
       if (p->body[a] != it->body || !ct_row(p, g, a, 0))
         continue;
       /* the trial sums at the slip so far, then the slip that keeps
        * Coulomb's bound: sum f_t = -k (U - W s) + D, D the dashpots' */
-      double *sl = p->contact + 4 * a + 2;
+      double *sl = p->contact + CT_N * a + 2;
       double fn_sum = 0.0, ft_sum = 0.0, U = 0.0, W = 0.0;
       for (size_t b = 0; b < n; b++) {
         double w, pen, ut, fn, ft;
@@ -219,9 +232,15 @@ void contact_forces(sphsoil_sim *s)
         U += w * ut;
         W += w;
       }
+      /* the normal force the strength follows (0 while a's pairs are open) */
+      double *nl = p->contact + CT_N * a + 4;
+      if (*nl < 0.0 || lag == 1.0)
+        *nl = fn_sum;
+      else
+        *nl += lag * (fn_sum - *nl);
       if (!(W > 0.0))
         continue;
-      const double cap = fn_sum * it->tan_delta + it->adhesion * p->contact[4 * a + 3];
+      const double cap = *nl * it->tan_delta + it->adhesion * p->contact[CT_N * a + 3];
       if (fabs(ft_sum) > cap) {
         const double D = ft_sum + k * (U - W * sl[0]);
         sl[0] = ((ft_sum > 0.0 ? cap : -cap) - D + k * U) / (k * W);
@@ -237,7 +256,10 @@ void contact_forces(sphsoil_sim *s)
         p->acc_int[2 * a + 1] += fy / p->mass[a];
         p->acc_int[2 * b] -= fx / p->mass[b];
         p->acc_int[2 * b + 1] -= fy / p->mass[b];
+        power +=
+            fx * (p->vel[2 * a] - p->vel[2 * b]) + fy * (p->vel[2 * a + 1] - p->vel[2 * b + 1]);
       }
     }
   }
+  s->ct_power = power;
 }

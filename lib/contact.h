@@ -26,6 +26,6 @@ int contact_init(sphsoil_sim *s);
  * as walls_list, those of two consistent-formulation walls). */
 void contact_list(sphsoil_sim *s);
 /* The contact forces into p->acc_int. */
-void contact_forces(sphsoil_sim *s);
+void contact_forces(sphsoil_sim *s, double dt);
 
 #endif

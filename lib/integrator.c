@@ -183,7 +183,7 @@ static int rates(sphsoil_sim *s, double dt, double *stress_work, long *bad, mech
     return SPHSOIL_OK;
   }
   mech_forces(s, s->work + s->p.n);
-  contact_forces(s);
+  contact_forces(s, dt);
   walls_restore(s, dt);
   timers_lap(tm, PH_FORCES, &t0);
   return SPHSOIL_OK;
@@ -621,6 +621,8 @@ int integ_step(sphsoil_sim *s, double dt)
   }
   /* viscous power with the velocities the viscosity saw (mech_forces) */
   s->energy.viscous -= dt * s->visc_sum;
+  /* the same for the contact forces (contact_forces; 0 without interfaces) */
+  s->energy.contact -= dt * s->ct_power;
 
   kick_check chk;
   if (fuse && !then.fn) { /* ran with the forces: the threads' checks */

@@ -269,8 +269,8 @@ int monitors_record(sphsoil_sim *s)
   row[SER_VISCOUS] = e->viscous;
   row[SER_PLASTIC] = e->stress_work - (se - e->se0); /* stress work not stored */
   row[SER_DAMPING] = e->damping;
-  row[SER_ENERGY_ERR] = (ke + se - e->ke0 - e->se0) -
-                        (e->external + e->boundary - e->viscous - row[SER_PLASTIC] - e->damping);
+  row[SER_ENERGY_ERR] = (ke + se - e->ke0 - e->se0) - (e->external + e->boundary - e->viscous -
+                                                       row[SER_PLASTIC] - e->damping - e->contact);
   for (size_t m = 0; m < s->cfg->nmonitors; m++)
     row[SER_NBUILTIN + m] = monitor_value(s, m);
   ss->nrows++;

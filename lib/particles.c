@@ -18,7 +18,7 @@
   X(flags, uint32_t, 1) X(mat, int32_t, 1)                                                 \
   X(body, int32_t, 1) X(kind, uint8_t, 1) X(constraint, uint8_t, 1) X(id, uint32_t, 1)    \
   X(wall, uint8_t, 1) X(wvel, double, 2) X(absorb, double, 2)                   \
-  X(contact, double, 4)
+  X(contact, double, 5)
 /* clang-format on */
 
 int particles_alloc(particles *p, size_t n, int art_stress)

@@ -52,9 +52,10 @@ typedef struct particles {
                           (its acceleration, lib/walls.c) */
   double *absorb;      /* 2n, compliant base: (L / m, W / m) of a base-row particle, m/kg and
                           1 (lib/absorbing.h); (0, 0) elsewhere */
-  double *contact;     /* 4n, friction interfaces (lib/contact.h): the reference position
-                          (2), the tangential slip (m) and the share of the interface's
-                          length (m, 0: not at an interface) */
+  double *contact;     /* 5n, friction interfaces (lib/contact.h): the reference position
+                          (2), the tangential slip (m), the share of the interface's
+                          length (m, 0: not at an interface) and the normal force the
+                          strength follows (N/m, < 0 before the first) */
 } particles;
 
 /* One array of the particle state: its name, element size, elements per

@@ -328,6 +328,11 @@ static const schema_key base_keys[] = {
      .units = "deg", .help = "Interface friction angle."},
     {"interfaces[].adhesion", T(NUMBER), DEF("0"), GE(0), .when = "type=friction",
      .units = "Pa", .help = "Interface adhesion (shear strength at zero normal stress)."},
+    {"interfaces[].normal_lag", T(NUMBER), DEF("0.01"), GE(0), .when = "type=friction",
+     .units = "s",
+     .help = "The time over which the interface's strength follows a change of its normal "
+             "force (Prakash & Clifton 1993); 0: at once (the bodies then hop and ring while "
+             "they slide)."},
 
     /* ---- monitors ---- */
     {"monitors", T(ARRAY), DEF("[]"), .len = 0,

@@ -73,6 +73,7 @@ typedef struct energy_book {
   double viscous;     /* dissipated by artificial viscosity */
   double stress_work; /* integral of sigma : D dV; plastic = this - (SE - SE0) */
   double damping;     /* removed by stage damping */
+  double contact;     /* stored and dissipated by interface contact forces (lib/contact.h) */
 } energy_book;
 
 /* What happened to each stage. */
@@ -163,6 +164,7 @@ struct sphsoil_sim {
    * n . x0 of a sliding body's particle that takes part, the smallest of
    * the other body's (m) */
   double ct_geo[6 * CFG_MAX_INTERFACES];
+  double ct_power; /* W/m, the contact forces' power of the last contact_forces */
 
   /* monitors */
   size_t *monitor_point; /* per monitor: case-order particle index or SIZE_MAX */

@@ -3,11 +3,14 @@
  * (lib/contact.c, docs/design.md section 2.11):
  *  - cases/block_on_layer.json, an elastic block on a stiff elastic layer
  *    under a ramped horizontal acceleration: it starts to slide at k_h =
- *    tan(delta) + adhesion / sigma_n within 3 %, and the layer's shear
- *    stress stays bounded by what the interface can transmit;
+ *    tan(delta) + adhesion / sigma_n within 3 %, slides as far as a rigid
+ *    block on a Coulomb interface would (Newmark's sliding block) within
+ *    5 %, and the layer's shear stress stays within 1.5 x what the
+ *    interface can transmit (plus the layer's own inertia) all the while,
+ *    sliding included; the energy books balance;
  *  - a free pair of bodies in contact, no gravity, no imposed particle:
  *    the total momentum stays at its start to round-off while one slides
- *    over the other;
+ *    over the other, and the energy books balance;
  *  - a bonded interface changes no bit; the rules of the case keys.
  */
 #define _GNU_SOURCE
@@ -18,6 +21,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "sim_state.h"
 #include "testutil.h"
 
 /* stage 'settle' lasts 1 s; k_h = 0.1 t in the ramp */
@@ -55,56 +59,75 @@ START_TEST(block_on_layer_slides)
   sphsoil_sim *s = tu_sim(c);
   sphsoil_case_destroy(c);
   sphsoil_sim_set_threads(s, 2);
-  const double tand = tan(20.0 * M_PI / 180), ca = 1000.0;
-  const double sn = 2000 * 9.81 * 0.5, k_ref = tand + ca / sn, tau_max = tand * sn + ca;
-  /* every 0.1 s to 6.5 s (k_h 0.55; the block has not reached the
-   * layer's end) */
-  double all_before = 0.0, all_after = 0.0, top_max = 0.0, bound_before = 0.0;
-  double k_on = NAN;
-  double prev_d = 0.0, prev_t = 0.0;
-  for (int i = 1; i <= 65; i++) {
-    const double t = 0.1 * i;
+  const double tand = tan(20.0 * M_PI / 180), ca = 1000.0, g = 9.81;
+  const double sn = 2000 * g * 0.5, k_ref = tand + ca / sn, tau_max = tand * sn + ca;
+  /* every 0.01 s to 6.5 s (k_h 0.55; the block has not reached the
+   * layer's end): the hops of a block on an unregularised interface last
+   * 0.04 s */
+  double top_max = 0.0, bound_before = 0.0, bound_after = 0.0, k_on = NAN, slip = 0.0;
+  for (int i = 1; i <= 650; i++) {
+    const double t = 0.01 * i;
     ck_assert_int_eq(sphsoil_sim_advance(s, t, -1), SPHSOIL_OK);
-    size_t n;
-    double *d = tu_series(s, "block_displacement", &n),
-           *dl = tu_series(s, "layer_displacement", &n);
-    double *ts = tu_series(s, "time", &n);
-    /* onset: the block's mean velocity relative to the layer first above
-     * 2 mm/s (series rows 0.01 s apart) */
-    for (size_t j = 1; j < n && isnan(k_on); j++) {
-      const double v = ((d[j] - dl[j]) - (d[j - 1] - dl[j - 1])) / (ts[j] - ts[j - 1]);
-      if (ts[j] > 1.0 && v > 2e-3)
-        k_on = ramp_kh(ts[j]);
+    if (isnan(k_on)) {
+      size_t n;
+      double *d = tu_series(s, "block_displacement", &n),
+             *dl = tu_series(s, "layer_displacement", &n);
+      double *ts = tu_series(s, "time", &n);
+      /* onset: the block's mean velocity relative to the layer first above
+       * 2 mm/s (series rows 0.01 s apart) */
+      for (size_t j = 1; j < n && isnan(k_on); j++) {
+        const double v = ((d[j] - dl[j]) - (d[j - 1] - dl[j - 1])) / (ts[j] - ts[j - 1]);
+        if (ts[j] > 1.0 && v > 2e-3)
+          k_on = ramp_kh(ts[j]);
+      }
+      free(d);
+      free(dl);
+      free(ts);
     }
-    prev_d = d[n - 1] - dl[n - 1];
-    prev_t = ts[n - 1];
-    free(d);
-    free(dl);
-    free(ts);
     double all, top;
     layer_shear(s, &all, &top);
     top_max = fmax(top_max, top);
-    if (isnan(k_on)) {
-      all_before = fmax(all_before, all);
-      /* what the interface transmits plus the layer's own inertia */
-      bound_before = fmax(bound_before, all / (tau_max + ramp_kh(t) * 1000 * 9.81 * 0.15));
-    } else {
-      all_after = fmax(all_after, all);
-    }
+    /* what the interface transmits plus the layer's own inertia */
+    const double b = all / (tau_max + ramp_kh(t) * 1000 * g * 0.15);
+    if (isnan(k_on))
+      bound_before = fmax(bound_before, b);
+    else
+      bound_after = fmax(bound_after, b);
+  }
+  size_t n;
+  double *d = tu_series(s, "block_displacement", &n), *dl = tu_series(s, "layer_displacement", &n);
+  double *err = tu_series(s, "energy_error", &n), *ext = tu_series(s, "external_work", &n);
+  slip = d[n - 1] - dl[n - 1];
+  /* a rigid block on the interface from k_h = k_ref (t0 = 1 + 10 k_ref):
+   * relative acceleration g (k_h - k_ref) = 0.1 g (t - t0), so the slip
+   * at t is 0.1 g (t - t0)^3 / 6 */
+  const double tau = 6.5 - (1.0 + 10.0 * k_ref), slip_ref = 0.1 * g * tau * tau * tau / 6.0;
+  double err_max = 0.0, ext_max = 0.0;
+  for (size_t j = 0; j < n; j++) {
+    err_max = fmax(err_max, fabs(err[j]));
+    ext_max = fmax(ext_max, fabs(ext[j]));
   }
   printf("block on layer: starts to slide at k_h = %.4f (%.4f of tan(delta) + adhesion / sigma_n = "
-         "%.4f); slip %.3f m at %.2f s; the layer's largest |sigma_xy|: interface row %.0f Pa "
-         "(%.3f tau_max = %.1f Pa), anywhere before the onset %.0f Pa (%.3f of tau_max + its own "
-         "inertia), after %.0f Pa (%.3f tau_max)\n",
-         k_on, k_on / k_ref, k_ref, prev_d, prev_t, top_max, top_max / tau_max, tau_max, all_before,
-         bound_before, all_after, all_after / tau_max);
+         "%.4f); slip %.4f m at 6.5 s (%.4f of Newmark's rigid block, %.4f m); the layer's largest "
+         "|sigma_xy| / (tau_max + its own inertia), tau_max = %.1f Pa: %.3f before the onset, "
+         "%.3f while sliding; the interface row's %.0f Pa (%.3f tau_max); |energy_error| at most "
+         "%.3g J/m (%.2g of the external work, %.4g J/m; the contact's booking %.4g J/m)\n",
+         k_on, k_on / k_ref, k_ref, slip, slip / slip_ref, slip_ref, tau_max, bound_before,
+         bound_after, top_max, top_max / tau_max, err_max, err_max / ext_max, ext_max,
+         s->energy.contact);
+  free(d);
+  free(dl);
+  free(err);
+  free(ext);
   ck_assert_msg(fabs(k_on / k_ref - 1) < 0.03, "onset k_h %g vs %g", k_on, k_ref);
-  ck_assert_msg(bound_before < 1.5, "layer |sigma_xy| before the onset %g", all_before);
-  /* while the block slides, single particles of the contact rows ring as
-   * the block's particles pass over them: 2.2 tau_max in the interface
-   * row (the bonded base: 3.7 tau_max at k_h 0.55, without sliding) */
-  ck_assert_msg(top_max < 2.5 * tau_max, "interface row |sigma_xy| %g", top_max);
-  ck_assert_msg(prev_d > 0.1, "the block has not slid: %g m", prev_d);
+  ck_assert_msg(bound_before < 1.5, "layer |sigma_xy| before the onset %g", bound_before);
+  /* without the normal lag the block hops while it slides: 2.9 tau_max
+   * at 0.1 s samples, the slip 1.7 x Newmark's */
+  ck_assert_msg(bound_after < 1.5, "layer |sigma_xy| while sliding %g", bound_after);
+  ck_assert_msg(top_max < 1.5 * tau_max, "interface row |sigma_xy| %g", top_max);
+  ck_assert_msg(fabs(slip / slip_ref - 1) < 0.05, "slip %g m vs %g m", slip, slip_ref);
+  /* unbooked, the error would be the contact's 448 J/m */
+  ck_assert_msg(err_max < 1e-4 * ext_max, "energy error %g of %g", err_max, ext_max);
   sphsoil_sim_destroy(s);
 }
 END_TEST
@@ -175,10 +198,24 @@ START_TEST(free_momentum)
   }
   free(v);
   free(b);
+  /* the books: the contact forces' work (stored and dissipated) balances
+   * the kinetic and strain energy lost */
+  size_t ns;
+  double *err = tu_series(s, "energy_error", &ns), *ke = tu_series(s, "kinetic_energy", &ns);
+  double err_max = 0.0;
+  for (size_t j = 0; j < ns; j++)
+    err_max = fmax(err_max, fabs(err[j]));
   printf("free contact: |P - P0| / sum m |v| at most %.3g over 0.1 s; mean vx top %.4f, bottom "
-         "%.4f m/s\n",
-         worst, vt / nt, vb / nb);
+         "%.4f m/s; |energy_error| at most %.3g J/m (%.2g of the kinetic energy at the start, "
+         "%.4g J/m; the contact's booking %.4g J/m)\n",
+         worst, vt / nt, vb / nb, err_max, err_max / ke[0], ke[0], s->energy.contact);
   ck_assert_msg(worst < 1e-13, "momentum drift %g", worst);
+  /* the floor is the landing's, the bonded pair's (no contact forces) as
+   * large: 0.72 J/m; unbooked, the error would be the contact's 24 J/m */
+  ck_assert_msg(err_max < 2e-3 * ke[0] && err_max < 0.05 * fabs(s->energy.contact),
+                "energy error %g of %g (contact %g)", err_max, ke[0], s->energy.contact);
+  free(err);
+  free(ke);
   ck_assert_msg(vt / nt - vb / nb > 0.5, "no slip: %g %g", vt / nt, vb / nb);
   sphsoil_sim_destroy(s);
 }
