@@ -117,6 +117,7 @@ enum { CK_SAVED, CK_ARRAY, CK_CASE, CK_REBUILT, CK_SCRATCH, CK_CONTROL };
   OTHER(ncontact, CK_CASE, "contact_init")                                                         \
   OTHER(ct_sep, CK_CASE, "contact_init")                                                           \
   OTHER(ct_geo, CK_CASE, "contact_init, from the case's lattice")                                  \
+  OTHER(ct_cell, CK_SCRATCH, "contact_forces rebuilds the cells each call")                        \
   OTHER(ct_power, CK_SCRATCH, "contact_forces")                                                    \
   OTHER(monitor_point, CK_ARRAY, "the followed particles")                                         \
   OTHER(monitor_v0, CK_ARRAY, "the reference volumes")                                             \

@@ -36,6 +36,8 @@
 /* per particle in p->contact: x0, y0, the slip s_a, the share A_a, the
  * lagged normal force N_a (particles.h) */
 #define CT_N 5
+/* at most this many cells in the search for the pairs */
+#define CT_CELLS(n) (4 * (n) + 16)
 
 static double pmod(const cfg_material *m)
 {
@@ -60,7 +62,9 @@ int contact_init(sphsoil_sim *s)
   if (!s->ncontact)
     return 0;
   s->ct_sep = calloc(nb * nb, 1);
-  if (!s->ct_sep)
+  /* the cell search's heads (CT_CELLS(n)), links and candidates (n each) */
+  s->ct_cell = malloc((CT_CELLS(n) + 2 * n) * sizeof *s->ct_cell);
+  if (!s->ct_sep || !s->ct_cell)
     return -1;
   const double sup2 = s->k.support * s->k.support;
   for (size_t i = 0; i < cfg->ninterfaces; i++) {
@@ -181,6 +185,112 @@ static int ct_closed(const sphsoil_sim *s, const double *g, int on, size_t a, si
          *pen > 0.0;
 }
 
+/* A linked-cell grid of the contact rows of the body below (current
+ * positions; cells at least a support wide, so a's pairs are in the 3 x 3
+ * cells around a's; periodic in x as the domain). */
+typedef struct ct_grid {
+  double x0, y0, csx, csy;
+  long nx, ny;
+  int wrap;
+  size_t *head, *next, *cand; /* SIZE_MAX ends a list */
+} ct_grid;
+
+static long ct_cell_of(double v, double v0, double cs)
+{
+  return (long)floor((v - v0) / cs);
+}
+
+static void ct_grid_build(const sphsoil_sim *s, const double *g, int on, ct_grid *gr)
+{
+  const particles *p = &s->p;
+  const size_t n = p->n, cap = CT_CELLS(n);
+  const double sup = s->k.support;
+  double xmin = HUGE_VAL, xmax = -HUGE_VAL, ymin = HUGE_VAL, ymax = -HUGE_VAL;
+  for (size_t b = 0; b < n; b++)
+    if (p->body[b] == on && ct_row(p, g, b, 1)) {
+      xmin = fmin(xmin, p->pos[2 * b]);
+      xmax = fmax(xmax, p->pos[2 * b]);
+      ymin = fmin(ymin, p->pos[2 * b + 1]);
+      ymax = fmax(ymax, p->pos[2 * b + 1]);
+    }
+  gr->head = s->ct_cell;
+  gr->next = s->ct_cell + cap;
+  gr->cand = s->ct_cell + cap + n;
+  gr->wrap = s->per.on;
+  gr->csx = gr->csy = sup;
+  gr->x0 = gr->y0 = 0.0;
+  if (!(xmin <= xmax)) { /* no particle in the rows */
+    gr->nx = gr->ny = 0;
+    return;
+  }
+  if (gr->wrap) {
+    /* whole cells over the period: the period holds at least 3 supports
+     * (nbr_prepare) */
+    const double L = s->per.xmax - s->per.xmin;
+    gr->x0 = s->per.xmin;
+    gr->nx = (long)floor(L / sup);
+    if (gr->nx > (long)(cap / 2))
+      gr->nx = (long)(cap / 2);
+    gr->nx = gr->nx < 3 ? 3 : gr->nx;
+    gr->csx = L / (double)gr->nx;
+  } else {
+    gr->x0 = xmin;
+    gr->nx = ct_cell_of(xmax, xmin, sup) + 1;
+  }
+  gr->y0 = ymin;
+  gr->ny = ct_cell_of(ymax, ymin, sup) + 1;
+  /* a body spread far: coarser cells, as many pairs found */
+  while ((double)gr->nx * (double)gr->ny > (double)cap) {
+    gr->csy *= 2.0;
+    gr->ny = ct_cell_of(ymax, ymin, gr->csy) + 1;
+    if (!gr->wrap) {
+      gr->csx *= 2.0;
+      gr->nx = ct_cell_of(xmax, xmin, gr->csx) + 1;
+    }
+  }
+  for (long c = 0; c < gr->nx * gr->ny; c++)
+    gr->head[c] = SIZE_MAX;
+  /* pushed in descending order, so each list runs in ascending order */
+  for (size_t b = n; b-- > 0;) {
+    if (p->body[b] != on || !ct_row(p, g, b, 1))
+      continue;
+    long ix = ct_cell_of(p->pos[2 * b], gr->x0, gr->csx);
+    if (gr->wrap)
+      ix = ((ix % gr->nx) + gr->nx) % gr->nx;
+    const long iy = ct_cell_of(p->pos[2 * b + 1], gr->y0, gr->csy);
+    const long c = iy * gr->nx + (ix < gr->nx ? ix : gr->nx - 1);
+    gr->next[b] = gr->head[c];
+    gr->head[c] = b;
+  }
+}
+
+/* The particles of the grid in the 3 x 3 cells around a, in ascending
+ * order (the order of a scan over all particles); their count. */
+static size_t ct_candidates(const sphsoil_sim *s, const ct_grid *gr, size_t a)
+{
+  const double *x = s->p.pos + 2 * a;
+  const long ix = ct_cell_of(x[0], gr->x0, gr->csx), iy = ct_cell_of(x[1], gr->y0, gr->csy);
+  size_t m = 0;
+  for (long jy = iy - 1; jy <= iy + 1; jy++) {
+    if (jy < 0 || jy >= gr->ny)
+      continue;
+    for (long jx = ix - 1; jx <= ix + 1; jx++) {
+      long cx = jx;
+      if (gr->wrap)
+        cx = ((jx % gr->nx) + gr->nx) % gr->nx;
+      else if (jx < 0 || jx >= gr->nx)
+        continue;
+      for (size_t b = gr->head[jy * gr->nx + cx]; b != SIZE_MAX; b = gr->next[b]) {
+        size_t k = m++;
+        for (; k > 0 && gr->cand[k - 1] > b; k--)
+          gr->cand[k] = gr->cand[k - 1];
+        gr->cand[k] = b;
+      }
+    }
+  }
+  return m;
+}
+
 /* The damping ratio of a pair's springs (CT_ZETA of critical): without
  * it the sticking and sliding of particles that pass over the other
  * body's lattice rings undamped in the contact rows. */
@@ -215,6 +325,8 @@ void contact_forces(sphsoil_sim *s, double dt)
     const double *g = s->ct_geo + 6 * i, k = g[2];
     /* the lagged normal force's step: N += (1 - exp(-dt / T)) (sum f_n - N) */
     const double lag = it->normal_lag > 0.0 ? -expm1(-dt / it->normal_lag) : 1.0;
+    ct_grid gr;
+    ct_grid_build(s, g, it->on, &gr);
     for (size_t a = 0; a < n; a++) {
       if (p->body[a] != it->body || !ct_row(p, g, a, 0))
         continue;
@@ -222,7 +334,9 @@ void contact_forces(sphsoil_sim *s, double dt)
        * Coulomb's bound: sum f_t = -k (U - W s) + D, D the dashpots' */
       double *sl = p->contact + CT_N * a + 2;
       double fn_sum = 0.0, ft_sum = 0.0, U = 0.0, W = 0.0;
-      for (size_t b = 0; b < n; b++) {
+      const size_t nc = ct_candidates(s, &gr, a);
+      for (size_t j = 0; j < nc; j++) {
+        const size_t b = gr.cand[j];
         double w, pen, ut, fn, ft;
         if (!ct_closed(s, g, it->on, a, b, &w, &pen, &ut))
           continue;
@@ -246,7 +360,8 @@ void contact_forces(sphsoil_sim *s, double dt)
         sl[0] = ((ft_sum > 0.0 ? cap : -cap) - D + k * U) / (k * W);
       }
       /* the pair forces, equal and opposite */
-      for (size_t b = 0; b < n; b++) {
+      for (size_t j = 0; j < nc; j++) {
+        const size_t b = gr.cand[j];
         double w, pen, ut, fn, ft;
         if (!ct_closed(s, g, it->on, a, b, &w, &pen, &ut))
           continue;

@@ -1055,6 +1055,7 @@ void sphsoil_sim_destroy(sphsoil_sim *s)
   free(s->work);
   free(s->wall_buf);
   free(s->ct_sep);
+  free(s->ct_cell);
   free(s->parts);
   free(s->inv_id);
   free(s->frame_buf);

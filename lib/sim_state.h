@@ -164,6 +164,7 @@ struct sphsoil_sim {
    * n . x0 of a sliding body's particle that takes part, the smallest of
    * the other body's (m) */
   double ct_geo[6 * CFG_MAX_INTERFACES];
+  size_t *ct_cell; /* the cell search for the pairs (contact_forces) */
   double ct_power; /* W/m, the contact forces' power of the last contact_forces */
 
   /* monitors */
