@@ -77,8 +77,8 @@ char *case_summary_text(const cfg_case *cfg, size_t nparticles, double est_steps
     case_bprintf(&b, "  interface %s on %s: ", cfg->bodies[it->body].name,
                  cfg->bodies[it->on].name);
     if (it->friction)
-      case_bprintf(&b, "friction (tan delta = %.6g, adhesion %.6g Pa)\n", it->tan_delta,
-                   it->adhesion);
+      case_bprintf(&b, "friction (tan delta = %.6g, adhesion %.6g Pa, normal lag %.6g s)\n",
+                   it->tan_delta, it->adhesion, it->normal_lag);
     else
       case_bprintf(&b, "bonded\n");
   }
