@@ -25,7 +25,9 @@ int contact_init(sphsoil_sim *s);
 /* The neighbour list leaves out the pairs of an interface's bodies (and,
  * as walls_list, those of two consistent-formulation walls). */
 void contact_list(sphsoil_sim *s);
-/* The contact forces into p->acc_int. */
+/* The contact forces into p->acc_int, their power sum f_ab . (v_a - v_b)
+ * into s->ct_power (booked by the step, docs/design.md section 2.16); dt
+ * advances the lagged normal forces (0: none). */
 void contact_forces(sphsoil_sim *s, double dt);
 
 #endif
