@@ -25,8 +25,10 @@
  *   steps per row: S, or clamp(PS / N, 100, 20000) with PS = 5e7;
  *   --reorder K: reorder every K steps (0 never); --skin S: Verlet skin in dx
  *   --omp-min H,L: the sizes below which heavy / light loops run on one
- *   thread; --lanes: SIMD level of the pair passes, 0 scalar, 1 AVX2, 2
- *   AVX-512 gathers, 3 AVX-512 element loads (defaults: the library's); --fixed-threads: every step on the
+ *   thread; --lanes: SIMD level of the pair passes, 0 scalar, 1 AVX2 element
+ *   loads, 2 AVX2 paired loads (avx2t), 3 AVX-512 gathers, 4 AVX-512 element
+ *   loads (default: the library's; SPHSOIL_MAX_ISA=avx2 or scalar in the
+ *   environment caps it as a CPU without AVX-512 would); --fixed-threads: every step on the
  *   row's threads (default: at most that many, 1 when measured faster,
  *   lib/parallel.h par_team); --formulation paper|consistent (default
  *   consistent, the library's).
@@ -160,6 +162,9 @@ static void print_machine(void)
          __builtin_cpu_supports("avx2") ? "yes" : "no",
          __builtin_cpu_supports("avx512f") ? "yes" : "no");
 #endif
+  if (pair_isa_cap() >= 0)
+    printf("SPHSOIL_MAX_ISA=%s: the variants of a CPU without %s (level %d at most)\n",
+           getenv("SPHSOIL_MAX_ISA"), pair_isa_cap() ? "AVX-512" : "SIMD", best);
   if (lanes < 0 && best >= 2)
     printf("pair passes: timed at the start of each row, the fastest of avx2 .. %s runs "
            "(columns variant, calib_ns_*); --lanes forces one\n",
@@ -347,6 +352,11 @@ static int parse_list(const char *s, double *out, int max)
 
 int main(int argc, char **argv)
 {
+  if (pair_isa_cap() == -2) {
+    fprintf(stderr, "%s: SPHSOIL_MAX_ISA is \"%s\"; it must be avx512, avx2 or scalar\n", argv[0],
+            getenv("SPHSOIL_MAX_ISA"));
+    return 1;
+  }
   if (argc >= 14 && !strcmp(argv[1], "--row")) {
     omp_heavy = atol(argv[9]);
     omp_light = atol(argv[10]);
@@ -410,7 +420,7 @@ int main(int argc, char **argv)
       fprintf(stderr,
               "usage: %s [--sizes 1e3,1e4,1e5,1e6] [--threads 1,2] [--steps S] "
               "[--budget PS] [--speed V] [--reorder K] [--skin S] [--omp-min H,L] "
-              "[--lanes 0|1|2|3] [--fixed-threads] [--formulation paper|consistent]\n",
+              "[--lanes 0|1|2|3|4] [--fixed-threads] [--formulation paper|consistent]\n",
               argv[0]);
       return 1;
     }

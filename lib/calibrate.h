@@ -17,7 +17,7 @@
 
 #include "timers.h"
 
-#define CALIB_LEVELS 4 /* levels: 0 one lane, 1 AVX2, 2 AVX-512 gathers, 3 AVX-512 loads */
+#define CALIB_LEVELS 5 /* levels (pairs.h): 0 one lane, 1-2 AVX2, 3-4 AVX-512 */
 #define CALIB_BLOCK 6  /* steps per variant and round; the first is not timed */
 #define CALIB_ROUNDS 3 /* rounds over the variants; each keeps its best block */
 

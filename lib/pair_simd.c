@@ -21,25 +21,36 @@
 #pragma GCC target("avx2,fma")
 typedef double vd4 __attribute__((vector_size(32)));
 typedef long long vl4 __attribute__((vector_size(32)));
-#define LW 4
-#define vd vd4
-#define vm vl4
-#define vi vl4
-#include "pair_vector.h"
-#define SPLAT(x) ((vd4)_mm256_set1_pd(x))
+#include "pair_avx2.h"
 /* element loads: AVX2 gathers are slower than four loads on the CPUs measured */
 static inline vd4 gather4(const double *b, vl4 i)
 {
   return (vd4){b[i[0]], b[i[1]], b[i[2]], b[i[3]]};
 }
 #define GATHER(base, idx, k) gather4((base) + (k), (idx))
-#define LOAD_J(p) ((vl4)_mm256_cvtepu32_epi64(_mm_loadu_si128((const __m128i *)(const void *)(p))))
-#define LOAD_D(p) ((vd4)_mm256_loadu_pd(p))
-#define STORE_D(p, v) _mm256_storeu_pd((p), (__m256d)(v))
-#define VSQRT(x) ((vd4)_mm256_sqrt_pd((__m256d)(x)))
-#define FMADD(a, b, c) ((vd4)_mm256_fmadd_pd((__m256d)(a), (__m256d)(b), (__m256d)(c)))
-#define FNMADD(a, b, c) ((vd4)_mm256_fnmadd_pd((__m256d)(a), (__m256d)(b), (__m256d)(c)))
 #define FN(name) lanes4_##name
+#include "pair_sweep.h"
+#undef FN
+
+/* The same 4 lanes with the records' pairs of components (x and y of a
+ * position or a velocity, two stress components) loaded 16 bytes at once,
+ * two records to a register half, and transposed by two unpacks: 4 loads
+ * and 2 shuffles for two components of 4 neighbours instead of 8 element
+ * loads and their inserts.  No gathers: for CPUs whose gathers are slow
+ * and which have no AVX-512. */
+#include "pair_avx2.h"
+static inline void pairs4(const double *b, vl4 i, vd4 *o0, vd4 *o1)
+{
+  const __m256d r02 = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(b + i[0])),
+                                           _mm_loadu_pd(b + i[2]), 1); /* x0 y0 x2 y2 */
+  const __m256d r13 = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_loadu_pd(b + i[1])),
+                                           _mm_loadu_pd(b + i[3]), 1); /* x1 y1 x3 y3 */
+  *o0 = (vd4)_mm256_unpacklo_pd(r02, r13);
+  *o1 = (vd4)_mm256_unpackhi_pd(r02, r13);
+}
+#define GATHER(base, idx, k) gather4((base) + (k), (idx))
+#define GATHER2(base, idx, k, o0, o1) pairs4((base) + (k), (idx), &(o0), &(o1))
+#define FN(name) pairs4_##name
 #include "pair_sweep.h"
 #undef FN
 #pragma GCC pop_options
@@ -71,19 +82,21 @@ static inline vd8 gather8(const double *b, vl8 i)
 #pragma GCC pop_options
 
 const pair_variant pair_simd_avx2 = {"avx2", 4, lanes4_grad, lanes4_forces};
+const pair_variant pair_simd_avx2t = {"avx2t", 4, pairs4_grad, pairs4_forces};
 const pair_variant pair_simd_avx512 = {"avx512", 8, lanes8_grad, lanes8_forces};
 const pair_variant pair_simd_avx512l = {"avx512l", 8, loads8_grad, loads8_forces};
 
 int pair_simd_level(void)
 {
   __builtin_cpu_init();
+  int level = 0;
   if (!__builtin_cpu_supports("fma")) /* the lanes use fused multiply-adds */
-    return 0;
-  if (__builtin_cpu_supports("avx512f"))
-    return 3;
-  if (__builtin_cpu_supports("avx2"))
-    return 1;
-  return 0;
+    level = 0;
+  else if (__builtin_cpu_supports("avx512f"))
+    level = 4;
+  else if (__builtin_cpu_supports("avx2"))
+    level = 2;
+  return level;
 }
 
 #endif

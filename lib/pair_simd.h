@@ -20,11 +20,13 @@
 
 #if PAIR_SIMD
 extern const pair_variant pair_simd_avx2;    /* 4 lanes, element loads */
+extern const pair_variant pair_simd_avx2t;   /* 4 lanes, paired loads, transposes */
 extern const pair_variant pair_simd_avx512;  /* 8 lanes, hardware gathers */
 extern const pair_variant pair_simd_avx512l; /* 8 lanes, element loads */
 
-/* 0: neither runs on this CPU; 1: AVX2 and FMA; 3: AVX-512 too (levels 2,
- * the gathers, and 3, the element loads). */
+/* 0: neither runs on this CPU; 2: AVX2 and FMA (levels 1, element loads,
+ * and 2, paired loads); 4: AVX-512 too (levels 3, the gathers, and 4, the
+ * element loads). */
 int pair_simd_level(void);
 #endif
 

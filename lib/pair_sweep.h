@@ -36,6 +36,15 @@
 #define PAIR_ENTRY
 #endif
 
+/* GATHER2(base, idx, k, o0, o1): components k and k + 1 of the records at
+ * idx, o0 = GATHER(base, idx, k) and o1 = GATHER(base, idx, k + 1).  An
+ * instance may define it to load each record's pair at once and transpose
+ * (lib/pair_simd.c, avx2t); the values are the same loads. */
+#ifndef GATHER2
+#define GATHER2(base, idx, k, o0, o1)                                                              \
+  ((o0) = GATHER(base, idx, k), (o1) = GATHER(base, idx, (k) + 1))
+#endif
+
 #define grad_entry_t FN(grad_entry)
 #define force_entry_t FN(force_entry)
 #define force_a_t FN(force_a)
@@ -55,10 +64,11 @@ PAIR_INLINE grad_entry_t FN(grad_fetch)(const double *restrict pos, const double
   grad_entry_t e;
   const vi b = LOAD_J(jq); /* the padding of a short row: b = a, r = 0 */
   const vi b2 = b + b;
-  e.rx = FN(law_dx)(xa, GATHER(pos, b2, 0), periodic, plen, phalf);
-  e.ry = ya - GATHER(pos, b2, 1);
-  e.vxb = GATHER(vel, b2, 0);
-  e.vyb = GATHER(vel, b2, 1);
+  vd xb, yb;
+  GATHER2(pos, b2, 0, xb, yb);
+  e.rx = FN(law_dx)(xa, xb, periodic, plen, phalf);
+  e.ry = ya - yb;
+  GATHER2(vel, b2, 0, e.vxb, e.vyb);
   e.mb = GATHER(mass, b, 0);
   e.r2 = FN(law_r2)(e.rx, e.ry);
   e.r = VSQRT(e.r2);
@@ -235,37 +245,34 @@ PAIR_INLINE force_entry_t FN(force_fetch)(const double *restrict pos, const doub
   const vi b = LOAD_J(jq); /* the padding: b = a ... */
   e.mf = LOAD_D(fq);       /* ... and m_b F = 0 */
   const vi b2 = b + b, b3 = b2 + b;
-  e.rx = FN(law_dx)(pa->xa, GATHER(pos, b2, 0), periodic, c->plen, c->phalf);
-  e.ry = pa->ya - GATHER(pos, b2, 1);
+  vd xb, yb;
+  GATHER2(pos, b2, 0, xb, yb);
+  e.rx = FN(law_dx)(pa->xa, xb, periodic, c->plen, c->phalf);
+  e.ry = pa->ya - yb;
   if (cons) {
     const vi b4 = b2 + b2;
-    e.sxx = GATHER(st, b4, 0);
-    e.sxy = GATHER(st, b4, 1);
-    e.syx = GATHER(st, b4, 2);
-    e.syy = GATHER(st, b4, 3);
+    GATHER2(st, b4, 0, e.sxx, e.sxy);
+    GATHER2(st, b4, 2, e.syx, e.syy);
   } else {
-    e.sxx = GATHER(sr, b3, 0);
-    e.syy = GATHER(sr, b3, 1);
+    GATHER2(sr, b3, 0, e.sxx, e.syy);
     e.sxy = GATHER(sr, b3, 2);
     e.syx = e.sxy;
   }
   if (quad) {
     const vi b6 = b3 + b3;
-    e.qb0 = GATHER(sq, b6, 0);
-    e.qb1 = GATHER(sq, b6, 1);
-    e.qb2 = GATHER(sq, b6, 2);
-    e.qb3 = GATHER(sq, b6, 3);
-    e.qb4 = GATHER(sq, b6, 4);
-    e.qb5 = GATHER(sq, b6, 5);
+    GATHER2(sq, b6, 0, e.qb0, e.qb1);
+    GATHER2(sq, b6, 2, e.qb2, e.qb3);
+    GATHER2(sq, b6, 4, e.qb4, e.qb5);
   }
   if (art) {
     e.w = LOAD_D(wq);
-    e.rb0 = GATHER(artR, b3, 0);
-    e.rb1 = GATHER(artR, b3, 1);
+    GATHER2(artR, b3, 0, e.rb0, e.rb1);
     e.rb2 = GATHER(artR, b3, 2);
   }
   if (visc || hgon) {
-    const vd vxab = pa->vxa - GATHER(vel, b2, 0), vyab = pa->vya - GATHER(vel, b2, 1);
+    vd vxb, vyb;
+    GATHER2(vel, b2, 0, vxb, vyb);
+    const vd vxab = pa->vxa - vxb, vyab = pa->vya - vyb;
     const vd r2 = FN(law_r2)(e.rx, e.ry);
     e.rab = c->half * (pa->rhoa + GATHER(rho, b, 0));
     e.cab = pa->csa + (csu ? pa->csa : GATHER(cs, b, 0)); /* the same sum when c_b = c_a */
@@ -275,8 +282,9 @@ PAIR_INLINE force_entry_t FN(force_fetch)(const double *restrict pos, const doub
       e.apv = FN(law_approach)(vr, r2, c->th2, &e.dv);
     }
     if (hgon) {
-      const vd hs0 = pa->ha0 + GATHER(hd, b3, 0), hs1 = pa->ha1 + GATHER(hd, b3, 1);
-      const vd hs2 = pa->ha2 + GATHER(hd, b3, 2);
+      vd hb0, hb1;
+      GATHER2(hd, b3, 0, hb0, hb1);
+      const vd hs0 = pa->ha0 + hb0, hs1 = pa->ha1 + hb1, hs2 = pa->ha2 + GATHER(hd, b3, 2);
       e.edotr = FN(law_hourglass_edotr)(vr, e.rx, e.ry, hs0, hs1, hs2);
       e.aph = FN(law_hourglass_gate)(e.edotr, vr, r2, c->hth2, cons, &e.dh);
     }
@@ -456,6 +464,7 @@ PAIR_ENTRY static void FN(forces)(const pair_in *in, const pair_rows *rw, const 
 #undef COUNT
 #undef ACTIVE
 #undef GATHER
+#undef GATHER2
 #undef LOAD_J
 #undef LOAD_D
 #undef STORE_D

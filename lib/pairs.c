@@ -9,6 +9,9 @@
 
 #include "pair_simd.h"
 
+#include <stdlib.h>
+#include <string.h>
+
 /* The one-lane entries run in target clones on x86-64: with hardware FMA
  * where the CPU has it (fma is then one instruction), else the C
  * library's fma, correctly rounded: every CPU gets the same bits. */
@@ -22,10 +25,23 @@
 
 static const pair_variant pair_lane1 = {"scalar", 1, lane1_grad, lane1_forces};
 
+int pair_isa_cap(void)
+{
+  const char *e = getenv("SPHSOIL_MAX_ISA");
+  if (!e || !*e || !strcmp(e, "avx512"))
+    return -1;
+  if (!strcmp(e, "avx2"))
+    return 2;
+  if (!strcmp(e, "scalar"))
+    return 0;
+  return -2;
+}
+
 int pair_lanes_level(void)
 {
 #if PAIR_SIMD
-  return pair_simd_level();
+  const int level = pair_simd_level(), cap = pair_isa_cap();
+  return cap >= 0 && cap < level ? cap : level;
 #else
   return 0;
 #endif
@@ -34,10 +50,12 @@ int pair_lanes_level(void)
 static const pair_variant *variant_of(int level)
 {
 #if PAIR_SIMD
-  if (level == 3)
+  if (level == 4)
     return &pair_simd_avx512l;
-  if (level == 2)
+  if (level == 3)
     return &pair_simd_avx512;
+  if (level == 2)
+    return &pair_simd_avx2t;
   if (level == 1)
     return &pair_simd_avx2;
 #endif

@@ -17,15 +17,22 @@
 #include "neighbours.h"
 #include "pair_pass.h"
 
-/* The highest variant level this CPU runs: 0 one lane (portable C), 1
- * AVX2 and FMA (4 lanes), 3 AVX-512 (8 lanes; level 2 the same with
- * hardware gathers, 3 with element loads); 0 in a build without SIMD. */
+/* The highest variant level this CPU runs: 0 one lane (portable C), 2
+ * AVX2 and FMA (4 lanes; level 1 with element loads, 2 with paired loads
+ * and transposes), 4 AVX-512 (8 lanes; level 3 with hardware gathers, 4
+ * with element loads); 0 in a build without SIMD.  SPHSOIL_MAX_ISA in the
+ * environment caps it (pair_simd.h). */
 int pair_lanes_level(void);
+/* SPHSOIL_MAX_ISA's cap on that level, so that one machine can run what a
+ * CPU without AVX-512 (or without SIMD) would: -1 unset or "avx512" (no
+ * cap), 2 "avx2", 0 "scalar"; -2 another value (not a cap: the programs
+ * report it). */
+int pair_isa_cap(void);
 
 /* Lanes of the variant of a level (1 for level 0). */
 int pair_lanes_width(int level);
-/* The name of the variant run at a level ("scalar", "avx2", "avx512",
- * "avx512l"). */
+/* The name of the variant run at a level ("scalar", "avx2", "avx2t",
+ * "avx512", "avx512l"). */
 const char *pair_lanes_name(int level);
 
 /* The level the passes take for n particles at most `level` (the lane

@@ -4,8 +4,10 @@
 #   1. 1 thread against 2 (the measured team, and --fixed-threads) with one
 #      CPU-bound process (`yes`) pinned to the last core beside the run, at
 #      1e4 and 1e5 particles and for compression case 2 (3000 steps);
-#   2. at 1e5 particles on 2 threads: the measured variant, AVX2 forced
-#      (--lanes 1), the one-lane rows (--lanes 0) and, when built, the
+#   2. at 1e5 particles on 2 threads: the measured variant, what a CPU
+#      with AVX2 and without AVX-512 runs (SPHSOIL_MAX_ISA=avx2: the
+#      calibration between avx2 and avx2t), each AVX2 variant forced
+#      (--lanes 1, 2), the one-lane rows (--lanes 0) and, when built, the
 #      SIMD=0 build (build-scalar/sphsoil-bench: make SIMD=0 BUILD=build-scalar);
 #   3. compression case 1 with the default thread count (sphsoil run);
 #   4. two concurrent jobs of `sphsoil serve` (2 workers) against the same
@@ -73,7 +75,9 @@ if echo "$PARTS" | grep -q 2; then
   echo "== 2. pair variants at 1e5 particles, 2 threads"
   load
   echo "measured variant: $(row 1e5 2 --budget 3e7)"
-  echo "AVX2 forced:      $(row 1e5 2 --budget 3e7 --lanes 1)"
+  echo "AVX2-only CPU:    $(SPHSOIL_MAX_ISA=avx2 row 1e5 2 --budget 3e7)"
+  echo "avx2 forced:      $(row 1e5 2 --budget 3e7 --lanes 1)"
+  echo "avx2t forced:     $(row 1e5 2 --budget 3e7 --lanes 2)"
   echo "one lane:         $(row 1e5 2 --budget 3e7 --lanes 0)"
   if [ -x "$B-scalar/sphsoil-bench" ]; then
     echo "SIMD=0 build:     $(BENCH=$B-scalar/sphsoil-bench row 1e5 2 --budget 3e7)"

@@ -64,8 +64,8 @@ static const char *const field_names[] = {
     "kind",     "body",     "failed",         "acceleration", "velocity_gradient"};
 
 /* lanes: -1 the widest SIMD level the CPU runs, -2 the level the library
- * measures at the start (calibrate.h), else at most this level (0 scalar,
- * 1 AVX2) */
+ * measures at the start (calibrate.h), else at most this level (pairs.h:
+ * 0 scalar, 1 and 2 AVX2, 3 and 4 AVX-512) */
 static void run_case(int variant, int threads, double skin_over_dx, int lanes, run *r)
 {
   char json[8192];
@@ -200,9 +200,15 @@ static void threads_variant(int variant)
   ck_assert_uint_ne(one.n % 4, 0);
   run_case(variant, 2, -1.0, 1, &avx2);
   assert_same_bits(&one, &avx2, "AVX2 lanes vs scalar");
-  if (pair_lanes_level() >= 3) { /* AVX-512 with gathers (the widest ran with element loads) */
+  if (pair_lanes_level() >= 2) { /* AVX2 with paired loads and transposes */
+    run paired;
+    run_case(variant, 2, -1.0, 2, &paired);
+    assert_same_bits(&one, &paired, "AVX2 paired loads vs scalar");
+    free_run(&paired);
+  }
+  if (pair_lanes_level() >= 4) { /* AVX-512 with gathers (the widest ran with element loads) */
     run gathers;
-    run_case(variant, 2, -1.0, 2, &gathers);
+    run_case(variant, 2, -1.0, 3, &gathers);
     assert_same_bits(&one, &gathers, "AVX-512 gathers vs scalar");
     free_run(&gathers);
   }
