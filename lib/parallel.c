@@ -181,6 +181,12 @@ int sphsoil_machine_busy(void)
   return !(load >= 0.0 && cores > 0 && load < 0.5 * (double)cores);
 }
 
+int par_team_lost(int timed, double sec, double wall, double bar)
+{
+  return timed >= PAR_TEAM_BLOCK && wall >= 0.25 * PAR_TEAM_BLOCK_SEC &&
+         sec > (1.0 + PAR_TEAM_CLEAR) * bar * timed;
+}
+
 void par_team_init(par_team *tm, int max, int fixed)
 {
   *tm = (par_team){0};
@@ -188,7 +194,7 @@ void par_team_init(par_team *tm, int max, int fixed)
   tm->fixed = fixed;
   tm->cur = tm->max;
   tm->last[0] = tm->last[1] = HUGE_VAL;
-  tm->period = PAR_TEAM_PERIOD_MIN / 2; /* the first probe soon */
+  tm->period = 1; /* the first probe after the first block */
 }
 
 void par_team_after(par_team *tm, double sec, int rebuilt)
@@ -202,18 +208,28 @@ void par_team_after(par_team *tm, double sec, int rebuilt)
     tm->timed++;
   }
   tm->wall += sec;
+  /* the current team's last block per step, the bar of a probe */
+  const double bar = tm->last[tm->cur > 1];
   /* a block ends after PAR_TEAM_BLOCK steps and PAR_TEAM_BLOCK_SEC with at
    * least half of its steps timed, or after 4 times as many steps (every
-   * step rebuilding) */
-  if (tm->step < PAR_TEAM_BLOCK || tm->wall < PAR_TEAM_BLOCK_SEC ||
-      (tm->timed < tm->step / 2 && tm->step < 4 * PAR_TEAM_BLOCK))
+   * step rebuilding); a probe ends early once it has lost clearly over a
+   * quarter of that time (par_team_lost) */
+  const int lost = tm->probing && par_team_lost(tm->timed, tm->sec, tm->wall, bar);
+  if (!lost && (tm->step < PAR_TEAM_BLOCK || tm->wall < PAR_TEAM_BLOCK_SEC ||
+                (tm->timed < tm->step / 2 && tm->step < 4 * PAR_TEAM_BLOCK)))
     return;
+  const double prev = tm->last[nt > 1];
   tm->last[nt > 1] = tm->timed > 0 ? tm->sec / tm->timed : tm->wall / tm->step;
   tm->step = tm->timed = 0;
   tm->sec = tm->wall = 0.0;
   if (!tm->probing) {
-    if (++tm->blocks >= tm->period)
+    /* the next block probes when the period is over, or at once when the
+     * current team slowed clearly against its block before (the other
+     * process on the machine may have started just now) */
+    if (++tm->blocks >= tm->period || tm->last[nt > 1] > (1.0 + PAR_TEAM_CLEAR) * prev) {
       tm->probing = 1;
+      tm->period = tm->blocks < tm->period ? PAR_TEAM_PERIOD_MIN : tm->period;
+    }
     return;
   }
   /* the probe's block against the last block of the current team */

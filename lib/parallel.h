@@ -120,7 +120,13 @@ double par_sum_parts(const double *part, size_t nblocks);
  * the current team one block runs on the other, and the faster of the two
  * last blocks is kept (1 thread only when faster by PAR_TEAM_MARGIN: more
  * threads win ties).  A probe that lost by more than PAR_TEAM_CLEAR
- * quadruples the period; a close one sets it back to the least. */
+ * quadruples the period; a close one sets it back to the least.  What a
+ * probe can cost is bounded: it ends as soon as it has lost clearly
+ * (par_team_lost), so a probe of 2 threads beside a busy core runs a
+ * quarter block, not a whole one.  What staying on a team that became slow
+ * can cost is bounded too: a block of the current team slower by
+ * PAR_TEAM_CLEAR than its block before (another process started) makes the
+ * next block a probe.  The first probe follows the first block. */
 #define PAR_TEAM_BLOCK 3
 #define PAR_TEAM_BLOCK_SEC 0.05
 #define PAR_TEAM_PERIOD_MIN 4
@@ -142,6 +148,11 @@ typedef struct par_team {
   long switches;   /* times the team between probes changed */
 } par_team;
 
+/* Whether a probe has lost clearly already: timed steps of sec seconds in
+ * all, wall seconds of the block so far, against bar s per step of the
+ * current team; at least PAR_TEAM_BLOCK timed steps and a quarter of
+ * PAR_TEAM_BLOCK_SEC. */
+int par_team_lost(int timed, double sec, double wall, double bar);
 /* A new measurement for at most max threads (or fixed at max). */
 void par_team_init(par_team *tm, int max, int fixed);
 /* The threads of the next step. */

@@ -414,10 +414,12 @@ END_TEST
  * secn on 2 (the team it asks for), the third step of each block a rebuild
  * of twice the time (untimed); returns the threads asked for.  A block
  * ends after PAR_TEAM_BLOCK steps and PAR_TEAM_BLOCK_SEC: with 1 ms steps
- * about 50. */
+ * about 50; a probe that lost clearly after a quarter of that.  The steps
+ * of the block into team_steps. */
+static int team_steps;
 static int team_block(par_team *tm, double sec1, double secn)
 {
-  const int nt = par_team_threads(tm);
+  const int nt = par_team_threads(tm), probe = tm->probing;
   int k = 0;
   do {
     ck_assert_int_eq(par_team_threads(tm), nt); /* one team through a block */
@@ -427,8 +429,10 @@ static int team_block(par_team *tm, double sec1, double secn)
   } while (tm->step > 0 && k < 10000);
   if (tm->max > 1 && !tm->fixed) {
     ck_assert_int_ge(k, PAR_TEAM_BLOCK);
-    ck_assert_double_ge((k + 1) * (nt == 1 ? sec1 : secn), PAR_TEAM_BLOCK_SEC);
+    ck_assert_double_ge((k + 1) * (nt == 1 ? sec1 : secn),
+                        probe ? 0.25 * PAR_TEAM_BLOCK_SEC : PAR_TEAM_BLOCK_SEC);
   }
+  team_steps = k;
   return nt;
 }
 
@@ -481,6 +485,53 @@ START_TEST(team_follows_speed)
 }
 END_TEST
 
+/* What the team's measurement costs beside a busy core (2 threads at 2.2
+ * times the time of 1): the first probe follows the first block; a probe
+ * of 2 threads that loses ends after a quarter of a block; and a run on 2
+ * threads whose core becomes busy after the probes have thinned out
+ * probes at once, not PAR_TEAM_PERIOD_MAX blocks later. */
+START_TEST(team_costs_bounded)
+{
+  par_team tm;
+  par_team_init(&tm, 2, 0);
+  ck_assert_int_eq(team_block(&tm, 1.0e-3, 2.2e-3), 2);
+  const int full = team_steps;                /* a whole block on 2 threads */
+  ck_assert_int_eq(par_team_threads(&tm), 1); /* the first probe, at once */
+  ck_assert_int_eq(team_block(&tm, 1.0e-3, 2.2e-3), 1);
+  ck_assert_int_eq(tm.cur, 1);
+  int blocks = 0;
+  while (!tm.probing && blocks < 2 * PAR_TEAM_PERIOD_MIN) {
+    team_block(&tm, 1.0e-3, 2.2e-3);
+    blocks++;
+  }
+  ck_assert_int_eq(blocks, PAR_TEAM_PERIOD_MIN);
+  ck_assert_int_eq(team_block(&tm, 1.0e-3, 2.2e-3), 2); /* the probe of 2 threads ... */
+  ck_assert_int_lt(2 * team_steps, full);               /* ... cut short: it lost */
+  ck_assert_int_eq(tm.cur, 1);
+  ck_assert_int_eq(tm.period, 4 * PAR_TEAM_PERIOD_MIN);
+  /* 2 threads clearly faster until the probes are rare, then the core busy */
+  par_team_init(&tm, 2, 0);
+  for (int b = 0; b < 8 * PAR_TEAM_PERIOD_MAX; b++)
+    team_block(&tm, 1.0e-3, 0.55e-3);
+  ck_assert_int_eq(tm.cur, 2);
+  ck_assert_int_eq(tm.period, PAR_TEAM_PERIOD_MAX);
+  blocks = 0;
+  while (tm.cur == 2 && blocks < PAR_TEAM_PERIOD_MAX) {
+    team_block(&tm, 1.0e-3, 2.2e-3);
+    blocks++;
+  }
+  ck_assert_int_eq(tm.cur, 1);
+  ck_assert_int_le(blocks, 2); /* the slow block, then the probe that wins */
+  /* steady 1-thread blocks with noise under PAR_TEAM_CLEAR: no extra probes */
+  par_team_init(&tm, 2, 0);
+  long probes = 0;
+  for (int b = 0; b < 4 * PAR_TEAM_PERIOD_MAX; b++)
+    probes += team_block(&tm, b % 2 ? 1.0e-3 : 1.2e-3, 2.2e-3) == 2;
+  ck_assert_int_eq(tm.cur, 1);
+  ck_assert_int_le(probes, 1 + 4 + 3);
+}
+END_TEST
+
 int main(void)
 {
   Suite *s = suite_create("threads");
@@ -493,6 +544,7 @@ int main(void)
   tcase_add_test(tc, span_block_sums);
   tcase_add_test(tc, split_follows_speed);
   tcase_add_test(tc, team_follows_speed);
+  tcase_add_test(tc, team_costs_bounded);
   suite_add_tcase(s, tc);
   return tu_run_suite(s) ? EXIT_FAILURE : EXIT_SUCCESS;
 }
