@@ -3,7 +3,10 @@
  * calibrate.h.  The measurement is the wall time of the two pair passes
  * (timers PH_GRADIENT + PH_FORCES) per step, the best of CALIB_ROUNDS
  * blocks per variant: a block slowed by another job on the machine loses
- * to the same variant's quieter block, not to another variant.  The one
+ * to the same variant's quieter block, not to another variant.  A variant
+ * slower than the best by more than CALIB_KEEP after the first round is
+ * not timed again (on the AMD EPYC measured, avx2 beside avx2t and
+ * avx512l: 12 of the 72 steps).  The one
  * lane (level 0) is not measured when a SIMD variant exists: it ran 3 to 5
  * times slower on every CPU measured (docs/performance.md), and its steps
  * would cost a large case seconds.
@@ -31,6 +34,23 @@ static int size_class(size_t n)
 static double pair_seconds(const sim_timers *tm)
 {
   return tm->sec[PH_GRADIENT] + tm->sec[PH_FORCES];
+}
+
+/* The widest level below `below` that the current round times: every
+ * level in the first round, then those within CALIB_KEEP of the best
+ * block so far (a clear loser's later blocks would only cost steps:
+ * another job on the machine can slow a block, never speed it up); 0
+ * when none is left. */
+static int timed_below(const pair_calib *c, int below)
+{
+  double least = INFINITY;
+  for (int lv = 1; lv <= c->max_level; lv++)
+    if (c->best[lv] < least)
+      least = c->best[lv];
+  for (int lv = below - 1; lv >= 1; lv--)
+    if (c->round == 0 || c->best[lv] <= CALIB_KEEP * least)
+      return lv;
+  return 0;
 }
 
 void calib_init(pair_calib *c, int max_level, size_t n, int nthreads)
@@ -96,13 +116,17 @@ void calib_after_step(pair_calib *c, const sim_timers *tm)
   if (per_step < c->best[c->level])
     c->best[c->level] = per_step;
   c->step = 0;
-  if (c->level > 1) { /* the next variant, widest first, down to AVX2 */
-    c->level--;
+  const int next = timed_below(c, c->level); /* the next variant, widest first, down to AVX2 */
+  if (next >= 1) {
+    c->level = next;
     return;
   }
   if (++c->round < CALIB_ROUNDS) {
-    c->level = c->max_level;
-    return;
+    const int first = timed_below(c, c->max_level + 1);
+    if (timed_below(c, first) >= 1) { /* two candidates or more left */
+      c->level = first;
+      return;
+    }
   }
   int pick = c->max_level;
   for (int lv = c->max_level - 1; lv >= 1; lv--)

@@ -20,6 +20,7 @@
 #define CALIB_LEVELS 5 /* levels (pairs.h): 0 one lane, 1-2 AVX2, 3-4 AVX-512 */
 #define CALIB_BLOCK 6  /* steps per variant and round; the first is not timed */
 #define CALIB_ROUNDS 3 /* rounds over the variants; each keeps its best block */
+#define CALIB_KEEP 1.3 /* after the first round, the variants within this factor of the best */
 
 typedef struct pair_calib {
   int ready;                 /* calib_init or calib_force has run */

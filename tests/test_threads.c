@@ -532,6 +532,57 @@ START_TEST(team_costs_bounded)
 }
 END_TEST
 
+/* The calibration with made-up pair-pass times per step (ms) of levels 1
+ * .. 4: each round times the variants widest first; after the first round
+ * the one slower than the best by more than CALIB_KEEP (level 1 here) is
+ * not timed again; the fastest is the choice.  A size class no other test
+ * calibrates (the choices are cached per process). */
+START_TEST(calib_times_the_candidates)
+{
+  const double ms[CALIB_LEVELS] = {0.0, 3.0, 1.2, 1.1, 1.0};
+  pair_calib c;
+  calib_init(&c, 4, (size_t)1 << 30, 1);
+  ck_assert_int_eq(c.on, 1);
+  sim_timers tm = {0};
+  int steps = 0, blocks_at[CALIB_LEVELS] = {0};
+  while (c.on && steps < 1000) {
+    const int lv = calib_level(&c);
+    blocks_at[lv] += c.step == 0; /* a new block */
+    tm.sec[PH_GRADIENT] += 0.4e-3 * ms[lv];
+    tm.sec[PH_FORCES] += 0.6e-3 * ms[lv];
+    calib_after_step(&c, &tm);
+    steps++;
+  }
+  ck_assert_int_eq(c.on, 0);
+  ck_assert_int_eq(calib_level(&c), 4);
+  ck_assert_str_eq(c.why, "measured");
+  ck_assert_int_eq(blocks_at[1], 1); /* the clear loser: one block */
+  for (int lv = 2; lv <= 4; lv++)
+    ck_assert_int_eq(blocks_at[lv], CALIB_ROUNDS);
+  ck_assert_int_eq(steps, CALIB_BLOCK * (1 + 3 * CALIB_ROUNDS));
+  ck_assert_double_eq_tol(c.best[2], 1.2e-3, 1e-12);
+  /* the same size class again: the cached choice, no steps measured */
+  pair_calib again;
+  calib_init(&again, 4, (size_t)1 << 30, 1);
+  ck_assert_int_eq(again.on, 0);
+  ck_assert_int_eq(calib_level(&again), 4);
+  /* an AVX2-only CPU (level 2 at most): avx2 and avx2t; with avx2 out
+   * after the first round one candidate is left, and the choice is made */
+  calib_init(&c, 2, (size_t)1 << 31, 1);
+  steps = 0;
+  while (c.on && steps < 1000) {
+    const int lv = calib_level(&c);
+    ck_assert_int_ge(lv, 1);
+    ck_assert_int_le(lv, 2);
+    tm.sec[PH_GRADIENT] += 1e-3 * ms[lv];
+    calib_after_step(&c, &tm);
+    steps++;
+  }
+  ck_assert_int_eq(calib_level(&c), 2);
+  ck_assert_int_eq(steps, 2 * CALIB_BLOCK); /* avx2 a clear loser: one round only */
+}
+END_TEST
+
 int main(void)
 {
   Suite *s = suite_create("threads");
@@ -545,6 +596,7 @@ int main(void)
   tcase_add_test(tc, split_follows_speed);
   tcase_add_test(tc, team_follows_speed);
   tcase_add_test(tc, team_costs_bounded);
+  tcase_add_test(tc, calib_times_the_candidates);
   suite_add_tcase(s, tc);
   return tu_run_suite(s) ? EXIT_FAILURE : EXIT_SUCCESS;
 }
