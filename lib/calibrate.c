@@ -1,9 +1,11 @@
 /*
  * calibrate.c -- the pair passes' variant chosen by measuring them; see
  * calibrate.h.  The measurement is the wall time of the two pair passes
- * (timers PH_GRADIENT + PH_FORCES) per step, the best of CALIB_ROUNDS
- * blocks per variant: a block slowed by another job on the machine loses
- * to the same variant's quieter block, not to another variant.  A variant
+ * (timers PH_GRADIENT + PH_FORCES) in a step, the quickest of the timed
+ * steps of a variant's CALIB_ROUNDS blocks: a step slowed by another job
+ * on the machine (a time slice lost in it) loses to the same variant's
+ * quieter step, not to another variant; a whole block's mean took every
+ * slice lost in the block.  A variant
  * slower than the best by more than CALIB_KEEP after the first round is
  * not timed again (on the AMD EPYC measured, avx2 beside avx2t and
  * avx512l: 12 of the 72 steps).  The one
@@ -38,9 +40,9 @@ static double pair_seconds(const sim_timers *tm)
 
 /* The widest level below `below` that the current round times: every
  * level in the first round, then those within CALIB_KEEP of the best
- * block so far (a clear loser's later blocks would only cost steps:
- * another job on the machine can slow a block, never speed it up); 0
- * when none is left. */
+ * so far (a clear loser's later blocks would only cost steps: another
+ * job on the machine can slow a step, never speed it up); 0 when none
+ * is left. */
 static int timed_below(const pair_calib *c, int below)
 {
   double least = INFINITY;
@@ -106,15 +108,16 @@ void calib_after_step(pair_calib *c, const sim_timers *tm)
     c->t0 = pair_seconds(tm);
     return;
   }
-  if (pair_seconds(tm) < c->t0) { /* the timers were reset: the block again */
+  const double now = pair_seconds(tm);
+  if (now < c->t0) { /* the timers were reset: the block again */
     c->step = 0;
     return;
   }
+  if (now - c->t0 < c->best[c->level]) /* the quickest step */
+    c->best[c->level] = now - c->t0;
+  c->t0 = now;
   if (c->step < CALIB_BLOCK)
     return;
-  const double per_step = (pair_seconds(tm) - c->t0) / (CALIB_BLOCK - 1);
-  if (per_step < c->best[c->level])
-    c->best[c->level] = per_step;
   c->step = 0;
   const int next = timed_below(c, c->level); /* the next variant, widest first, down to AVX2 */
   if (next >= 1) {

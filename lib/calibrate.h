@@ -19,7 +19,7 @@
 
 #define CALIB_LEVELS 5 /* levels (pairs.h): 0 one lane, 1-2 AVX2, 3-4 AVX-512 */
 #define CALIB_BLOCK 6  /* steps per variant and round; the first is not timed */
-#define CALIB_ROUNDS 3 /* rounds over the variants; each keeps its best block */
+#define CALIB_ROUNDS 3 /* rounds over the variants; each keeps its quickest step */
 #define CALIB_KEEP 1.3 /* after the first round, the variants within this factor of the best */
 
 typedef struct pair_calib {
@@ -30,8 +30,8 @@ typedef struct pair_calib {
   int step;                  /* steps taken in the current block */
   int round;                 /* the current round */
   int key;                   /* the cache slot, -1 none */
-  double t0;                 /* pair-pass seconds at the start of the timed steps */
-  double best[CALIB_LEVELS]; /* best seconds per step of each level */
+  double t0;                 /* pair-pass seconds after the last step */
+  double best[CALIB_LEVELS]; /* the quickest step of each level, s */
   const char *why;           /* how the level was chosen (static text) */
 } pair_calib;
 

@@ -580,6 +580,19 @@ START_TEST(calib_times_the_candidates)
   }
   ck_assert_int_eq(calib_level(&c), 2);
   ck_assert_int_eq(steps, 2 * CALIB_BLOCK); /* avx2 a clear loser: one round only */
+  /* a loaded machine: every other step of the fastest variant loses time
+   * slices (3 times as long; its blocks' mean 2.0 ms, slower than avx2t's
+   * 1.2): its quickest steps still win */
+  calib_init(&c, 4, (size_t)1 << 32, 1);
+  steps = 0;
+  while (c.on && steps < 1000) {
+    const int lv = calib_level(&c);
+    tm.sec[PH_FORCES] += 1e-3 * ms[lv] * (lv == 4 && steps % 2 ? 3.0 : 1.0);
+    calib_after_step(&c, &tm);
+    steps++;
+  }
+  ck_assert_int_eq(calib_level(&c), 4);
+  ck_assert_double_eq_tol(c.best[4], 1.0e-3, 1e-12);
 }
 END_TEST
 
