@@ -75,7 +75,8 @@ SPHSOIL_API int sphsoil_version_number(void);
 /** Run-time SPHSOIL_VERSION_STRING of the linked library. */
 SPHSOIL_API const char *sphsoil_version_string(void);
 /** 1 when other work wants this machine's cores (the last minute's load
- *  average is half the online cores or more, or it cannot be read), else 0:
+ *  average is half the online cores or more and another task is runnable
+ *  now, in up to 5 readings 1 ms apart; or they cannot be read), else 0:
  *  the rule by which the sphsoil program and the bench choose passive OpenMP
  *  waits (docs/performance.md, "Loaded machines"). */
 SPHSOIL_API int sphsoil_machine_busy(void);

@@ -4,6 +4,7 @@
  */
 #include <math.h>
 #include <stdio.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "parallel.h"
@@ -168,17 +169,43 @@ void par_split_time(par_split *sp, size_t nt, size_t t, double t0)
     sp->sec[t] += timers_now() - t0;
 }
 
+int par_machine_busy(double load, long others, long cores)
+{
+  if (load < 0.0 || cores <= 0)
+    return 1;
+  if (load < 0.5 * (double)cores)
+    return 0;
+  return others != 0;
+}
+
 int sphsoil_machine_busy(void)
 {
   double load = -1.0;
-  FILE *f = fopen("/proc/loadavg", "r");
-  if (f) {
-    if (fscanf(f, "%lf", &load) != 1)
-      load = -1.0;
-    fclose(f);
+  long others = -1;
+  /* the load average, and the most tasks runnable besides this one in
+   * PAR_BUSY_SAMPLES readings 1 ms apart (the fourth field, running/all,
+   * counts the reader) */
+  for (int k = 0; k < PAR_BUSY_SAMPLES; k++) {
+    FILE *f = fopen("/proc/loadavg", "r");
+    double l = -1.0;
+    long run = -1;
+    const int got = f ? fscanf(f, "%lf %*f %*f %ld", &l, &run) : 0;
+    if (f)
+      fclose(f);
+    if (got < 2 || run < 1) { /* the load average alone, if that */
+      load = got >= 1 ? l : -1.0;
+      others = -1;
+      break;
+    }
+    load = l;
+    if (run - 1 > others)
+      others = run - 1;
+    if (others > 0) /* busy now: no more readings needed */
+      break;
+    const struct timespec ms = {0, 1000000};
+    nanosleep(&ms, NULL);
   }
-  const long cores = sysconf(_SC_NPROCESSORS_ONLN);
-  return !(load >= 0.0 && cores > 0 && load < 0.5 * (double)cores);
+  return par_machine_busy(load, others, sysconf(_SC_NPROCESSORS_ONLN));
 }
 
 int par_team_lost(int timed, double sec, double wall, double bar)

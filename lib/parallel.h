@@ -167,6 +167,17 @@ static inline int par_team_threads(const par_team *tm)
  * the neighbour list (untimed). */
 void par_team_after(par_team *tm, double sec, int rebuilt);
 
+/* The rule of sphsoil_machine_busy (sphsoil.h): load the last minute's
+ * load average (-1 unread), others the most tasks runnable besides the
+ * caller in a few readings (-1 unread), cores online.  Busy when the load
+ * average is half the cores or more and some other task is runnable now
+ * (or that cannot be read); a high load average with nothing else runnable
+ * is work that has just ended (the builds before `make bench`), and the
+ * measured team (par_team) covers a job that starts later.  Unreadable
+ * load: busy. */
+#define PAR_BUSY_SAMPLES 5
+int par_machine_busy(double load, long others, long cores);
+
 /* The threads for n particles when the caller gives none: 1 per
  * PAR_PARTICLES_PER_THREAD whole particles, at least 1, at most the online
  * cores (docs/performance.md "Threads"): compression case 1 (297

@@ -596,6 +596,23 @@ START_TEST(calib_times_the_candidates)
 }
 END_TEST
 
+/* The busy rule with made-up readings: a load average under half the
+ * cores is quiet; at or over it, busy while another task is runnable now
+ * (or that is unknown), quiet when nothing else runs (work that has just
+ * ended); an unread load average is busy. */
+START_TEST(machine_busy_rule)
+{
+  ck_assert_int_eq(par_machine_busy(0.3, 0, 2), 0);
+  ck_assert_int_eq(par_machine_busy(0.3, 3, 2), 0);
+  ck_assert_int_eq(par_machine_busy(2.5, 1, 2), 1);
+  ck_assert_int_eq(par_machine_busy(1.0, 2, 2), 1);
+  ck_assert_int_eq(par_machine_busy(2.5, -1, 2), 1);
+  ck_assert_int_eq(par_machine_busy(2.5, 0, 2), 0); /* right after a build */
+  ck_assert_int_eq(par_machine_busy(-1.0, 0, 2), 1);
+  ck_assert_int_eq(par_machine_busy(0.3, 0, 0), 1);
+}
+END_TEST
+
 int main(void)
 {
   Suite *s = suite_create("threads");
@@ -610,6 +627,7 @@ int main(void)
   tcase_add_test(tc, team_follows_speed);
   tcase_add_test(tc, team_costs_bounded);
   tcase_add_test(tc, calib_times_the_candidates);
+  tcase_add_test(tc, machine_busy_rule);
   suite_add_tcase(s, tc);
   return tu_run_suite(s) ? EXIT_FAILURE : EXIT_SUCCESS;
 }
