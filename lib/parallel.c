@@ -4,6 +4,7 @@
  */
 #include <math.h>
 #include <stdio.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "parallel.h"
@@ -168,17 +169,49 @@ void par_split_time(par_split *sp, size_t nt, size_t t, double t0)
     sp->sec[t] += timers_now() - t0;
 }
 
+int par_machine_busy(double load, long others, long cores)
+{
+  if (load < 0.0 || cores <= 0)
+    return 1;
+  if (load < 0.5 * (double)cores)
+    return 0;
+  return others != 0;
+}
+
 int sphsoil_machine_busy(void)
 {
   double load = -1.0;
-  FILE *f = fopen("/proc/loadavg", "r");
-  if (f) {
-    if (fscanf(f, "%lf", &load) != 1)
-      load = -1.0;
-    fclose(f);
+  long others = -1;
+  /* the load average, and the most tasks runnable besides this one in
+   * PAR_BUSY_SAMPLES readings 1 ms apart (the fourth field, running/all,
+   * counts the reader) */
+  for (int k = 0; k < PAR_BUSY_SAMPLES; k++) {
+    FILE *f = fopen("/proc/loadavg", "r");
+    double l = -1.0;
+    long run = -1;
+    const int got = f ? fscanf(f, "%lf %*f %*f %ld", &l, &run) : 0;
+    if (f)
+      fclose(f);
+    if (got < 2 || run < 1) { /* the load average alone, if that */
+      load = got >= 1 ? l : -1.0;
+      others = -1;
+      break;
+    }
+    load = l;
+    if (run - 1 > others)
+      others = run - 1;
+    if (others > 0) /* busy now: no more readings needed */
+      break;
+    const struct timespec ms = {0, 1000000};
+    nanosleep(&ms, NULL);
   }
-  const long cores = sysconf(_SC_NPROCESSORS_ONLN);
-  return !(load >= 0.0 && cores > 0 && load < 0.5 * (double)cores);
+  return par_machine_busy(load, others, sysconf(_SC_NPROCESSORS_ONLN));
+}
+
+int par_team_lost(int timed, double sec, double wall, double bar)
+{
+  return timed >= PAR_TEAM_BLOCK && wall >= 0.25 * PAR_TEAM_BLOCK_SEC &&
+         sec > (1.0 + PAR_TEAM_CLEAR) * bar * timed;
 }
 
 void par_team_init(par_team *tm, int max, int fixed)
@@ -188,7 +221,7 @@ void par_team_init(par_team *tm, int max, int fixed)
   tm->fixed = fixed;
   tm->cur = tm->max;
   tm->last[0] = tm->last[1] = HUGE_VAL;
-  tm->period = PAR_TEAM_PERIOD_MIN / 2; /* the first probe soon */
+  tm->period = 1; /* the first probe after the first block */
 }
 
 void par_team_after(par_team *tm, double sec, int rebuilt)
@@ -202,18 +235,28 @@ void par_team_after(par_team *tm, double sec, int rebuilt)
     tm->timed++;
   }
   tm->wall += sec;
+  /* the current team's last block per step, the bar of a probe */
+  const double bar = tm->last[tm->cur > 1];
   /* a block ends after PAR_TEAM_BLOCK steps and PAR_TEAM_BLOCK_SEC with at
    * least half of its steps timed, or after 4 times as many steps (every
-   * step rebuilding) */
-  if (tm->step < PAR_TEAM_BLOCK || tm->wall < PAR_TEAM_BLOCK_SEC ||
-      (tm->timed < tm->step / 2 && tm->step < 4 * PAR_TEAM_BLOCK))
+   * step rebuilding); a probe ends early once it has lost clearly over a
+   * quarter of that time (par_team_lost) */
+  const int lost = tm->probing && par_team_lost(tm->timed, tm->sec, tm->wall, bar);
+  if (!lost && (tm->step < PAR_TEAM_BLOCK || tm->wall < PAR_TEAM_BLOCK_SEC ||
+                (tm->timed < tm->step / 2 && tm->step < 4 * PAR_TEAM_BLOCK)))
     return;
+  const double prev = tm->last[nt > 1];
   tm->last[nt > 1] = tm->timed > 0 ? tm->sec / tm->timed : tm->wall / tm->step;
   tm->step = tm->timed = 0;
   tm->sec = tm->wall = 0.0;
   if (!tm->probing) {
-    if (++tm->blocks >= tm->period)
+    /* the next block probes when the period is over, or at once when the
+     * current team slowed clearly against its block before (the other
+     * process on the machine may have started just now) */
+    if (++tm->blocks >= tm->period || tm->last[nt > 1] > (1.0 + PAR_TEAM_CLEAR) * prev) {
       tm->probing = 1;
+      tm->period = tm->blocks < tm->period ? PAR_TEAM_PERIOD_MIN : tm->period;
+    }
     return;
   }
   /* the probe's block against the last block of the current team */

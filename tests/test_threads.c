@@ -64,8 +64,8 @@ static const char *const field_names[] = {
     "kind",     "body",     "failed",         "acceleration", "velocity_gradient"};
 
 /* lanes: -1 the widest SIMD level the CPU runs, -2 the level the library
- * measures at the start (calibrate.h), else at most this level (0 scalar,
- * 1 AVX2) */
+ * measures at the start (calibrate.h), else at most this level (pairs.h:
+ * 0 scalar, 1 and 2 AVX2, 3 and 4 AVX-512) */
 static void run_case(int variant, int threads, double skin_over_dx, int lanes, run *r)
 {
   char json[8192];
@@ -200,9 +200,15 @@ static void threads_variant(int variant)
   ck_assert_uint_ne(one.n % 4, 0);
   run_case(variant, 2, -1.0, 1, &avx2);
   assert_same_bits(&one, &avx2, "AVX2 lanes vs scalar");
-  if (pair_lanes_level() >= 3) { /* AVX-512 with gathers (the widest ran with element loads) */
+  if (pair_lanes_level() >= 2) { /* AVX2 with paired loads and transposes */
+    run paired;
+    run_case(variant, 2, -1.0, 2, &paired);
+    assert_same_bits(&one, &paired, "AVX2 paired loads vs scalar");
+    free_run(&paired);
+  }
+  if (pair_lanes_level() >= 4) { /* AVX-512 with gathers (the widest ran with element loads) */
     run gathers;
-    run_case(variant, 2, -1.0, 2, &gathers);
+    run_case(variant, 2, -1.0, 3, &gathers);
     assert_same_bits(&one, &gathers, "AVX-512 gathers vs scalar");
     free_run(&gathers);
   }
@@ -408,10 +414,12 @@ END_TEST
  * secn on 2 (the team it asks for), the third step of each block a rebuild
  * of twice the time (untimed); returns the threads asked for.  A block
  * ends after PAR_TEAM_BLOCK steps and PAR_TEAM_BLOCK_SEC: with 1 ms steps
- * about 50. */
+ * about 50; a probe that lost clearly after a quarter of that.  The steps
+ * of the block into team_steps. */
+static int team_steps;
 static int team_block(par_team *tm, double sec1, double secn)
 {
-  const int nt = par_team_threads(tm);
+  const int nt = par_team_threads(tm), probe = tm->probing;
   int k = 0;
   do {
     ck_assert_int_eq(par_team_threads(tm), nt); /* one team through a block */
@@ -421,8 +429,10 @@ static int team_block(par_team *tm, double sec1, double secn)
   } while (tm->step > 0 && k < 10000);
   if (tm->max > 1 && !tm->fixed) {
     ck_assert_int_ge(k, PAR_TEAM_BLOCK);
-    ck_assert_double_ge((k + 1) * (nt == 1 ? sec1 : secn), PAR_TEAM_BLOCK_SEC);
+    ck_assert_double_ge((k + 1) * (nt == 1 ? sec1 : secn),
+                        probe ? 0.25 * PAR_TEAM_BLOCK_SEC : PAR_TEAM_BLOCK_SEC);
   }
+  team_steps = k;
   return nt;
 }
 
@@ -475,6 +485,134 @@ START_TEST(team_follows_speed)
 }
 END_TEST
 
+/* What the team's measurement costs beside a busy core (2 threads at 2.2
+ * times the time of 1): the first probe follows the first block; a probe
+ * of 2 threads that loses ends after a quarter of a block; and a run on 2
+ * threads whose core becomes busy after the probes have thinned out
+ * probes at once, not PAR_TEAM_PERIOD_MAX blocks later. */
+START_TEST(team_costs_bounded)
+{
+  par_team tm;
+  par_team_init(&tm, 2, 0);
+  ck_assert_int_eq(team_block(&tm, 1.0e-3, 2.2e-3), 2);
+  const int full = team_steps;                /* a whole block on 2 threads */
+  ck_assert_int_eq(par_team_threads(&tm), 1); /* the first probe, at once */
+  ck_assert_int_eq(team_block(&tm, 1.0e-3, 2.2e-3), 1);
+  ck_assert_int_eq(tm.cur, 1);
+  int blocks = 0;
+  while (!tm.probing && blocks < 2 * PAR_TEAM_PERIOD_MIN) {
+    team_block(&tm, 1.0e-3, 2.2e-3);
+    blocks++;
+  }
+  ck_assert_int_eq(blocks, PAR_TEAM_PERIOD_MIN);
+  ck_assert_int_eq(team_block(&tm, 1.0e-3, 2.2e-3), 2); /* the probe of 2 threads ... */
+  ck_assert_int_lt(2 * team_steps, full);               /* ... cut short: it lost */
+  ck_assert_int_eq(tm.cur, 1);
+  ck_assert_int_eq(tm.period, 4 * PAR_TEAM_PERIOD_MIN);
+  /* 2 threads clearly faster until the probes are rare, then the core busy */
+  par_team_init(&tm, 2, 0);
+  for (int b = 0; b < 8 * PAR_TEAM_PERIOD_MAX; b++)
+    team_block(&tm, 1.0e-3, 0.55e-3);
+  ck_assert_int_eq(tm.cur, 2);
+  ck_assert_int_eq(tm.period, PAR_TEAM_PERIOD_MAX);
+  blocks = 0;
+  while (tm.cur == 2 && blocks < PAR_TEAM_PERIOD_MAX) {
+    team_block(&tm, 1.0e-3, 2.2e-3);
+    blocks++;
+  }
+  ck_assert_int_eq(tm.cur, 1);
+  ck_assert_int_le(blocks, 2); /* the slow block, then the probe that wins */
+  /* steady 1-thread blocks with noise under PAR_TEAM_CLEAR: no extra probes */
+  par_team_init(&tm, 2, 0);
+  long probes = 0;
+  for (int b = 0; b < 4 * PAR_TEAM_PERIOD_MAX; b++)
+    probes += team_block(&tm, b % 2 ? 1.0e-3 : 1.2e-3, 2.2e-3) == 2;
+  ck_assert_int_eq(tm.cur, 1);
+  ck_assert_int_le(probes, 1 + 4 + 3);
+}
+END_TEST
+
+/* The calibration with made-up pair-pass times per step (ms) of levels 1
+ * .. 4: each round times the variants widest first; after the first round
+ * the one slower than the best by more than CALIB_KEEP (level 1 here) is
+ * not timed again; the fastest is the choice.  A size class no other test
+ * calibrates (the choices are cached per process). */
+START_TEST(calib_times_the_candidates)
+{
+  const double ms[CALIB_LEVELS] = {0.0, 3.0, 1.2, 1.1, 1.0};
+  pair_calib c;
+  calib_init(&c, 4, (size_t)1 << 30, 1);
+  ck_assert_int_eq(c.on, 1);
+  sim_timers tm = {0};
+  int steps = 0, blocks_at[CALIB_LEVELS] = {0};
+  while (c.on && steps < 1000) {
+    const int lv = calib_level(&c);
+    blocks_at[lv] += c.step == 0; /* a new block */
+    tm.sec[PH_GRADIENT] += 0.4e-3 * ms[lv];
+    tm.sec[PH_FORCES] += 0.6e-3 * ms[lv];
+    calib_after_step(&c, &tm);
+    steps++;
+  }
+  ck_assert_int_eq(c.on, 0);
+  ck_assert_int_eq(calib_level(&c), 4);
+  ck_assert_str_eq(c.why, "measured");
+  ck_assert_int_eq(blocks_at[1], 1); /* the clear loser: one block */
+  for (int lv = 2; lv <= 4; lv++)
+    ck_assert_int_eq(blocks_at[lv], CALIB_ROUNDS);
+  ck_assert_int_eq(steps, CALIB_BLOCK * (1 + 3 * CALIB_ROUNDS));
+  ck_assert_double_eq_tol(c.best[2], 1.2e-3, 1e-12);
+  /* the same size class again: the cached choice, no steps measured */
+  pair_calib again;
+  calib_init(&again, 4, (size_t)1 << 30, 1);
+  ck_assert_int_eq(again.on, 0);
+  ck_assert_int_eq(calib_level(&again), 4);
+  /* an AVX2-only CPU (level 2 at most): avx2 and avx2t; with avx2 out
+   * after the first round one candidate is left, and the choice is made */
+  calib_init(&c, 2, (size_t)1 << 31, 1);
+  steps = 0;
+  while (c.on && steps < 1000) {
+    const int lv = calib_level(&c);
+    ck_assert_int_ge(lv, 1);
+    ck_assert_int_le(lv, 2);
+    tm.sec[PH_GRADIENT] += 1e-3 * ms[lv];
+    calib_after_step(&c, &tm);
+    steps++;
+  }
+  ck_assert_int_eq(calib_level(&c), 2);
+  ck_assert_int_eq(steps, 2 * CALIB_BLOCK); /* avx2 a clear loser: one round only */
+  /* a loaded machine: every other step of the fastest variant loses time
+   * slices (3 times as long; its blocks' mean 2.0 ms, slower than avx2t's
+   * 1.2): its quickest steps still win */
+  calib_init(&c, 4, (size_t)1 << 32, 1);
+  steps = 0;
+  while (c.on && steps < 1000) {
+    const int lv = calib_level(&c);
+    tm.sec[PH_FORCES] += 1e-3 * ms[lv] * (lv == 4 && steps % 2 ? 3.0 : 1.0);
+    calib_after_step(&c, &tm);
+    steps++;
+  }
+  ck_assert_int_eq(calib_level(&c), 4);
+  ck_assert_double_eq_tol(c.best[4], 1.0e-3, 1e-12);
+}
+END_TEST
+
+/* The busy rule with made-up readings: a load average under half the
+ * cores is quiet; at or over it, busy while another task is runnable now
+ * (or that is unknown), quiet when nothing else runs (work that has just
+ * ended); an unread load average is busy. */
+START_TEST(machine_busy_rule)
+{
+  ck_assert_int_eq(par_machine_busy(0.3, 0, 2), 0);
+  ck_assert_int_eq(par_machine_busy(0.3, 3, 2), 0);
+  ck_assert_int_eq(par_machine_busy(2.5, 1, 2), 1);
+  ck_assert_int_eq(par_machine_busy(1.0, 2, 2), 1);
+  ck_assert_int_eq(par_machine_busy(2.5, -1, 2), 1);
+  ck_assert_int_eq(par_machine_busy(2.5, 0, 2), 0); /* right after a build */
+  ck_assert_int_eq(par_machine_busy(-1.0, 0, 2), 1);
+  ck_assert_int_eq(par_machine_busy(0.3, 0, 0), 1);
+}
+END_TEST
+
 int main(void)
 {
   Suite *s = suite_create("threads");
@@ -487,6 +625,9 @@ int main(void)
   tcase_add_test(tc, span_block_sums);
   tcase_add_test(tc, split_follows_speed);
   tcase_add_test(tc, team_follows_speed);
+  tcase_add_test(tc, team_costs_bounded);
+  tcase_add_test(tc, calib_times_the_candidates);
+  tcase_add_test(tc, machine_busy_rule);
   suite_add_tcase(s, tc);
   return tu_run_suite(s) ? EXIT_FAILURE : EXIT_SUCCESS;
 }
