@@ -21,6 +21,12 @@
 #define CALIB_BLOCK 6  /* steps per variant and round; the first is not timed */
 #define CALIB_ROUNDS 3 /* rounds over the variants; each keeps its quickest step */
 #define CALIB_KEEP 1.3 /* after the first round, the variants within this factor of the best */
+/* Problems below this many particles calibrate on one thread: their steps
+ * are short, so beside a busy core a team of two spends them mostly in
+ * barriers (compression case 2 beside a pinned `yes`: 60 calibration steps
+ * on 2 threads cost about a quarter of a 3000-step run), and one thread
+ * times the variants as well. */
+#define CALIB_ONE_THREAD_BELOW 20000
 
 typedef struct pair_calib {
   int ready;                 /* calib_init or calib_force has run */

@@ -882,11 +882,18 @@ sphsoil_status sphsoil_sim_advance(sphsoil_sim *s, double t_target, long max_ste
     s->dt = dt;
     /* the team: at most the caller's threads, measured (parallel.h) */
     const int tmax = s->threads_max > 0 ? s->threads_max : par_threads_for(s->p.n);
-    if (s->team.max != tmax || s->team.fixed != s->threads_fixed)
+    if (s->team.max != tmax || s->team.fixed != s->threads_fixed) {
       par_team_init(&s->team, tmax, s->threads_fixed);
-    s->nthreads = s->calib.on ? tmax : par_team_threads(&s->team);
+      /* beside another busy process the team starts on one thread and
+       * probes the others, instead of the other way round */
+      if (tmax > 1 && !s->threads_fixed && sphsoil_machine_busy())
+        s->team.cur = 1;
+    }
+    s->nthreads = !s->calib.on                      ? par_team_threads(&s->team)
+                  : s->p.n < CALIB_ONE_THREAD_BELOW ? 1
+                                                    : tmax;
     if (!s->calib.ready) /* the variant measured on this problem (calibrate.h) */
-      calib_init(&s->calib, s->lanes, s->p.n, s->nthreads);
+      calib_init(&s->calib, s->lanes, s->p.n, s->p.n < CALIB_ONE_THREAD_BELOW ? 1 : tmax);
     s->lanes = calib_level(&s->calib);
     const double ts0 = wall_now();
     const long rebuilds0 = s->timers.rebuilds;
