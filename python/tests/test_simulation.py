@@ -223,8 +223,12 @@ def test_ctrl_c_stops_a_long_advance_cleanly(tmp_path):
         "    sim.advance(sim.time + 0.01)\n"
         "    print('went on to', round(sim.time, 2))\n")
     from conftest import CASES
+    # a shell that starts a command in the background without job control
+    # leaves it SIGINT ignored, and a Python started so keeps ignoring it:
+    # give the child the default disposition
     p = subprocess.Popen([sys.executable, str(script), os.path.join(CASES, "compression_case1.json")],
-                         stdout=subprocess.PIPE, text=True)
+                         stdout=subprocess.PIPE, text=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     assert p.stdout.readline().strip() == "running"
     p.send_signal(signal.SIGINT)
     out, _ = p.communicate(timeout=60)
