@@ -138,6 +138,20 @@ START_TEST(bishop_cohesionless_slope_is_the_infinite_slope)
 }
 END_TEST
 
+/* The factor_of_safety attribute of a kept result file. */
+static double fos_attr(const char *path)
+{
+  hid_t file = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+  ck_assert(file >= 0);
+  double fa = 0;
+  hid_t a = H5Aopen(file, "factor_of_safety", H5P_DEFAULT);
+  ck_assert(a >= 0);
+  ck_assert(H5Aread(a, H5T_NATIVE_DOUBLE, &fa) >= 0);
+  H5Aclose(a);
+  H5Fclose(file);
+  return fa;
+}
+
 /* The search attribute of a kept result file, parsed (caller deletes). */
 static cJSON *search_attr(const char *path)
 {
@@ -264,16 +278,8 @@ START_TEST(vertical_cut_critical_height)
   ck_assert_msg(kmax > 0.01, "largest plastic strain %g", kmax);
   free(k);
   sphsoil_result_close(r);
-  hid_t file = H5Fopen(out, H5F_ACC_RDONLY, H5P_DEFAULT);
-  ck_assert(file >= 0);
-  double fa = 0;
-  hid_t a = H5Aopen(file, "factor_of_safety", H5P_DEFAULT);
-  ck_assert(a >= 0);
-  H5Aread(a, H5T_NATIVE_DOUBLE, &fa);
-  H5Aclose(a);
-  ck_assert_double_eq(fa, v);
-  ck_assert(H5Aexists(file, "search") > 0);
-  H5Fclose(file);
+  ck_assert_double_eq(fos_attr(out), v);
+  cJSON_Delete(search_attr(out)); /* it carries the search, as JSON */
   remove(out);
   char trial[600];
   snprintf(trial, sizeof trial, "%s.trial.h5", out);
@@ -459,15 +465,7 @@ START_TEST(search_stage_with_run_out)
   free(stg);
   free(dm);
   sphsoil_result_close(r);
-  hid_t file = H5Fopen(out, H5F_ACC_RDONLY, H5P_DEFAULT);
-  ck_assert(file >= 0);
-  double fa = 0;
-  hid_t a = H5Aopen(file, "factor_of_safety", H5P_DEFAULT);
-  ck_assert(a >= 0);
-  H5Aread(a, H5T_NATIVE_DOUBLE, &fa);
-  H5Aclose(a);
-  ck_assert_double_eq(fa, v);
-  H5Fclose(file);
+  ck_assert_double_eq(fos_attr(out), v);
   cJSON *sd = search_attr(out); /* valid JSON with the run-out beside the trials */
   ck_assert_ptr_nonnull(cJSON_GetObjectItem(sd, "run_out"));
   ck_assert_int_eq(cJSON_GetArraySize(cJSON_GetObjectItem(sd, "trials")), 4);
